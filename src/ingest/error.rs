@@ -1,0 +1,255 @@
+//! Typed ingest errors: every one names the file and, where there is one, the line
+//! and column (both 1-based, as an editor or spreadsheet shows them).
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// An input file that could not be read into the trial model.
+#[derive(Debug)]
+pub struct IngestError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line, when the problem is on one line.
+    pub line: Option<usize>,
+    /// 1-based column (cell), when the problem is in one cell.
+    pub column: Option<usize>,
+    /// What is wrong.
+    pub kind: ErrorKind,
+}
+
+impl IngestError {
+    /// An error about the whole file.
+    pub fn file(path: impl Into<PathBuf>, kind: ErrorKind) -> Self {
+        IngestError {
+            path: path.into(),
+            line: None,
+            column: None,
+            kind,
+        }
+    }
+
+    /// An error on one line.
+    pub fn at_line(path: impl Into<PathBuf>, line: usize, kind: ErrorKind) -> Self {
+        IngestError {
+            path: path.into(),
+            line: Some(line),
+            column: None,
+            kind,
+        }
+    }
+
+    /// An error in one cell.
+    pub fn at(path: impl Into<PathBuf>, line: usize, column: usize, kind: ErrorKind) -> Self {
+        IngestError {
+            path: path.into(),
+            line: Some(line),
+            column: Some(column),
+            kind,
+        }
+    }
+}
+
+impl fmt::Display for IngestError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+            if let Some(col) = self.column {
+                write!(f, ":{col}")?;
+            }
+        }
+        write!(f, ": {}", self.kind)
+    }
+}
+
+impl std::error::Error for IngestError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            ErrorKind::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+/// What is wrong with an input file.
+#[derive(Debug, thiserror::Error)]
+pub enum ErrorKind {
+    /// The operating system refused to read it.
+    #[error("cannot read the file: {0}")]
+    Io(#[from] std::io::Error),
+    /// Nothing but blank lines.
+    #[error("the file is empty (expected a section name such as `Trajectories` or `Devices`)")]
+    Empty,
+    /// The file type could not be told from its name or content.
+    #[error("unknown file type (expected a Vicon Nexus CSV export, a tidy CSV, MCAP or C3D)")]
+    UnknownFormat,
+    /// A format spinelab recognises but does not read yet.
+    #[error("{0} files are not read yet (convert to a Vicon Nexus CSV or a tidy CSV)")]
+    Unsupported(&'static str),
+    /// A header row is missing or malformed.
+    #[error("expected the {expected}, found `{found}`")]
+    MissingHeader {
+        /// Which row was expected.
+        expected: &'static str,
+        /// What the line held instead.
+        found: String,
+    },
+    /// A rate that is not a positive number.
+    #[error("the rate must be a number > 0 Hz, found `{found}`")]
+    BadRate {
+        /// The cell.
+        found: String,
+    },
+    /// A data cell that is not a number.
+    #[error(
+        "`{found}` is not a number in column `{column}` (expected a number, or an empty cell for a gap)"
+    )]
+    NonNumeric {
+        /// The cell text.
+        found: String,
+        /// The column's name.
+        column: String,
+    },
+    /// A frame or sub-frame cell that is not an integer.
+    #[error("`{found}` is not an integer in column `{column}`")]
+    NotInteger {
+        /// The cell text.
+        found: String,
+        /// `Frame` or `Sub Frame`.
+        column: &'static str,
+    },
+    /// More values than header columns.
+    #[error("the row has a value `{found}` beyond the {expected} columns of the header")]
+    TooWide {
+        /// Number of header columns.
+        expected: usize,
+        /// The first extra cell.
+        found: String,
+    },
+    /// Fewer cells than header columns.
+    #[error("the row ends after {found} of {expected} columns{hint}")]
+    TooShort {
+        /// Number of header columns.
+        expected: usize,
+        /// Number of cells on the row.
+        found: usize,
+        /// `" (truncated file?)"` on the last line.
+        hint: &'static str,
+    },
+    /// A unit spinelab does not know.
+    #[error("unknown unit `{unit}` for column `{column}` (expected {expected})")]
+    UnknownUnit {
+        /// The unit text.
+        unit: String,
+        /// The column's name.
+        column: String,
+        /// The accepted spellings.
+        expected: String,
+    },
+    /// A unit of the wrong kind (e.g. `V` for a marker coordinate).
+    #[error("unit `{unit}` of column `{column}` is not a {expected}")]
+    WrongUnit {
+        /// The unit text.
+        unit: String,
+        /// The column's name.
+        column: String,
+        /// e.g. `length (m, cm, mm)`.
+        expected: &'static str,
+    },
+    /// Frame numbers that do not count up by one.
+    #[error("frame {found} follows frame {previous} (expected {expected})")]
+    FrameSequence {
+        /// The frame before.
+        previous: i64,
+        /// The frame expected.
+        expected: i64,
+        /// The frame found.
+        found: i64,
+    },
+    /// A sub-frame out of sequence.
+    #[error(
+        "sub frame {found} in frame {frame} (expected {expected}; {per_frame} sub frames per camera frame)"
+    )]
+    SubFrame {
+        /// Camera frame.
+        frame: i64,
+        /// Expected sub-frame index.
+        expected: i64,
+        /// The cell.
+        found: i64,
+        /// Samples per camera frame in this section.
+        per_frame: usize,
+    },
+    /// Sub-frame count that disagrees with the rates.
+    #[error(
+        "section `{section}` has {per_frame} sub frames per camera frame, but its rate {device_hz} Hz / camera rate {camera_hz} Hz = {ratio}"
+    )]
+    SubFrameRate {
+        /// Section name.
+        section: String,
+        /// Sub-frames seen per camera frame.
+        per_frame: usize,
+        /// Device rate.
+        device_hz: f64,
+        /// Camera rate.
+        camera_hz: f64,
+        /// Their ratio.
+        ratio: f64,
+    },
+    /// Two columns with one name.
+    #[error("duplicate name `{name}` (first at column {first_column})")]
+    DuplicateName {
+        /// The name.
+        name: String,
+        /// Column of the first occurrence.
+        first_column: usize,
+    },
+    /// A data column without a name in the names row.
+    #[error("column {column} has no marker or device name in the names row")]
+    Unnamed {
+        /// The column.
+        column: usize,
+    },
+    /// Trajectories whose components are not X, Y, Z.
+    #[error("marker `{marker}` has components `{found}` (expected X,Y,Z)")]
+    NotXyz {
+        /// Marker name.
+        marker: String,
+        /// The components found.
+        found: String,
+    },
+    /// A section with a header and no data rows.
+    #[error("section `{section}` has no data rows")]
+    NoData {
+        /// Section name.
+        section: String,
+    },
+    /// Tidy CSV: time column not uniformly sampled.
+    #[error(
+        "time {found} s is not on the uniform grid t0 + i/rate (expected {expected} s at {rate_hz} Hz)"
+    )]
+    Jitter {
+        /// Time found.
+        found: f64,
+        /// Time expected.
+        expected: f64,
+        /// Estimated rate.
+        rate_hz: f64,
+    },
+    /// Tidy CSV: no time column and no rate given.
+    #[error(
+        "no `time` column and no sample rate given (add a `time` column in seconds or pass the rate)"
+    )]
+    NoTime,
+    /// Tidy CSV: marker columns without all of _x, _y, _z.
+    #[error("marker `{marker}` lacks column `{missing}`")]
+    PartialMarker {
+        /// Marker name.
+        marker: String,
+        /// The missing column.
+        missing: String,
+    },
+    /// Anything else, said in words.
+    #[error("{0}")]
+    Other(String),
+}

@@ -1,0 +1,231 @@
+//! `spinelab inspect`: what a file holds, as text or as one JSON object.
+//!
+//! JSON shape (stable, for scripts):
+//! ```json
+//! {"format": "vicon-csv",
+//!  "sections": [{"name": "Trajectories", "kind": "markers", "rate_hz": 100.0,
+//!                "frames": 580, "first_frame": 1, "duration_s": 5.8,
+//!                "channels": [{"name": "ASISr", "unit": "m", "file_unit": "mm",
+//!                              "gap_frames": 0}]}]}
+//! ```
+//! `kind` is `markers` or `analog`; for analog sections `frames` counts samples
+//! and `gap_frames` counts empty cells.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::error::{ErrorKind, IngestError};
+use super::vicon_csv::{SectionKind, ViconOptions};
+use super::{Format, detect, tidy_csv};
+use crate::pipeline::config::IngestCfg;
+
+/// One channel or marker.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ChannelInfo {
+    /// Marker name, or device channel `<device> - <component>`.
+    pub name: String,
+    /// Unit of the values as read (SI).
+    pub unit: String,
+    /// Unit declared in the file.
+    pub file_unit: String,
+    /// Gap frames (markers) or empty samples (analog).
+    pub gap_frames: usize,
+}
+
+/// One section.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct SectionInfo {
+    /// Section name.
+    pub name: String,
+    /// `markers` or `analog`.
+    pub kind: &'static str,
+    /// Rate, Hz.
+    pub rate_hz: f64,
+    /// Frames (markers) or samples (analog).
+    pub frames: usize,
+    /// First camera frame.
+    pub first_frame: i64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Channels or markers.
+    pub channels: Vec<ChannelInfo>,
+}
+
+/// What `inspect` reports.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FileInfo {
+    /// `vicon-csv` or `tidy-csv`.
+    pub format: &'static str,
+    /// Sections in file order.
+    pub sections: Vec<SectionInfo>,
+}
+
+/// Inspect a file.
+pub fn inspect(path: &Path, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
+    let format = detect(path)?;
+    let sections = match format {
+        Format::ViconCsv => {
+            let v = super::vicon_csv::read(
+                path,
+                &ViconOptions {
+                    keep_subject_prefix: cfg.keep_subject_prefix,
+                },
+            )?;
+            v.sections
+                .iter()
+                .map(|s| {
+                    let channels = match s.kind {
+                        SectionKind::Markers => s
+                            .columns
+                            .chunks(3)
+                            .map(|c| ChannelInfo {
+                                name: c[0].group.clone(),
+                                unit: c[0].unit.si_name().to_string(),
+                                file_unit: c[0].unit.declared.clone(),
+                                gap_frames: (0..c[0].data.len())
+                                    .filter(|&f| c.iter().any(|a| a.data[f].is_nan()))
+                                    .count(),
+                            })
+                            .collect(),
+                        SectionKind::Analog => s
+                            .columns
+                            .iter()
+                            .map(|c| ChannelInfo {
+                                name: format!("{} - {}", c.group, c.component),
+                                unit: c.unit.si_name().to_string(),
+                                file_unit: c.unit.declared.clone(),
+                                gap_frames: c.data.iter().filter(|v| v.is_nan()).count(),
+                            })
+                            .collect(),
+                    };
+                    let samples = s.samples();
+                    SectionInfo {
+                        name: s.name.clone(),
+                        kind: match s.kind {
+                            SectionKind::Markers => "markers",
+                            SectionKind::Analog => "analog",
+                        },
+                        rate_hz: s.rate_hz,
+                        frames: samples,
+                        first_frame: s.first_frame,
+                        duration_s: samples as f64 / s.rate_hz,
+                        channels,
+                    }
+                })
+                .collect()
+        }
+        Format::TidyCsv => {
+            let t = tidy_csv::read(path, &super::tidy_options(cfg, None))?;
+            let mut out = Vec::new();
+            if let Some(m) = &t.markers {
+                out.push(SectionInfo {
+                    name: "markers".into(),
+                    kind: "markers",
+                    rate_hz: m.rate_hz,
+                    frames: m.frames(),
+                    first_frame: m.first_frame,
+                    duration_s: m.frames() as f64 / m.rate_hz,
+                    channels: (0..m.names.len())
+                        .map(|i| ChannelInfo {
+                            name: m.names[i].clone(),
+                            unit: "m".into(),
+                            file_unit: String::new(),
+                            gap_frames: m.gap_frames(i),
+                        })
+                        .collect(),
+                });
+            }
+            if let Some(s) = &t.signal {
+                out.push(SectionInfo {
+                    name: "channels".into(),
+                    kind: "analog",
+                    rate_hz: s.rate_hz,
+                    frames: s.len(),
+                    first_frame: 1 + (s.start_s * s.rate_hz).round() as i64,
+                    duration_s: s.duration_s(),
+                    channels: s
+                        .channels
+                        .iter()
+                        .map(|c| ChannelInfo {
+                            name: c.name.clone(),
+                            unit: c.unit.si_name().to_string(),
+                            file_unit: c.unit.declared.clone(),
+                            gap_frames: c.data.iter().filter(|v| v.is_nan()).count(),
+                        })
+                        .collect(),
+                });
+            }
+            out
+        }
+        Format::Mcap => return Err(IngestError::file(path, ErrorKind::Unsupported("MCAP"))),
+        Format::C3d => return Err(IngestError::file(path, ErrorKind::Unsupported("C3D"))),
+    };
+    Ok(FileInfo {
+        format: format.name(),
+        sections,
+    })
+}
+
+impl FileInfo {
+    /// A human-readable report.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(out, "format: {}", self.format);
+        for s in &self.sections {
+            let _ = writeln!(
+                out,
+                "\n[{}] {} @ {} Hz: {} {}, first frame {}, {:.3} s",
+                s.name,
+                s.kind,
+                s.rate_hz,
+                s.frames,
+                if s.kind == "markers" {
+                    "frames"
+                } else {
+                    "samples"
+                },
+                s.first_frame,
+                s.duration_s
+            );
+            let gaps: usize = s.channels.iter().map(|c| c.gap_frames).sum();
+            let _ = writeln!(
+                out,
+                "  {} {}, {} gap {}",
+                s.channels.len(),
+                if s.kind == "markers" {
+                    "markers"
+                } else {
+                    "channels"
+                },
+                gaps,
+                if s.kind == "markers" {
+                    "point-frames"
+                } else {
+                    "samples"
+                }
+            );
+            let w = s
+                .channels
+                .iter()
+                .map(|c| c.name.len())
+                .max()
+                .unwrap_or(4)
+                .max(4);
+            let _ = writeln!(
+                out,
+                "  {:<w$}  {:>6}  {:>9}  {:>5}",
+                "name", "unit", "file unit", "gaps"
+            );
+            for c in &s.channels {
+                let _ = writeln!(
+                    out,
+                    "  {:<w$}  {:>6}  {:>9}  {:>5}",
+                    c.name, c.unit, c.file_unit, c.gap_frames
+                );
+            }
+        }
+        out
+    }
+}

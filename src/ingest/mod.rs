@@ -1,0 +1,172 @@
+//! Ingest: files -> the typed trial model ([`crate::model`]).
+//!
+//! Readers: [`vicon_csv`] (Vicon Nexus CSV exports), [`tidy_csv`] (one header
+//! row), and [`session`] (`session.toml`). The format of a file is told from its
+//! extension and first bytes by [`detect`]. MCAP and C3D are recognised and refused
+//! with a clear message until their readers land.
+
+pub mod error;
+pub mod inspect;
+pub mod lines;
+pub mod number;
+pub mod session;
+pub mod tidy_csv;
+pub mod vicon_csv;
+
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::Path;
+
+pub use error::{ErrorKind, IngestError};
+
+use crate::model::{Markers, Signal, Trial, TrialMeta};
+use crate::pipeline::config::IngestCfg;
+use crate::units::parse_unit;
+
+/// File formats spinelab can tell apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Vicon Nexus CSV export (stacked sections).
+    ViconCsv,
+    /// Tidy CSV (one header row).
+    TidyCsv,
+    /// MCAP container.
+    Mcap,
+    /// C3D file.
+    C3d,
+}
+
+impl Format {
+    /// The name used by `inspect --json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::ViconCsv => "vicon-csv",
+            Format::TidyCsv => "tidy-csv",
+            Format::Mcap => "mcap",
+            Format::C3d => "c3d",
+        }
+    }
+}
+
+/// Tell the format from the first bytes (MCAP magic), the extension, and for CSV
+/// the first two non-blank lines: a Vicon export starts with a lone section name
+/// followed by a rate.
+pub fn detect(path: &Path) -> Result<Format, IngestError> {
+    let mut file = File::open(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+    let mut head = [0u8; 8];
+    let n = file
+        .read(&mut head)
+        .map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+    if n >= 5 && &head[..5] == b"\x89MCAP" {
+        return Ok(Format::Mcap);
+    }
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "mcap" => return Ok(Format::Mcap),
+        "c3d" => return Ok(Format::C3d),
+        _ => {}
+    }
+    let file = File::open(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+    let mut lines = lines::LineReader::new(BufReader::new(file));
+    let mut first: Option<Vec<String>> = None;
+    while let Some(l) = lines
+        .next_line()
+        .map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?
+    {
+        let line = l.text;
+        if lines::is_blank_any(line) {
+            continue;
+        }
+        let d = lines::sniff_delimiter(line);
+        let cells = lines::header_cells(line, d);
+        match &first {
+            None => first = Some(cells),
+            Some(f) => {
+                let lone = lines::width_without_padding(f) == 1;
+                let rate = number::parse_f64(cells[0].as_bytes(), d == b';').is_some()
+                    && lines::width_without_padding(&cells) == 1;
+                return Ok(if lone && rate {
+                    Format::ViconCsv
+                } else if ext == "csv" || ext == "txt" || ext == "tsv" {
+                    Format::TidyCsv
+                } else {
+                    return Err(IngestError::file(path, ErrorKind::UnknownFormat));
+                });
+            }
+        }
+    }
+    match first {
+        None => Err(IngestError::file(path, ErrorKind::Empty)),
+        Some(_) if ext == "csv" => Ok(Format::TidyCsv),
+        Some(_) => Err(IngestError::file(path, ErrorKind::UnknownFormat)),
+    }
+}
+
+/// Read the EMG/analog signal and the markers of one file.
+pub fn read_parts(
+    path: &Path,
+    cfg: &IngestCfg,
+) -> Result<(Option<Signal>, Option<Markers>), IngestError> {
+    match detect(path)? {
+        Format::ViconCsv => {
+            let opts = vicon_csv::ViconOptions {
+                keep_subject_prefix: cfg.keep_subject_prefix,
+            };
+            vicon_csv::read(path, &opts)?.into_parts(path)
+        }
+        Format::TidyCsv => {
+            let t = tidy_csv::read(path, &tidy_options(cfg, None))?;
+            Ok((t.signal, t.markers))
+        }
+        Format::Mcap => Err(IngestError::file(path, ErrorKind::Unsupported("MCAP"))),
+        Format::C3d => Err(IngestError::file(path, ErrorKind::Unsupported("C3D"))),
+    }
+}
+
+/// Tidy-CSV options from the pipeline's `[ingest]` section.
+pub fn tidy_options(cfg: &IngestCfg, rate_hz: Option<f64>) -> tidy_csv::TidyOptions {
+    let d = tidy_csv::TidyOptions::default();
+    tidy_csv::TidyOptions {
+        rate_hz,
+        marker_unit: parse_unit(&cfg.tidy_marker_unit).unwrap_or(d.marker_unit),
+        channel_unit: parse_unit(&cfg.tidy_channel_unit).unwrap_or(d.channel_unit),
+    }
+}
+
+/// Read one trial of a session.
+pub fn read_trial(dir: &Path, meta: &TrialMeta, cfg: &IngestCfg) -> Result<Trial, IngestError> {
+    let path = dir.join(&meta.file);
+    let (emg, markers) = read_parts(&path, cfg)?;
+    Ok(Trial {
+        meta: meta.clone(),
+        emg,
+        markers,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detects_formats() {
+        let dir = std::env::temp_dir().join(format!("spinelab-detect-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let v = dir.join("v.csv");
+        std::fs::write(&v, "\n\nDevices,,\n2000,,\n").unwrap();
+        assert_eq!(detect(&v).unwrap(), Format::ViconCsv);
+        let t = dir.join("t.csv");
+        std::fs::write(&t, "time,a\n0,1\n").unwrap();
+        assert_eq!(detect(&t).unwrap(), Format::TidyCsv);
+        let m = dir.join("m.bin");
+        std::fs::write(&m, b"\x89MCAP0\r\n").unwrap();
+        assert_eq!(detect(&m).unwrap(), Format::Mcap);
+        let e = dir.join("e.csv");
+        std::fs::write(&e, "\n,,\n").unwrap();
+        assert!(matches!(detect(&e).unwrap_err().kind, ErrorKind::Empty));
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}

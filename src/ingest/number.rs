@@ -1,0 +1,188 @@
+//! Number parsing for data cells, without allocation.
+//!
+//! Exports write short decimals (`-2.61E-05`, `752.445`). For those, Clinger's fast
+//! path is exact: when the decimal significand fits in 2^53 and the power of ten is
+//! at most 22, `m * 10^e` (or `m / 10^-e`) is a single correctly rounded IEEE
+//! operation on two exactly representable numbers. Everything else goes to the
+//! standard library parser, which is correctly rounded too. So the result always
+//! equals `str::parse::<f64>`; the fast path only saves time.
+
+/// Exactly representable powers of ten.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Parse a trimmed, non-empty cell as `f64`. `decimal_comma` accepts `,` as the
+/// decimal separator (files written with `;` as delimiter). Returns `None` when the
+/// cell is not a number.
+pub fn parse_f64(cell: &[u8], decimal_comma: bool) -> Option<f64> {
+    if let Some(v) = fast_path(cell, decimal_comma) {
+        return Some(v);
+    }
+    slow_path(cell, decimal_comma)
+}
+
+fn fast_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
+    let mut i = 0;
+    let neg = match s.first() {
+        Some(b'-') => {
+            i = 1;
+            true
+        }
+        Some(b'+') => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mant: u64 = 0;
+    let mut digits = 0u32;
+    let mut frac_digits = 0i32;
+    let mut seen_digit = false;
+    let mut seen_point = false;
+    while i < s.len() {
+        let c = s[i];
+        match c {
+            b'0'..=b'9' => {
+                seen_digit = true;
+                if mant == 0 && c == b'0' {
+                    // leading zeros do not count as significant digits
+                } else {
+                    digits += 1;
+                    if digits > 19 {
+                        return None;
+                    }
+                    mant = mant * 10 + u64::from(c - b'0');
+                }
+                if seen_point {
+                    frac_digits += 1;
+                }
+            }
+            b'.' if !seen_point => seen_point = true,
+            b',' if decimal_comma && !seen_point => seen_point = true,
+            b'e' | b'E' => break,
+            _ => return None,
+        }
+        i += 1;
+    }
+    if !seen_digit {
+        return None;
+    }
+    let mut exp: i32 = 0;
+    if i < s.len() {
+        // exponent
+        i += 1;
+        let mut eneg = false;
+        match s.get(i) {
+            Some(b'-') => {
+                eneg = true;
+                i += 1;
+            }
+            Some(b'+') => i += 1,
+            _ => {}
+        }
+        let start = i;
+        while i < s.len() {
+            let c = s[i];
+            if !c.is_ascii_digit() || exp > 10_000 {
+                return None;
+            }
+            exp = exp * 10 + i32::from(c - b'0');
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        if eneg {
+            exp = -exp;
+        }
+    }
+    if mant > (1u64 << 53) {
+        return None;
+    }
+    let e = exp - frac_digits;
+    let m = mant as f64;
+    let v = if mant == 0 {
+        0.0
+    } else if (0..=22).contains(&e) {
+        m * POW10[e as usize]
+    } else if (-22..0).contains(&e) {
+        m / POW10[(-e) as usize]
+    } else {
+        return None;
+    };
+    Some(if neg { -v } else { v })
+}
+
+fn slow_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
+    let text = std::str::from_utf8(s).ok()?;
+    let parsed = if decimal_comma && text.contains(',') {
+        text.replacen(',', ".", 1).parse::<f64>()
+    } else {
+        text.parse::<f64>()
+    };
+    match parsed {
+        // `inf`/`nan` spelled out are not data values in an export.
+        Ok(v) if v.is_finite() => Some(v),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn typical_cells() {
+        assert_eq!(parse_f64(b"752.445", false), Some(752.445));
+        assert_eq!(parse_f64(b"-2.61E-05", false), Some(-2.61e-5));
+        assert_eq!(parse_f64(b"0", false), Some(0.0));
+        assert_eq!(parse_f64(b"-0.0220516", false), Some(-0.0220516));
+        assert_eq!(parse_f64(b"1e3", false), Some(1000.0));
+        assert_eq!(parse_f64(b"+5", false), Some(5.0));
+        assert_eq!(parse_f64(b".5", false), Some(0.5));
+        assert_eq!(parse_f64(b"5.", false), Some(5.0));
+        assert_eq!(parse_f64(b"1,5", true), Some(1.5));
+        assert_eq!(
+            parse_f64(b"1.2345678901234567890123", false),
+            Some(1.2345678901234567)
+        );
+        assert_eq!(parse_f64(b"1e-300", false), Some(1e-300));
+    }
+
+    #[test]
+    fn non_numbers() {
+        for s in [
+            &b"abc"[..],
+            b"1.2.3",
+            b"-",
+            b"e5",
+            b"1e",
+            b"nan",
+            b"inf",
+            b"1,5",
+            b"--1",
+        ] {
+            assert_eq!(parse_f64(s, false), None, "{:?}", std::str::from_utf8(s));
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn equals_std_parse(v in proptest::num::f64::NORMAL, prec in 1usize..17) {
+            for text in [format!("{v:.prec$e}"), format!("{v}"), format!("{:.6}", v / 1e300)] {
+                let want: f64 = text.parse().unwrap();
+                prop_assert_eq!(parse_f64(text.as_bytes(), false), Some(want), "{}", text);
+            }
+        }
+
+        #[test]
+        fn short_decimals_equal_std_parse(m in -99_999_999i64..99_999_999, e in -30i32..30) {
+            let text = format!("{m}e{e}");
+            let want: f64 = text.parse().unwrap();
+            prop_assert_eq!(parse_f64(text.as_bytes(), false), Some(want));
+        }
+    }
+}

@@ -1,0 +1,448 @@
+//! `session.toml`: who the subject is and which file is which trial.
+//!
+//! ```toml
+//! subject = "S01"
+//! mass_kg = 73.3
+//! height_m = 1.76
+//! [[trial]]
+//! file = "noexo_0kg_1.csv"   # relative to the session folder; must stay inside it
+//! exo = false
+//! load_kg = 0.0
+//! repetition = 1
+//! [[mvc]]
+//! file = "mvc_LES.csv"
+//! muscles = ["LES"]           # omitted = all muscles
+//! ```
+//! Where `[[trial]]` (or `[[mvc]]`) is omitted, the files of the folder are matched
+//! against the pipeline's `session.trial_pattern` instead.
+
+use std::collections::BTreeSet;
+use std::path::{Component, Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::model::{Session, Subject, TrialKind, TrialMeta};
+use crate::pipeline::config::Pipeline;
+use crate::pipeline::error::ConfigError;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SessionFile {
+    subject: String,
+    mass_kg: f64,
+    height_m: f64,
+    #[serde(default)]
+    trial: Vec<TrialEntry>,
+    #[serde(default)]
+    mvc: Vec<MvcEntry>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrialEntry {
+    file: String,
+    exo: bool,
+    load_kg: f64,
+    repetition: u32,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MvcEntry {
+    file: String,
+    muscles: Option<Vec<String>>,
+}
+
+/// Read `<dir>/session.toml` and resolve its trials against the pipeline.
+pub fn load_session(dir: &Path, pipeline: &Pipeline) -> Result<Session, ConfigError> {
+    let path = dir.join("session.toml");
+    let text = std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    parse_session(&text, dir, &path, pipeline)
+}
+
+fn parse_session(
+    text: &str,
+    dir: &Path,
+    path: &Path,
+    pipeline: &Pipeline,
+) -> Result<Session, ConfigError> {
+    let f: SessionFile =
+        toml::from_str(text).map_err(|e| ConfigError::from_toml(path, text, &e))?;
+    let invalid = |key: String, msg: String| ConfigError::invalid(path, key, msg);
+    if f.subject.trim().is_empty() || f.subject.contains(['/', '\\']) {
+        return Err(invalid(
+            "subject".into(),
+            format!("`{}` is not a usable subject id", f.subject),
+        ));
+    }
+    if !(f.mass_kg > 0.0 && f.mass_kg < 500.0) {
+        return Err(invalid(
+            "mass_kg".into(),
+            format!("must be in (0, 500) kg, got {}", f.mass_kg),
+        ));
+    }
+    if !(f.height_m > 0.0 && f.height_m < 3.0) {
+        return Err(invalid(
+            "height_m".into(),
+            format!("must be in (0, 3) m, got {}", f.height_m),
+        ));
+    }
+    let muscles = &pipeline.emg.muscles;
+    let mut trials = Vec::new();
+    let mut mvc = Vec::new();
+    let discovered = if f.trial.is_empty() || f.mvc.is_empty() {
+        discover(dir, path, &f.subject, pipeline)?
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    if f.trial.is_empty() {
+        trials = discovered.0;
+    } else {
+        for (i, t) in f.trial.iter().enumerate() {
+            let key = format!("trial[{i}]");
+            let file = checked_path(dir, path, &format!("{key}.file"), &t.file)?;
+            if !(t.load_kg >= 0.0 && t.load_kg.is_finite()) {
+                return Err(invalid(
+                    format!("{key}.load_kg"),
+                    format!("must be >= 0 kg, got {}", t.load_kg),
+                ));
+            }
+            if t.repetition == 0 {
+                return Err(invalid(
+                    format!("{key}.repetition"),
+                    "repetitions count from 1".into(),
+                ));
+            }
+            trials.push(TrialMeta {
+                subject: f.subject.clone(),
+                id: trial_id(&file),
+                file,
+                kind: TrialKind::Task,
+                exo: t.exo,
+                load_kg: t.load_kg,
+                repetition: t.repetition,
+            });
+        }
+    }
+    if f.mvc.is_empty() {
+        mvc = discovered.1;
+    } else {
+        for (i, m) in f.mvc.iter().enumerate() {
+            let key = format!("mvc[{i}]");
+            let file = checked_path(dir, path, &format!("{key}.file"), &m.file)?;
+            let list = match &m.muscles {
+                None => muscles.clone(),
+                Some(list) => {
+                    for name in list {
+                        if !muscles.contains(name) {
+                            return Err(invalid(
+                                format!("{key}.muscles"),
+                                format!("unknown muscle `{name}` (the pipeline has {muscles:?})"),
+                            ));
+                        }
+                    }
+                    list.clone()
+                }
+            };
+            mvc.push(TrialMeta {
+                subject: f.subject.clone(),
+                id: trial_id(&file),
+                file,
+                kind: TrialKind::Mvc { muscles: list },
+                exo: false,
+                load_kg: 0.0,
+                repetition: 1,
+            });
+        }
+    }
+    // duplicates: one file once, one condition x repetition once
+    let mut files = BTreeSet::new();
+    let mut conditions = BTreeSet::new();
+    for (i, t) in trials.iter().chain(mvc.iter()).enumerate() {
+        if !files.insert(t.file.clone()) {
+            return Err(invalid(
+                format!("file `{}`", t.file.display()),
+                "is listed twice".into(),
+            ));
+        }
+        if t.kind == TrialKind::Task {
+            let c = (t.exo, t.load_kg.to_bits(), t.repetition);
+            if !conditions.insert(c) {
+                return Err(invalid(
+                    format!("trial[{i}]"),
+                    format!(
+                        "duplicate trial: exo = {}, load_kg = {}, repetition = {} appears twice (file `{}`)",
+                        t.exo,
+                        t.load_kg,
+                        t.repetition,
+                        t.file.display()
+                    ),
+                ));
+            }
+        }
+        if !dir.join(&t.file).is_file() {
+            return Err(invalid(
+                format!("file `{}`", t.file.display()),
+                "not found in the session folder".into(),
+            ));
+        }
+    }
+    if trials.is_empty() {
+        return Err(invalid(
+            "trial".into(),
+            format!(
+                "no trials: none listed and no file matches session.trial_pattern `{}`",
+                pipeline.session.trial_pattern
+            ),
+        ));
+    }
+    trials.sort_by(|a, b| {
+        (a.exo, a.load_kg, a.repetition)
+            .partial_cmp(&(b.exo, b.load_kg, b.repetition))
+            .expect("loads are finite")
+    });
+    Ok(Session {
+        subject: Subject {
+            id: f.subject,
+            mass_kg: f.mass_kg,
+            height_m: f.height_m,
+        },
+        dir: dir.to_path_buf(),
+        trials,
+        mvc,
+    })
+}
+
+fn trial_id(file: &Path) -> String {
+    file.file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned())
+}
+
+/// A trial path must be relative, without `..`, and (after following links) inside
+/// the session folder.
+fn checked_path(dir: &Path, path: &Path, key: &str, file: &str) -> Result<PathBuf, ConfigError> {
+    let p = PathBuf::from(file);
+    let invalid = |msg: &str| ConfigError::invalid(path, key, format!("`{file}` {msg}"));
+    if file.is_empty() {
+        return Err(invalid("is empty"));
+    }
+    if p.is_absolute()
+        || p.components()
+            .any(|c| !matches!(c, Component::Normal(_) | Component::CurDir))
+    {
+        return Err(invalid(
+            "must be a path inside the session folder (no `..`, not absolute)",
+        ));
+    }
+    let full = dir.join(&p);
+    if let (Ok(real), Ok(root)) = (full.canonicalize(), dir.canonicalize())
+        && !real.starts_with(&root)
+    {
+        return Err(invalid("is a link that leaves the session folder"));
+    }
+    Ok(p)
+}
+
+fn parse_exo(s: &str) -> Option<bool> {
+    match s.to_ascii_lowercase().as_str() {
+        "exo" | "yes" | "true" | "1" | "with" => Some(true),
+        "noexo" | "no" | "false" | "0" | "without" => Some(false),
+        _ => None,
+    }
+}
+
+type Discovered = (Vec<TrialMeta>, Vec<TrialMeta>);
+
+/// Match the folder's files against the pipeline's trial pattern.
+fn discover(
+    dir: &Path,
+    path: &Path,
+    subject: &str,
+    pipeline: &Pipeline,
+) -> Result<Discovered, ConfigError> {
+    let re = regex::Regex::new(&pipeline.session.trial_pattern)
+        .map_err(|e| ConfigError::invalid(path, "session.trial_pattern", e.to_string()))?;
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map_err(|source| ConfigError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?
+        .filter_map(Result::ok)
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file() || t.is_symlink()))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let mut trials = Vec::new();
+    let mut mvc = Vec::new();
+    let key = "session.trial_pattern";
+    for name in names {
+        let Some(caps) = re.captures(&name) else {
+            continue;
+        };
+        let file = checked_path(dir, path, &format!("file `{name}`"), &name)?;
+        if let Some(m) = caps.name("mvc") {
+            let muscles = if m.as_str().eq_ignore_ascii_case("all") {
+                pipeline.emg.muscles.clone()
+            } else {
+                let list: Vec<String> = m.as_str().split('+').map(str::to_string).collect();
+                for l in &list {
+                    if !pipeline.emg.muscles.contains(l) {
+                        return Err(ConfigError::invalid(
+                            path,
+                            format!("file `{name}`"),
+                            format!(
+                                "unknown muscle `{l}` (the pipeline has {:?})",
+                                pipeline.emg.muscles
+                            ),
+                        ));
+                    }
+                }
+                list
+            };
+            mvc.push(TrialMeta {
+                subject: subject.to_string(),
+                id: trial_id(&file),
+                file,
+                kind: TrialKind::Mvc { muscles },
+                exo: false,
+                load_kg: 0.0,
+                repetition: 1,
+            });
+            continue;
+        }
+        let field = |g: &str| {
+            caps.name(g).map(|m| m.as_str().to_string()).ok_or_else(|| {
+                ConfigError::invalid(
+                    path,
+                    key,
+                    format!("file `{name}` matched but group `{g}` is missing"),
+                )
+            })
+        };
+        let exo_text = field("exo")?;
+        let exo = parse_exo(&exo_text).ok_or_else(|| {
+            ConfigError::invalid(
+                path,
+                key,
+                format!("file `{name}`: `{exo_text}` is not an exo value (exo/noexo)"),
+            )
+        })?;
+        let load_text = field("load")?;
+        let load_kg: f64 = load_text.parse().map_err(|_| {
+            ConfigError::invalid(
+                path,
+                key,
+                format!("file `{name}`: load `{load_text}` is not a number"),
+            )
+        })?;
+        let rep_text = field("rep")?;
+        let repetition: u32 = rep_text.parse().ok().filter(|r| *r > 0).ok_or_else(|| {
+            ConfigError::invalid(
+                path,
+                key,
+                format!("file `{name}`: repetition `{rep_text}` is not a number >= 1"),
+            )
+        })?;
+        trials.push(TrialMeta {
+            subject: subject.to_string(),
+            id: trial_id(&file),
+            file,
+            kind: TrialKind::Task,
+            exo,
+            load_kg,
+            repetition,
+        });
+    }
+    Ok((trials, mvc))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn folder(tag: &str, files: &[&str]) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("spinelab-session-{}-{tag}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in files {
+            std::fs::write(dir.join(f), "x").unwrap();
+        }
+        dir
+    }
+
+    #[test]
+    fn discovers_trials_by_pattern() {
+        let dir = folder(
+            "discover",
+            &[
+                "exo_8kg_2.csv",
+                "noexo_0kg_1.csv",
+                "mvc_LES.csv",
+                "mvc_TES+RA.csv",
+                "notes.txt",
+            ],
+        );
+        let text = "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n";
+        let s = parse_session(text, &dir, &dir.join("session.toml"), &Pipeline::default()).unwrap();
+        assert_eq!(s.trials.len(), 2);
+        assert!(!s.trials[0].exo);
+        assert_eq!(s.trials[1].load_kg, 8.0);
+        assert_eq!(s.trials[1].repetition, 2);
+        assert_eq!(s.mvc.len(), 2);
+        assert_eq!(
+            s.mvc[1].kind,
+            TrialKind::Mvc {
+                muscles: vec!["TES".into(), "RA".into()]
+            }
+        );
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn paths_must_stay_inside() {
+        let dir = folder("inside", &["a.csv"]);
+        let p = Pipeline::default();
+        for bad in ["../a.csv", "/etc/passwd", "sub/../../a.csv"] {
+            let text = format!(
+                "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n[[trial]]\nfile = \"{bad}\"\nexo = true\nload_kg = 0.0\nrepetition = 1\n"
+            );
+            let e = parse_session(&text, &dir, &dir.join("session.toml"), &p).unwrap_err();
+            assert!(e.to_string().contains("trial[0].file"), "{e}");
+        }
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn duplicates_and_unknown_muscles_are_errors() {
+        let dir = folder("dups", &["a.csv", "b.csv", "m.csv"]);
+        let p = Pipeline::default();
+        let base = "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n";
+        let t = |f: &str| {
+            format!("[[trial]]\nfile = \"{f}\"\nexo = true\nload_kg = 8.0\nrepetition = 1\n")
+        };
+        let text = format!(
+            "{base}{}{}[[mvc]]\nfile = \"m.csv\"\n",
+            t("a.csv"),
+            t("b.csv")
+        );
+        let e = parse_session(&text, &dir, &dir.join("session.toml"), &p).unwrap_err();
+        assert!(e.to_string().contains("duplicate trial"), "{e}");
+        let text = format!(
+            "{base}{}[[mvc]]\nfile = \"m.csv\"\nmuscles = [\"BIC\"]\n",
+            t("a.csv")
+        );
+        let e = parse_session(&text, &dir, &dir.join("session.toml"), &p).unwrap_err();
+        assert!(e.to_string().contains("mvc[0].muscles"), "{e}");
+        let text = format!(
+            "{base}{}[[mvc]]\nfile = \"m.csv\"\nmusles = []\n",
+            t("a.csv")
+        );
+        let e = parse_session(&text, &dir, &dir.join("session.toml"), &p).unwrap_err();
+        assert!(e.to_string().contains("musles"), "{e}");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}

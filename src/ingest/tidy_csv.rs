@@ -1,0 +1,455 @@
+//! Tidy CSV: one header row, then one row per sample.
+//!
+//! ```text
+//! time,LES [mV],TES,T12_x [mm],T12_y [mm],T12_z [mm]
+//! 0.0000,0.012,0.003,12.1,-803.4,1220.9
+//! ```
+//! - `time` (or `t`, any case) in seconds (`[ms]` accepted); when absent, the rate
+//!   must be given.
+//! - `<marker>_x/_y/_z` columns form a marker; every other column is a channel.
+//! - A unit comes from the header suffix `[unit]` or `(unit)`, else from the
+//!   defaults in [`TidyOptions`] (the pipeline's `[ingest]` section).
+//! - Empty cells are gaps (NaN). Delimiter `,` or `;`.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+
+use super::error::{ErrorKind, IngestError};
+use super::lines::{
+    LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, trim, width_without_padding,
+};
+use super::number::parse_f64;
+use crate::model::{Channel, Markers, Signal};
+use crate::units::{Quantity, Unit, parse_unit};
+
+/// Reader options.
+#[derive(Debug, Clone)]
+pub struct TidyOptions {
+    /// Sample rate when the file has no time column (or to override it).
+    pub rate_hz: Option<f64>,
+    /// Unit of marker columns without a header unit.
+    pub marker_unit: Unit,
+    /// Unit of channel columns without a header unit.
+    pub channel_unit: Unit,
+}
+
+impl Default for TidyOptions {
+    fn default() -> Self {
+        TidyOptions {
+            rate_hz: None,
+            marker_unit: parse_unit("mm").expect("mm is a known unit"),
+            channel_unit: Unit::volt(),
+        }
+    }
+}
+
+/// What a tidy CSV holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tidy {
+    /// The time column in seconds, if there was one.
+    pub time: Option<Vec<f64>>,
+    /// Channel columns.
+    pub signal: Option<Signal>,
+    /// Marker columns.
+    pub markers: Option<Markers>,
+    /// Header names of the channel columns, as written (without unit suffix).
+    pub channel_names: Vec<String>,
+}
+
+/// Split `LES [mV]` into (`LES`, Some(`mV`)).
+fn split_unit(header: &str) -> (String, Option<String>) {
+    let h = header.trim();
+    for (open, close) in [('[', ']'), ('(', ')')] {
+        if h.ends_with(close)
+            && let Some(i) = h.rfind(open)
+        {
+            return (
+                h[..i].trim().to_string(),
+                Some(h[i + 1..h.len() - 1].trim().to_string()),
+            );
+        }
+    }
+    (h.to_string(), None)
+}
+
+/// Read a tidy CSV file.
+pub fn read(path: &Path, opts: &TidyOptions) -> Result<Tidy, IngestError> {
+    let file = File::open(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+    read_from(BufReader::with_capacity(1 << 16, file), path, opts)
+}
+
+enum Role {
+    Time(f64),
+    Channel(usize, f64),
+    Marker(usize, usize, f64),
+}
+
+/// Read a tidy CSV from any buffered reader; `path` is used in messages.
+pub fn read_from<R: BufRead>(
+    reader: R,
+    path: &Path,
+    opts: &TidyOptions,
+) -> Result<Tidy, IngestError> {
+    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    let mut lines = LineReader::new(reader);
+    let (header, d) = loop {
+        let Some(l) = lines.next_line().map_err(io)? else {
+            return Err(IngestError::file(path, ErrorKind::Empty));
+        };
+        if !is_blank_any(l.text) {
+            let d = sniff_delimiter(l.text);
+            break (header_cells(l.text, d), d);
+        }
+    };
+    let header_line = lines.line_no();
+    let width = width_without_padding(&header);
+    let mut roles = Vec::with_capacity(width);
+    let mut channel_names: Vec<String> = Vec::new();
+    let mut channel_units: Vec<Unit> = Vec::new();
+    let mut marker_index: BTreeMap<String, usize> = BTreeMap::new();
+    let mut marker_names: Vec<String> = Vec::new();
+    let mut marker_axes: Vec<[Option<usize>; 3]> = Vec::new();
+    let mut seen: BTreeMap<String, usize> = BTreeMap::new();
+    let mut has_time = false;
+    for (j, h) in header.iter().take(width).enumerate() {
+        let (name, unit_text) = split_unit(h);
+        if name.is_empty() {
+            return Err(IngestError::at(
+                path,
+                header_line,
+                j + 1,
+                ErrorKind::Unnamed { column: j + 1 },
+            ));
+        }
+        if let Some(&first) = seen.get(&name) {
+            return Err(IngestError::at(
+                path,
+                header_line,
+                j + 1,
+                ErrorKind::DuplicateName {
+                    name,
+                    first_column: first,
+                },
+            ));
+        }
+        seen.insert(name.clone(), j + 1);
+        let unit = match &unit_text {
+            Some(u) => Some(parse_unit(u).ok_or_else(|| {
+                IngestError::at(
+                    path,
+                    header_line,
+                    j + 1,
+                    ErrorKind::UnknownUnit {
+                        unit: u.clone(),
+                        column: name.clone(),
+                        expected: "m, cm, mm, V, mV, uV".into(),
+                    },
+                )
+            })?),
+            None => None,
+        };
+        let lower = name.to_ascii_lowercase();
+        if !has_time && (lower == "time" || lower == "t") {
+            let factor = match unit_text.as_deref() {
+                None | Some("s") => 1.0,
+                Some("ms") => 1e-3,
+                Some(u) => {
+                    return Err(IngestError::at(
+                        path,
+                        header_line,
+                        j + 1,
+                        ErrorKind::UnknownUnit {
+                            unit: u.to_string(),
+                            column: name,
+                            expected: "s, ms".into(),
+                        },
+                    ));
+                }
+            };
+            has_time = true;
+            roles.push(Role::Time(factor));
+            continue;
+        }
+        let axis = ["_x", "_y", "_z"]
+            .iter()
+            .position(|suffix| lower.ends_with(suffix) && lower.len() > 2);
+        if let Some(axis) = axis {
+            let unit = unit.unwrap_or_else(|| opts.marker_unit.clone());
+            if unit.quantity != Quantity::Length {
+                return Err(IngestError::at(
+                    path,
+                    header_line,
+                    j + 1,
+                    ErrorKind::WrongUnit {
+                        unit: unit.declared,
+                        column: name,
+                        expected: "length (m, cm, mm)",
+                    },
+                ));
+            }
+            let marker = name[..name.len() - 2].to_string();
+            let m = *marker_index.entry(marker.clone()).or_insert_with(|| {
+                marker_names.push(marker);
+                marker_axes.push([None; 3]);
+                marker_names.len() - 1
+            });
+            marker_axes[m][axis] = Some(j);
+            roles.push(Role::Marker(m, axis, unit.to_si));
+        } else {
+            let unit = unit.unwrap_or_else(|| opts.channel_unit.clone());
+            roles.push(Role::Channel(channel_names.len(), unit.to_si));
+            channel_names.push(name);
+            channel_units.push(unit);
+        }
+    }
+    for (m, axes) in marker_axes.iter().enumerate() {
+        for (k, a) in axes.iter().enumerate() {
+            if a.is_none() {
+                return Err(IngestError::at_line(
+                    path,
+                    header_line,
+                    ErrorKind::PartialMarker {
+                        marker: marker_names[m].clone(),
+                        missing: format!("{}{}", marker_names[m], ["_x", "_y", "_z"][k]),
+                    },
+                ));
+            }
+        }
+    }
+
+    let decimal_comma = d == b';';
+    let mut time: Vec<f64> = Vec::new();
+    let mut chans: Vec<Vec<f64>> = vec![Vec::new(); channel_names.len()];
+    let mut marks: Vec<Vec<[f64; 3]>> = vec![Vec::new(); marker_names.len()];
+    let mut time_lines: Vec<usize> = Vec::new();
+    while let Some(l) = lines.next_line().map_err(io)? {
+        let line = l.text;
+        if is_blank(line, d) {
+            continue;
+        }
+        let line_no = l.no;
+        let last = !l.has_newline;
+        let mut col = 0usize;
+        for m in marks.iter_mut() {
+            m.push([f64::NAN; 3]);
+        }
+        for raw in line.split(|&b| b == d) {
+            let cell = trim(raw);
+            if col >= width {
+                if !cell.is_empty() {
+                    return Err(IngestError::at(
+                        path,
+                        line_no,
+                        col + 1,
+                        ErrorKind::TooWide {
+                            expected: width,
+                            found: String::from_utf8_lossy(cell).into_owned(),
+                        },
+                    ));
+                }
+                col += 1;
+                continue;
+            }
+            let v = if cell.is_empty() {
+                f64::NAN
+            } else {
+                parse_f64(cell, decimal_comma).ok_or_else(|| {
+                    IngestError::at(
+                        path,
+                        line_no,
+                        col + 1,
+                        ErrorKind::NonNumeric {
+                            found: String::from_utf8_lossy(cell).into_owned(),
+                            column: header[col].clone(),
+                        },
+                    )
+                })?
+            };
+            match roles[col] {
+                Role::Time(f) => {
+                    if v.is_nan() {
+                        return Err(IngestError::at(
+                            path,
+                            line_no,
+                            col + 1,
+                            ErrorKind::NonNumeric {
+                                found: String::new(),
+                                column: header[col].clone(),
+                            },
+                        ));
+                    }
+                    time.push(v * f);
+                    time_lines.push(line_no);
+                }
+                Role::Channel(c, f) => chans[c].push(v * f),
+                Role::Marker(m, a, f) => {
+                    if let Some(p) = marks[m].last_mut() {
+                        p[a] = v * f;
+                    }
+                }
+            }
+            col += 1;
+        }
+        if col < width {
+            return Err(IngestError::at(
+                path,
+                line_no,
+                col + 1,
+                ErrorKind::TooShort {
+                    expected: width,
+                    found: col,
+                    hint: if last { " (truncated file?)" } else { "" },
+                },
+            ));
+        }
+    }
+    let rows = if has_time {
+        time.len()
+    } else {
+        chans
+            .first()
+            .map(Vec::len)
+            .or(marks.first().map(Vec::len))
+            .unwrap_or(0)
+    };
+    if rows == 0 {
+        return Err(IngestError::at_line(
+            path,
+            header_line,
+            ErrorKind::NoData {
+                section: "table".into(),
+            },
+        ));
+    }
+    let (rate_hz, start_s) = match (opts.rate_hz, has_time) {
+        (Some(r), true) => (r, time[0]),
+        (Some(r), false) => (r, 0.0),
+        (None, true) => (estimate_rate(path, &time, &time_lines)?, time[0]),
+        (None, false) => return Err(IngestError::file(path, ErrorKind::NoTime)),
+    };
+    if !(rate_hz > 0.0 && rate_hz.is_finite()) {
+        return Err(IngestError::file(
+            path,
+            ErrorKind::BadRate {
+                found: rate_hz.to_string(),
+            },
+        ));
+    }
+    let signal = (!channel_names.is_empty()).then(|| Signal {
+        rate_hz,
+        start_s,
+        channels: channel_names
+            .iter()
+            .zip(channel_units)
+            .zip(chans)
+            .map(|((n, unit), data)| Channel {
+                name: n.clone(),
+                component: n.clone(),
+                unit,
+                data,
+            })
+            .collect(),
+    });
+    let markers = (!marker_names.is_empty()).then(|| Markers {
+        rate_hz,
+        first_frame: 1 + (start_s * rate_hz).round() as i64,
+        start_s,
+        names: marker_names,
+        positions: marks,
+    });
+    Ok(Tidy {
+        time: has_time.then_some(time),
+        signal,
+        markers,
+        channel_names,
+    })
+}
+
+/// Rate from the time column: `(n - 1) / (t_last - t_0)`, with every sample within
+/// half a sample period of the uniform grid (exports round the time column).
+fn estimate_rate(path: &Path, time: &[f64], lines: &[usize]) -> Result<f64, IngestError> {
+    let n = time.len();
+    if n < 2 {
+        return Err(IngestError::file(path, ErrorKind::NoTime));
+    }
+    let dt = (time[n - 1] - time[0]) / (n - 1) as f64;
+    if !(dt > 0.0) {
+        return Err(IngestError::at_line(
+            path,
+            lines[n - 1],
+            ErrorKind::Other(format!(
+                "the time column does not increase ({} s at the start, {} s at the end)",
+                time[0],
+                time[n - 1]
+            )),
+        ));
+    }
+    for (i, &t) in time.iter().enumerate() {
+        let expected = time[0] + i as f64 * dt;
+        if (t - expected).abs() > 0.5 * dt {
+            return Err(IngestError::at(
+                path,
+                lines[i],
+                1,
+                ErrorKind::Jitter {
+                    found: t,
+                    expected,
+                    rate_hz: 1.0 / dt,
+                },
+            ));
+        }
+    }
+    Ok(1.0 / dt)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Tidy, IngestError> {
+        read_from(text.as_bytes(), Path::new("t.csv"), &TidyOptions::default())
+    }
+
+    #[test]
+    fn channels_markers_units_and_time() {
+        let t = parse("time,LES [mV],TES,T12_x [mm],T12_y [mm],T12_z [mm]\n0.5,1,2,10,20,30\n0.51,3,,40,50,60\n").unwrap();
+        let s = t.signal.unwrap();
+        assert!((s.rate_hz - 100.0).abs() < 1e-9);
+        assert_eq!(s.start_s, 0.5);
+        assert_eq!(s.channels[0].data, vec![1e-3, 3e-3]);
+        assert!(s.channels[1].data[1].is_nan());
+        let m = t.markers.unwrap();
+        assert_eq!(m.names, vec!["T12"]);
+        assert_eq!(m.positions[0][1], [0.04, 0.05, 0.06]);
+    }
+
+    #[test]
+    fn missing_axis_is_an_error() {
+        let e = parse("t,A_x,A_y\n0,1,2\n").unwrap_err();
+        assert!(e.to_string().contains("A_z"), "{e}");
+    }
+
+    #[test]
+    fn jitter_is_an_error_with_line() {
+        let e = parse("t,a\n0,1\n0.01,1\n0.026,1\n0.03,1\n").unwrap_err();
+        assert_eq!(e.line, Some(4), "{e}");
+    }
+
+    #[test]
+    fn no_time_needs_a_rate() {
+        let e = parse("a,b\n1,2\n").unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::NoTime));
+        let t = read_from(
+            &b"a,b\n1,2\n3,4\n"[..],
+            Path::new("t.csv"),
+            &TidyOptions {
+                rate_hz: Some(2000.0),
+                ..TidyOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(t.signal.unwrap().rate_hz, 2000.0);
+    }
+}

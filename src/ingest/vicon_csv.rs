@@ -1,0 +1,835 @@
+//! Vicon Nexus CSV exports ("C3D-derived CSV").
+//!
+//! Layout: one or more sections, each
+//! ```text
+//! <name>                      Devices | Trajectories | Model Outputs | ...
+//! <rate>                      Hz
+//! ,,<group>,,,<group>,...     device or marker name in the first column of its group
+//! Frame,Sub Frame,X,Y,Z,...   components
+//! ,,mm,mm,mm,...              units
+//! 1,0,752.445,,,...           data; empty cell = gap (NaN)
+//! <blank line>                ends the section
+//! ```
+//! Quirks handled: leading blank lines, CRLF, rows padded with delimiters, `,` or `;`
+//! delimiter (with `;`, a decimal comma is accepted), `Subject:Marker` prefixes
+//! (stripped unless [`ViconOptions::keep_subject_prefix`]), a first frame other than
+//! 1, and `Sub Frame` running `0..device_rate/camera_rate`, checked against both
+//! rates. Values are converted to SI while they are read.
+//!
+//! The reader streams: one line buffer is reused, cells are byte slices, and each
+//! value goes straight into its column.
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+
+use super::error::{ErrorKind, IngestError};
+use super::lines::{
+    LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, trim, width_without_padding,
+};
+use super::number::parse_f64;
+use crate::model::{Channel, Markers, Signal};
+use crate::units::{Quantity, Unit, known_units, parse_unit};
+
+/// Reader options.
+#[derive(Debug, Clone, Default)]
+pub struct ViconOptions {
+    /// Keep `Subject:` prefixes of marker names (default: strip them).
+    pub keep_subject_prefix: bool,
+}
+
+/// What a section holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SectionKind {
+    /// Groups of X, Y, Z columns (trajectories, model outputs).
+    Markers,
+    /// Device channels (analog, EMG, force plates).
+    Analog,
+}
+
+/// One data column of a section, in SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// Marker or device name (prefix stripped unless kept).
+    pub group: String,
+    /// Component (`X`, `EMG1`, ...).
+    pub component: String,
+    /// Declared unit and its SI factor.
+    pub unit: Unit,
+    /// Values, SI; NaN = gap.
+    pub data: Vec<f64>,
+}
+
+/// One section of an export.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    /// Name as written (`Devices`, `Trajectories`, ...).
+    pub name: String,
+    /// Markers or analog.
+    pub kind: SectionKind,
+    /// Sampling rate of the section.
+    pub rate_hz: f64,
+    /// First camera frame number.
+    pub first_frame: i64,
+    /// Number of camera frames.
+    pub frames: usize,
+    /// Samples per camera frame (1 for trajectories).
+    pub per_frame: usize,
+    /// Data columns (Frame and Sub Frame excluded).
+    pub columns: Vec<Column>,
+    /// Line of the section name.
+    pub line: usize,
+}
+
+impl Section {
+    /// Number of samples per column.
+    pub fn samples(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.data.len())
+    }
+}
+
+/// A parsed export: its sections in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViconCsv {
+    /// Sections in file order.
+    pub sections: Vec<Section>,
+}
+
+/// Read an export from a file.
+pub fn read(path: &Path, opts: &ViconOptions) -> Result<ViconCsv, IngestError> {
+    let file = File::open(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+    read_from(BufReader::with_capacity(1 << 16, file), path, opts)
+}
+
+/// Read an export from any buffered reader; `path` is used in messages.
+pub fn read_from<R: BufRead>(
+    reader: R,
+    path: &Path,
+    opts: &ViconOptions,
+) -> Result<ViconCsv, IngestError> {
+    let mut lines = LineReader::new(reader);
+    let mut sections = Vec::new();
+    let mut delim: Option<u8> = None;
+    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    while let Some(l) = lines.next_line().map_err(io)? {
+        let line = l.text;
+        let line_no = l.no;
+        if delim.is_none() && is_blank_any(line) {
+            continue;
+        }
+        let d = *delim.get_or_insert_with(|| sniff_delimiter(line));
+        if is_blank(line, d) {
+            continue;
+        }
+        let name_cells = header_cells(line, d);
+        let section = read_section(&mut lines, path, opts, d, name_cells, line_no)?;
+        sections.push(section);
+    }
+    if sections.is_empty() {
+        return Err(IngestError::file(path, ErrorKind::Empty));
+    }
+    check_rates(&sections, path)?;
+    Ok(ViconCsv { sections })
+}
+
+fn read_section<R: BufRead>(
+    lines: &mut LineReader<R>,
+    path: &Path,
+    opts: &ViconOptions,
+    d: u8,
+    name_cells: Vec<String>,
+    name_line: usize,
+) -> Result<Section, IngestError> {
+    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    let name = name_cells[0].clone();
+    if name.is_empty() || parse_f64(name.as_bytes(), false).is_some() {
+        return Err(IngestError::at(
+            path,
+            name_line,
+            1,
+            ErrorKind::MissingHeader {
+                expected: "section name (e.g. `Trajectories` or `Devices`)",
+                found: name,
+            },
+        ));
+    }
+    let eof = || "end of file".to_string();
+
+    // rate row
+    let Some(l) = lines.next_line().map_err(io)? else {
+        return Err(IngestError::at_line(
+            path,
+            name_line + 1,
+            ErrorKind::MissingHeader {
+                expected: "rate row",
+                found: eof(),
+            },
+        ));
+    };
+    let rate_line = l.no;
+    let rate_cells = header_cells(l.text, d);
+    let rate_hz = parse_f64(rate_cells[0].as_bytes(), d == b';')
+        .filter(|r| *r > 0.0 && r.is_finite())
+        .ok_or_else(|| {
+            IngestError::at(
+                path,
+                rate_line,
+                1,
+                ErrorKind::BadRate {
+                    found: rate_cells[0].clone(),
+                },
+            )
+        })?;
+
+    // names row
+    let names_line = rate_line + 1;
+    let Some(l) = lines.next_line().map_err(io)? else {
+        return Err(IngestError::at_line(
+            path,
+            names_line,
+            ErrorKind::MissingHeader {
+                expected: "names row (device or marker names)",
+                found: eof(),
+            },
+        ));
+    };
+    let names = header_cells(l.text, d);
+
+    // components row
+    let comp_line = names_line + 1;
+    let comps = match lines.next_line().map_err(io)? {
+        Some(l) => header_cells(l.text, d),
+        None => {
+            return Err(IngestError::at_line(
+                path,
+                comp_line,
+                ErrorKind::MissingHeader {
+                    expected: "components row (`Frame,Sub Frame,...`)",
+                    found: eof(),
+                },
+            ));
+        }
+    };
+    let is_frame = comps
+        .first()
+        .is_some_and(|c| c.eq_ignore_ascii_case("frame"));
+    let is_sub = comps
+        .get(1)
+        .is_some_and(|c| c.eq_ignore_ascii_case("sub frame"));
+    if !is_frame || !is_sub {
+        return Err(IngestError::at(
+            path,
+            comp_line,
+            if is_frame { 2 } else { 1 },
+            ErrorKind::MissingHeader {
+                expected: "components row starting `Frame,Sub Frame`",
+                found: comps.iter().take(3).cloned().collect::<Vec<_>>().join(","),
+            },
+        ));
+    }
+    let width = width_without_padding(&comps);
+    if width < 3 {
+        return Err(IngestError::at_line(
+            path,
+            comp_line,
+            ErrorKind::MissingHeader {
+                expected: "components row with at least one data column",
+                found: comps.join(","),
+            },
+        ));
+    }
+
+    // units row
+    let units_line = comp_line + 1;
+    let units = match lines.next_line().map_err(io)? {
+        Some(l) => header_cells(l.text, d),
+        None => {
+            return Err(IngestError::at_line(
+                path,
+                units_line,
+                ErrorKind::MissingHeader {
+                    expected: "units row",
+                    found: eof(),
+                },
+            ));
+        }
+    };
+    if !units.first().is_some_and(String::is_empty) || units.iter().skip(2).all(String::is_empty) {
+        return Err(IngestError::at_line(
+            path,
+            units_line,
+            ErrorKind::MissingHeader {
+                expected: "units row (`,,mm,mm,...`)",
+                found: units.iter().take(4).cloned().collect::<Vec<_>>().join(","),
+            },
+        ));
+    }
+
+    let columns = build_columns(
+        path, opts, &names, &comps, &units, width, names_line, units_line,
+    )?;
+    let kind = section_kind(&columns);
+    if name.eq_ignore_ascii_case("trajectories") && kind != SectionKind::Markers {
+        let (marker, found) = first_non_xyz(&columns);
+        return Err(IngestError::at_line(
+            path,
+            comp_line,
+            ErrorKind::NotXyz { marker, found },
+        ));
+    }
+    check_duplicates(path, &columns, kind, names_line)?;
+
+    let mut section = Section {
+        name,
+        kind,
+        rate_hz,
+        first_frame: 0,
+        frames: 0,
+        per_frame: 0,
+        columns,
+        line: name_line,
+    };
+    read_rows(lines, path, d, width, &mut section)?;
+    Ok(section)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn build_columns(
+    path: &Path,
+    opts: &ViconOptions,
+    names: &[String],
+    comps: &[String],
+    units: &[String],
+    width: usize,
+    names_line: usize,
+    units_line: usize,
+) -> Result<Vec<Column>, IngestError> {
+    let mut columns = Vec::with_capacity(width - 2);
+    let mut group: Option<String> = None;
+    for j in 2..width {
+        if let Some(n) = names.get(j).filter(|n| !n.is_empty()) {
+            group = Some(if opts.keep_subject_prefix {
+                n.clone()
+            } else {
+                strip_prefix(n).to_string()
+            });
+        }
+        let Some(g) = group.clone() else {
+            return Err(IngestError::at(
+                path,
+                names_line,
+                j + 1,
+                ErrorKind::Unnamed { column: j + 1 },
+            ));
+        };
+        let component = comps[j].clone();
+        let declared = units.get(j).map_or("", String::as_str);
+        let unit = parse_unit(declared).ok_or_else(|| {
+            IngestError::at(
+                path,
+                units_line,
+                j + 1,
+                ErrorKind::UnknownUnit {
+                    unit: declared.to_string(),
+                    column: format!("{g} {component}"),
+                    expected: known_unit_list(),
+                },
+            )
+        })?;
+        columns.push(Column {
+            group: g,
+            component,
+            unit,
+            data: Vec::new(),
+        });
+    }
+    Ok(columns)
+}
+
+fn known_unit_list() -> String {
+    let mut all = known_units(Quantity::Length);
+    all.extend(known_units(Quantity::Voltage));
+    all.extend(known_units(Quantity::Angle));
+    all.extend(known_units(Quantity::Force));
+    all.extend(known_units(Quantity::Moment));
+    all.join(", ")
+}
+
+/// `Subject:Marker` -> `Marker`.
+fn strip_prefix(name: &str) -> &str {
+    name.rsplit_once(':').map_or(name, |(_, m)| m)
+}
+
+fn section_kind(columns: &[Column]) -> SectionKind {
+    if !columns.len().is_multiple_of(3) {
+        return SectionKind::Analog;
+    }
+    let xyz = columns.chunks(3).all(|c| {
+        c[0].group == c[1].group
+            && c[1].group == c[2].group
+            && c[0].component.eq_ignore_ascii_case("x")
+            && c[1].component.eq_ignore_ascii_case("y")
+            && c[2].component.eq_ignore_ascii_case("z")
+    });
+    if xyz {
+        SectionKind::Markers
+    } else {
+        SectionKind::Analog
+    }
+}
+
+fn first_non_xyz(columns: &[Column]) -> (String, String) {
+    let mut i = 0;
+    while i < columns.len() {
+        let g = &columns[i].group;
+        let comps: Vec<&str> = columns[i..]
+            .iter()
+            .take_while(|c| &c.group == g)
+            .map(|c| c.component.as_str())
+            .collect();
+        if comps.len() != 3
+            || !comps[0].eq_ignore_ascii_case("x")
+            || !comps[1].eq_ignore_ascii_case("y")
+            || !comps[2].eq_ignore_ascii_case("z")
+        {
+            return (g.clone(), comps.join(","));
+        }
+        i += comps.len();
+    }
+    (String::new(), String::new())
+}
+
+fn check_duplicates(
+    path: &Path,
+    columns: &[Column],
+    kind: SectionKind,
+    names_line: usize,
+) -> Result<(), IngestError> {
+    let mut seen: HashMap<String, usize> = HashMap::new();
+    let step = if kind == SectionKind::Markers { 3 } else { 1 };
+    for (k, c) in columns.iter().enumerate().step_by(step) {
+        let key = if kind == SectionKind::Markers {
+            c.group.clone()
+        } else {
+            format!("{} - {}", c.group, c.component)
+        };
+        let col = k + 3;
+        if let Some(&first) = seen.get(&key) {
+            return Err(IngestError::at(
+                path,
+                names_line,
+                col,
+                ErrorKind::DuplicateName {
+                    name: key,
+                    first_column: first,
+                },
+            ));
+        }
+        seen.insert(key, col);
+    }
+    Ok(())
+}
+
+fn parse_int(cell: &[u8]) -> Option<i64> {
+    if cell.is_empty() {
+        return None;
+    }
+    std::str::from_utf8(cell).ok()?.parse::<i64>().ok()
+}
+
+fn read_rows<R: BufRead>(
+    lines: &mut LineReader<R>,
+    path: &Path,
+    d: u8,
+    width: usize,
+    section: &mut Section,
+) -> Result<(), IngestError> {
+    let decimal_comma = d == b';';
+    let mut rows: usize = 0;
+    let mut frame0: i64 = 0;
+    let mut per_frame: Option<usize> = if section.kind == SectionKind::Markers {
+        Some(1)
+    } else {
+        None
+    };
+    let mut cur_frame: i64 = 0;
+    let mut in_frame: usize = 0;
+    while let Some(l) = lines
+        .next_line()
+        .map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?
+    {
+        let line = l.text;
+        if is_blank(line, d) {
+            break;
+        }
+        let line_no = l.no;
+        let last = !l.has_newline;
+        let mut frame: i64 = 0;
+        let mut sub: i64 = 0;
+        let mut col = 0usize;
+        for raw in line.split(|&b| b == d) {
+            let cell = trim(raw);
+            match col {
+                0 | 1 => {
+                    let v = parse_int(cell).ok_or_else(|| {
+                        IngestError::at(
+                            path,
+                            line_no,
+                            col + 1,
+                            ErrorKind::NotInteger {
+                                found: String::from_utf8_lossy(cell).into_owned(),
+                                column: if col == 0 { "Frame" } else { "Sub Frame" },
+                            },
+                        )
+                    })?;
+                    if col == 0 {
+                        frame = v;
+                    } else {
+                        sub = v;
+                    }
+                }
+                c if c < width => {
+                    let column = &mut section.columns[c - 2];
+                    let v = if cell.is_empty() {
+                        f64::NAN
+                    } else {
+                        match parse_f64(cell, decimal_comma) {
+                            Some(v) => v * column.unit.to_si,
+                            None => {
+                                return Err(IngestError::at(
+                                    path,
+                                    line_no,
+                                    c + 1,
+                                    ErrorKind::NonNumeric {
+                                        found: String::from_utf8_lossy(cell).into_owned(),
+                                        column: format!("{} {}", column.group, column.component),
+                                    },
+                                ));
+                            }
+                        }
+                    };
+                    column.data.push(v);
+                }
+                c => {
+                    if !cell.is_empty() {
+                        return Err(IngestError::at(
+                            path,
+                            line_no,
+                            c + 1,
+                            ErrorKind::TooWide {
+                                expected: width,
+                                found: String::from_utf8_lossy(cell).into_owned(),
+                            },
+                        ));
+                    }
+                }
+            }
+            col += 1;
+        }
+        if col < width {
+            return Err(IngestError::at(
+                path,
+                line_no,
+                col + 1,
+                ErrorKind::TooShort {
+                    expected: width,
+                    found: col,
+                    hint: if last { " (truncated file?)" } else { "" },
+                },
+            ));
+        }
+        // frame / sub-frame bookkeeping
+        if rows == 0 {
+            frame0 = frame;
+            cur_frame = frame;
+            in_frame = 0;
+        } else if frame != cur_frame {
+            if frame != cur_frame + 1 {
+                return Err(IngestError::at(
+                    path,
+                    line_no,
+                    1,
+                    ErrorKind::FrameSequence {
+                        previous: cur_frame,
+                        expected: cur_frame + 1,
+                        found: frame,
+                    },
+                ));
+            }
+            match per_frame {
+                None => per_frame = Some(in_frame),
+                Some(p) if p != in_frame => {
+                    return Err(IngestError::at(
+                        path,
+                        line_no,
+                        1,
+                        ErrorKind::FrameSequence {
+                            previous: cur_frame,
+                            expected: cur_frame,
+                            found: frame,
+                        },
+                    ));
+                }
+                Some(_) => {}
+            }
+            cur_frame = frame;
+            in_frame = 0;
+        }
+        let expected_sub = in_frame as i64;
+        let limit_ok = per_frame.is_none_or(|p| in_frame < p);
+        if sub != expected_sub || !limit_ok {
+            return Err(IngestError::at(
+                path,
+                line_no,
+                2,
+                ErrorKind::SubFrame {
+                    frame,
+                    expected: if limit_ok { expected_sub } else { 0 },
+                    found: sub,
+                    per_frame: per_frame.unwrap_or(in_frame),
+                },
+            ));
+        }
+        in_frame += 1;
+        rows += 1;
+    }
+    if rows == 0 {
+        return Err(IngestError::at_line(
+            path,
+            section.line,
+            ErrorKind::NoData {
+                section: section.name.clone(),
+            },
+        ));
+    }
+    let per_frame = per_frame.unwrap_or(in_frame);
+    if in_frame != per_frame {
+        return Err(IngestError::at_line(
+            path,
+            lines.line_no(),
+            ErrorKind::Other(format!(
+                "the last camera frame {cur_frame} of section `{}` has {in_frame} of {per_frame} sub frames (truncated file?)",
+                section.name
+            )),
+        ));
+    }
+    section.first_frame = frame0;
+    section.per_frame = per_frame;
+    section.frames = rows / per_frame;
+    Ok(())
+}
+
+/// Check every analog section's sub-frame count against the camera rate.
+fn check_rates(sections: &[Section], path: &Path) -> Result<(), IngestError> {
+    let Some(camera) = sections.iter().find(|s| s.kind == SectionKind::Markers) else {
+        return Ok(());
+    };
+    for s in sections.iter().filter(|s| s.kind == SectionKind::Analog) {
+        let ratio = s.rate_hz / camera.rate_hz;
+        if s.frames > 1 && (ratio - s.per_frame as f64).abs() > 1e-6 * ratio.max(1.0) {
+            return Err(IngestError::at(
+                path,
+                s.line + 1,
+                1,
+                ErrorKind::SubFrameRate {
+                    section: s.name.clone(),
+                    per_frame: s.per_frame,
+                    device_hz: s.rate_hz,
+                    camera_hz: camera.rate_hz,
+                    ratio,
+                },
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl ViconCsv {
+    /// The camera rate: the rate of the first trajectory section, else the first
+    /// device rate divided by its sub frames per frame.
+    pub fn camera_rate(&self) -> Option<f64> {
+        if let Some(m) = self
+            .sections
+            .iter()
+            .find(|s| s.kind == SectionKind::Markers)
+        {
+            return Some(m.rate_hz);
+        }
+        self.sections
+            .first()
+            .map(|s| s.rate_hz / s.per_frame.max(1) as f64)
+    }
+
+    /// The marker trajectories (the `Trajectories` section, else the first section
+    /// of X/Y/Z groups that is not `Model Outputs`), in metres.
+    pub fn markers(&self, path: &Path) -> Result<Option<Markers>, IngestError> {
+        let section = self
+            .sections
+            .iter()
+            .find(|s| s.name.eq_ignore_ascii_case("trajectories"))
+            .or_else(|| {
+                self.sections.iter().find(|s| {
+                    s.kind == SectionKind::Markers && !s.name.eq_ignore_ascii_case("model outputs")
+                })
+            });
+        let Some(s) = section else {
+            return Ok(None);
+        };
+        let mut names = Vec::with_capacity(s.columns.len() / 3);
+        let mut positions = Vec::with_capacity(s.columns.len() / 3);
+        for (k, c) in s.columns.chunks(3).enumerate() {
+            for axis in c {
+                if axis.unit.quantity != Quantity::Length {
+                    return Err(IngestError::at(
+                        path,
+                        s.line + 4,
+                        3 * k + 3,
+                        ErrorKind::WrongUnit {
+                            unit: axis.unit.declared.clone(),
+                            column: format!("{} {}", axis.group, axis.component),
+                            expected: "length (m, cm, mm)",
+                        },
+                    ));
+                }
+            }
+            names.push(c[0].group.clone());
+            positions.push(
+                (0..c[0].data.len())
+                    .map(|f| [c[0].data[f], c[1].data[f], c[2].data[f]])
+                    .collect(),
+            );
+        }
+        Ok(Some(Markers {
+            rate_hz: s.rate_hz,
+            first_frame: s.first_frame,
+            start_s: (s.first_frame - 1) as f64 / s.rate_hz,
+            names,
+            positions,
+        }))
+    }
+
+    fn device_index(&self) -> Option<usize> {
+        self.sections
+            .iter()
+            .position(|s| s.name.eq_ignore_ascii_case("devices"))
+            .or_else(|| {
+                self.sections
+                    .iter()
+                    .position(|s| s.kind == SectionKind::Analog)
+            })
+    }
+
+    /// The device channels of the `Devices` section (else the first analog
+    /// section), in SI units (a copy; [`ViconCsv::into_parts`] moves them).
+    pub fn signal(&self) -> Option<Signal> {
+        let s = self.sections[self.device_index()?].clone();
+        Some(section_to_signal(s, self.camera_rate()))
+    }
+
+    /// Split into the device signal and the trajectories, moving the data.
+    pub fn into_parts(
+        mut self,
+        path: &Path,
+    ) -> Result<(Option<Signal>, Option<Markers>), IngestError> {
+        let markers = self.markers(path)?;
+        let camera = self.camera_rate();
+        let signal = self
+            .device_index()
+            .map(|i| section_to_signal(self.sections.swap_remove(i), camera));
+        Ok((signal, markers))
+    }
+}
+
+/// Device channels are named `<device> - <component>`; the start time is that of
+/// the first camera frame.
+fn section_to_signal(s: Section, camera_hz: Option<f64>) -> Signal {
+    let camera = camera_hz.unwrap_or(s.rate_hz);
+    Signal {
+        rate_hz: s.rate_hz,
+        start_s: (s.first_frame - 1) as f64 / camera,
+        channels: s
+            .columns
+            .into_iter()
+            .map(|c| Channel {
+                name: if c.component.is_empty() {
+                    c.group.clone()
+                } else {
+                    format!("{} - {}", c.group, c.component)
+                },
+                component: c.component,
+                unit: c.unit,
+                data: c.data,
+            })
+            .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<ViconCsv, IngestError> {
+        read_from(
+            text.as_bytes(),
+            Path::new("t.csv"),
+            &ViconOptions::default(),
+        )
+    }
+
+    const TWO_SECTIONS: &str = "\r\n\r\nDevices,,,\r\n1000,,,\r\n,,EMG - Sensor,\r\nFrame,Sub Frame,TES,LES\r\n,,mV,uV\r\n5,0,1.5,2\r\n5,1,1E-3,\r\n6,0,3,4\r\n6,1,5,6\r\n,,,\r\nTrajectories,,,,\r\n500,,,,\r\n,,Sub:T12,,\r\nFrame,Sub Frame,X,Y,Z\r\n,,mm,mm,mm\r\n5,0,1,2,3\r\n6,0,,,\r\n";
+
+    #[test]
+    fn reads_two_sections_with_units_and_gaps() {
+        let v = parse(TWO_SECTIONS).unwrap();
+        assert_eq!(v.sections.len(), 2);
+        let dev = &v.sections[0];
+        assert_eq!(dev.kind, SectionKind::Analog);
+        assert_eq!(dev.per_frame, 2);
+        assert_eq!(dev.frames, 2);
+        assert_eq!(dev.first_frame, 5);
+        assert_eq!(dev.columns[0].data, vec![1.5e-3, 1e-6, 3e-3, 5e-3]);
+        assert!(dev.columns[1].data[1].is_nan());
+        let m = v.markers(Path::new("t.csv")).unwrap().unwrap();
+        assert_eq!(m.names, vec!["T12"]);
+        assert_eq!(m.first_frame, 5);
+        assert!((m.start_s - 4.0 / 500.0).abs() < 1e-15);
+        assert_eq!(m.positions[0][0], [1e-3, 2e-3, 3e-3]);
+        assert!(m.positions[0][1][0].is_nan());
+        let s = v.signal().unwrap();
+        assert_eq!(s.channels[0].name, "EMG - Sensor - TES");
+        assert_eq!(s.resolve("LES"), Ok(1));
+        assert!((s.start_s - 4.0 / 500.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn semicolons_and_decimal_commas() {
+        let text = "Trajectories;;;;\n100;;;;\n;;A;;\nFrame;Sub Frame;X;Y;Z\n;;m;m;m\n1;0;1,5;2;3\n2;0;4;5;6\n";
+        let v = parse(text).unwrap();
+        assert_eq!(v.sections[0].columns[0].data, vec![1.5, 4.0]);
+    }
+
+    #[test]
+    fn sub_frames_must_match_rates() {
+        let text = TWO_SECTIONS.replace("Trajectories,,,,\r\n500", "Trajectories,,,,\r\n250");
+        let e = parse(&text).unwrap_err();
+        assert!(matches!(e.kind, ErrorKind::SubFrameRate { .. }), "{e}");
+        assert_eq!(e.line, Some(4));
+    }
+
+    #[test]
+    fn prefix_kept_on_request() {
+        let v = read_from(
+            TWO_SECTIONS.as_bytes(),
+            Path::new("t.csv"),
+            &ViconOptions {
+                keep_subject_prefix: true,
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            v.markers(Path::new("t.csv")).unwrap().unwrap().names,
+            vec!["Sub:T12"]
+        );
+    }
+}
