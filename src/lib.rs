@@ -22,4 +22,5 @@
 pub mod ingest;
 pub mod model;
 pub mod pipeline;
+pub mod stats;
 pub mod units;

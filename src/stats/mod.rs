@@ -1,0 +1,20 @@
+//! Statistics: subject means per condition, normality tests, the paired
+//! comparison exo vs no exo, and the tables.
+//!
+//! Conventions:
+//! - The unit of analysis is the subject: a subject's value per condition is the
+//!   mean over its repetitions (each repetition first averaged over its cycles).
+//!   Trials are never pooled across subjects.
+//! - Differences are exo − no exo; % change = (mean exo − mean no exo) / mean no
+//!   exo × 100.
+//! - Every test matches a named reference on the same data (scipy.stats,
+//!   statsmodels), checked in `tests/` against vectors from `tools/refgen.py`.
+
+pub mod describe;
+pub mod holm;
+pub mod ks;
+pub mod lilliefors;
+pub mod normal;
+pub mod shapiro;
+pub mod ttest;
+pub mod wilcoxon;

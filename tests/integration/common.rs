@@ -1,0 +1,87 @@
+//! Helpers shared by the integration tests.
+
+use std::path::PathBuf;
+
+use serde_json::Value;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Load a reference file from `fixtures/ref/`.
+pub fn reference(name: &str) -> Value {
+    let path = root().join("fixtures/ref").join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("reference JSON parses")
+}
+
+/// A JSON number, or NaN/inf written as strings.
+pub fn num(v: &Value) -> f64 {
+    match v {
+        Value::Number(n) => n.as_f64().expect("finite"),
+        Value::String(s) => match s.as_str() {
+            "nan" => f64::NAN,
+            "inf" => f64::INFINITY,
+            "-inf" => f64::NEG_INFINITY,
+            other => panic!("not a number: {other}"),
+        },
+        other => panic!("not a number: {other}"),
+    }
+}
+
+/// A JSON array of numbers.
+pub fn nums(v: &Value) -> Vec<f64> {
+    v.as_array().expect("array").iter().map(num).collect()
+}
+
+/// Track the largest deviation seen, for the report printed by each test.
+#[derive(Debug, Default)]
+pub struct Worst {
+    pub abs: f64,
+    pub what: String,
+}
+
+impl Worst {
+    /// Compare `got` with `want` within `tol` (absolute), NaN matching NaN and
+    /// infinities matching exactly.
+    pub fn check(&mut self, what: &str, got: f64, want: f64, tol: f64) {
+        if want.is_nan() || want.is_infinite() {
+            assert!(
+                (want.is_nan() && got.is_nan()) || got == want,
+                "{what}: got {got}, want {want}"
+            );
+            return;
+        }
+        let dev = (got - want).abs();
+        assert!(
+            dev <= tol,
+            "{what}: got {got}, want {want} (|diff| {dev:e} > {tol:e})"
+        );
+        if dev > self.abs {
+            self.abs = dev;
+            self.what = what.to_string();
+        }
+    }
+
+    pub fn report(&self, label: &str) {
+        println!("{label}: largest deviation {:e} ({})", self.abs, self.what);
+    }
+}
+
+/// Real data folder `../shared/data/real`, or None (with a notice) when absent.
+/// With `CI=true` a missing folder is a failure.
+pub fn real_data() -> Option<PathBuf> {
+    let dir = root().join("../shared/data/real");
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true but {} is missing", dir.display());
+    }
+    eprintln!(
+        "notice: {} is absent; skipping the real-file tests",
+        dir.display()
+    );
+    None
+}

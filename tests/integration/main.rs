@@ -1,0 +1,9 @@
+//! spinelab's integration tests: one binary, one module per concern.
+//!
+//! - `reference_*`: numbers against vectors from scipy/statsmodels
+//!   (`tools/refgen.py`, checked in under `fixtures/ref/`), with stated tolerances.
+//! - `real_files`: the readers on the public files in `../shared/data/real`.
+//! - `bad_input`: malformed files fail with a message that names the place.
+
+mod common;
+mod reference_stats;

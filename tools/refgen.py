@@ -1,0 +1,202 @@
+#!/usr/bin/env python3
+"""Reference vectors for spinelab's numeric tests, from the tools users trust.
+
+Run by hand (pip install numpy scipy statsmodels):  python3 tools/refgen.py
+Writes small JSON files under fixtures/ref/ (checked in) and the Lilliefors
+critical-value table src/stats/lilliefors_table.json (statsmodels' simulated
+values, data only). Every input is generated from a fixed seed, so a re-run
+reproduces the files exactly for the same library versions.
+"""
+import json
+import os
+import sys
+
+import numpy as np
+import scipy
+import scipy.signal as sig
+import scipy.stats as st
+import statsmodels
+from statsmodels.stats.diagnostic import lilliefors
+from statsmodels.stats.multitest import multipletests
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REF = os.path.join(ROOT, "fixtures", "ref")
+os.makedirs(REF, exist_ok=True)
+
+
+def f(x):
+    """JSON-safe float (NaN/inf as strings)."""
+    x = float(x)
+    if np.isnan(x):
+        return "nan"
+    if np.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return x
+
+
+def dump(name, obj):
+    path = os.path.join(REF, name)
+    with open(path, "w") as fh:
+        json.dump(obj, fh, separators=(",", ":"))
+        fh.write("\n")
+    print(f"wrote {os.path.relpath(path, ROOT)} ({os.path.getsize(path)} bytes)")
+
+
+def versions():
+    return {"numpy": np.__version__, "scipy": scipy.__version__, "statsmodels": statsmodels.__version__}
+
+
+# ---------------------------------------------------------------- statistics
+def lilliefors_table():
+    from statsmodels.stats._lilliefors_critical_values import (
+        PERCENTILES, asymp_critical_values, critical_values)
+    alpha = (1 - np.array(PERCENTILES) / 100.0)[::-1]
+    cv = critical_values["normal"]
+    sizes = sorted(cv)
+    crit = np.array([cv[k] for k in sizes])[:, ::-1]
+    acv = asymp_critical_values["normal"]
+    asym = np.array([acv[k] for k in sorted(acv)])[::-1]
+    out = {
+        "source": "statsmodels %s stats/_lilliefors_critical_values.py (normal)" % statsmodels.__version__,
+        "alpha": [float(a) for a in alpha],
+        "sizes": [float(s) for s in sizes],
+        "crit": [[float(v) for v in row] for row in crit],
+        "asymptotic": [[float(v) for v in row] for row in asym],
+    }
+    path = os.path.join(ROOT, "src", "stats", "lilliefors_table.json")
+    with open(path, "w") as fh:
+        json.dump(out, fh, indent=0)
+        fh.write("\n")
+    print(f"wrote {os.path.relpath(path, ROOT)}")
+
+
+def paired_datasets(rng):
+    """(name, exo, noexo) pairs covering the cases the issue lists."""
+    sets = []
+    def add(name, a, b):
+        sets.append((name, np.asarray(a, float), np.asarray(b, float)))
+    for n in (3, 6, 8, 10, 30):
+        b = rng.normal(40, 8, n)
+        add(f"normal_n{n}", b + rng.normal(-3, 2, n), b)
+    b = rng.normal(30, 5, 12)
+    add("ties", b + np.array([1, 1, 2, 2, 2, -1, 3, 3, -2, 1, 4, 4.0]), b)
+    b = rng.normal(30, 5, 9)
+    add("zeros", b + np.array([0, 0, 1.5, -2, 3, 0.5, 2.5, -1, 4.0]), b)
+    b = rng.normal(30, 5, 20)
+    add("ties_zeros_n20", b + np.round(rng.normal(0.5, 2, 20)), b)
+    b = rng.normal(50, 10, 15)
+    add("skewed", b + rng.exponential(5, 15) - 2, b)
+    b = rng.normal(50, 10, 25)
+    add("heavy_tailed", b + st.t.rvs(2, size=25, random_state=rng), b)
+    b = rng.normal(20, 3, 8)
+    add("outlier", b + np.array([1, -1, 0.5, 2, -0.5, 1.5, 0.2, 25.0]), b)
+    b = rng.normal(100, 1, 60)
+    add("large_n60", b + rng.normal(0.3, 1, 60), b)
+    add("n2", [1.0, 2.5], [1.5, 2.0])
+    add("constant_diff", [3.0, 4.0, 5.0, 6.0], [2.0, 3.0, 4.0, 5.0])
+    add("identical", [3.0, 4.0, 5.0, 7.0], [3.0, 4.0, 5.0, 7.0])
+    b = rng.lognormal(3, 0.5, 40)
+    add("lognormal_n40", b * rng.lognormal(-0.05, 0.1, 40), b)
+    return sets
+
+
+def stats_refs():
+    rng = np.random.default_rng(20261212)
+    cases = []
+    for name, a, b in paired_datasets(rng):
+        d = a - b
+        n = len(d)
+        c = {"name": name, "exo": [float(v) for v in a], "noexo": [float(v) for v in b]}
+
+        def ks(x):
+            if len(x) < 2 or np.std(x, ddof=1) == 0:
+                return ["nan", "nan"]
+            z = (x - x.mean()) / x.std(ddof=1)
+            r = st.kstest(z, "norm", method="exact")
+            return [f(r.statistic), f(r.pvalue)]
+        c["ks_exo"], c["ks_noexo"], c["ks_diff"] = ks(a), ks(b), ks(d)
+        if n >= 4 and np.std(d, ddof=1) > 0:
+            r = lilliefors(d)
+            c["lilliefors_diff"] = [f(r[0]), f(r[1])]
+        else:
+            c["lilliefors_diff"] = ["nan", "nan"]
+        if n >= 3 and np.ptp(d) > 0:
+            r = st.shapiro(d)
+            c["shapiro_diff"] = [f(r.statistic), f(r.pvalue)]
+        else:
+            c["shapiro_diff"] = ["nan", "nan"]
+        if n >= 2:
+            with np.errstate(all="ignore"):
+                r = st.ttest_rel(a, b)
+                ci = r.confidence_interval(0.95)
+            c["ttest"] = {"t": f(r.statistic), "df": f(r.df), "p": f(r.pvalue),
+                          "ci_low": f(ci.low), "ci_high": f(ci.high),
+                          "mean_diff": f(d.mean()), "sd_diff": f(d.std(ddof=1))}
+        if np.any(d != 0):
+            r = st.wilcoxon(a, b)
+            c["wilcoxon"] = [f(r.statistic), f(r.pvalue)]
+        cases.append(c)
+
+    # the exact KS distribution on a grid, across scipy's algorithm regions
+    grid = []
+    for n in (1, 2, 3, 5, 8, 10, 20, 50, 100, 140, 141, 143, 144, 150, 169, 170, 171, 200, 500, 1000, 5000):
+        for d in (0.01, 0.02, 0.05, 0.08, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 0.95):
+            grid.append([n, d, f(st.kstwo.sf(d, n))])
+    # KS on z-scored samples of many sizes, including ties
+    samples = []
+    for n in (4, 12, 50, 143, 150, 160, 175, 300):
+        x = rng.normal(0, 1, n)
+        if n == 50:
+            x = np.round(x, 1)  # ties
+        z = (x - x.mean()) / x.std(ddof=1)
+        r = st.kstest(z, "norm", method="exact")
+        samples.append({"x": [float(v) for v in x], "d": f(r.statistic), "p": f(r.pvalue)})
+
+    # Shapiro-Wilk across n = 3..5000
+    shapiro = []
+    for n in (3, 4, 5, 6, 7, 11, 12, 20, 50, 100, 500, 2000, 5000):
+        for kind in ("normal", "exp"):
+            x = rng.normal(size=n) if kind == "normal" else rng.exponential(size=n)
+            x = np.round(x, 5)
+            r = st.shapiro(x)
+            shapiro.append({"x": [float(v) for v in x], "w": f(r.statistic), "p": f(r.pvalue)})
+
+    # Lilliefors p over n = 4..100 (and beyond the table)
+    lillie = []
+    for n in list(range(4, 31)) + [35, 40, 50, 75, 100, 250, 1000, 2000]:
+        for kind in ("normal", "uniform", "exp"):
+            x = {"normal": rng.normal, "uniform": rng.uniform, "exp": rng.exponential}[kind](size=n)
+            x = np.round(x, 6)
+            r = lilliefors(x)
+            lillie.append({"x": [float(v) for v in x], "d": f(r[0]), "p": f(r[1])})
+
+    # Holm on families
+    holm = []
+    for k in (1, 3, 6, 12):
+        p = rng.uniform(0, 0.2, k)
+        if k == 6:
+            p[2] = p[4]  # a tie
+        holm.append({"p": [float(v) for v in p],
+                     "adj": [float(v) for v in multipletests(p, method="holm")[1]]})
+
+    # Wilcoxon on larger samples (normal approximation with ties and zeros)
+    wil = []
+    for n, dec in ((20, 0), (30, 1), (60, 2), (45, None)):
+        d = rng.normal(0.4, 1.5, n)
+        if dec is not None:
+            d = np.round(d, dec)
+        r = st.wilcoxon(d)
+        wil.append({"d": [float(v) for v in d], "stat": f(r.statistic), "p": f(r.pvalue)})
+
+    # t quantiles for the confidence intervals
+    tq = [[df, q, f(st.t.isf(q, df))] for df in (1, 2, 3, 5, 7, 10, 29, 59, 200) for q in (0.025, 0.005, 0.05)]
+    dump("stats.json", {"versions": versions(), "paired": cases, "kstwo_sf": grid,
+                        "ks_samples": samples, "shapiro": shapiro, "lilliefors": lillie,
+                        "holm": holm, "wilcoxon": wil, "t_isf": tq})
+
+
+if __name__ == "__main__":
+    what = sys.argv[1:] or ["stats"]
+    if "stats" in what:
+        lilliefors_table()
+        stats_refs()
