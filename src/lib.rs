@@ -22,5 +22,6 @@
 pub mod ingest;
 pub mod model;
 pub mod pipeline;
+pub mod report;
 pub mod stats;
 pub mod units;

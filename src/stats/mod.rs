@@ -10,11 +10,14 @@
 //! - Every test matches a named reference on the same data (scipy.stats,
 //!   statsmodels), checked in `tests/` against vectors from `tools/refgen.py`.
 
+pub mod aggregate;
 pub mod describe;
 pub mod holm;
 pub mod ks;
 pub mod lilliefors;
+pub mod metrics;
 pub mod normal;
 pub mod shapiro;
+pub mod table;
 pub mod ttest;
 pub mod wilcoxon;

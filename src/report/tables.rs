@@ -1,0 +1,317 @@
+//! The statistics tables as CSV (full precision) and Markdown (rounded for
+//! reading). Column order of the CSV is fixed:
+//!
+//! `variable,load_kg,n,mean_noexo,sd_noexo,mean_exo,sd_exo,change_pct,ks_p_noexo,
+//! ks_p_exo,ks_p_diff,lilliefors_p_diff,shapiro_p_diff,t,df,p,ci_low,ci_high,dz,dav,
+//! wilcoxon_p,p_holm,test_used,unit,mean_diff,sd_diff,excluded,notes`
+//!
+//! `unit` is the unit of the means, SDs, differences and CI; `excluded` lists the
+//! subjects without both conditions (`;`-separated).
+
+use super::format::{field, fixed, num, pvalue};
+use crate::stats::table::{ComparisonRow, StatsTable};
+
+/// CSV column names.
+pub const COLUMNS: [&str; 28] = [
+    "variable",
+    "load_kg",
+    "n",
+    "mean_noexo",
+    "sd_noexo",
+    "mean_exo",
+    "sd_exo",
+    "change_pct",
+    "ks_p_noexo",
+    "ks_p_exo",
+    "ks_p_diff",
+    "lilliefors_p_diff",
+    "shapiro_p_diff",
+    "t",
+    "df",
+    "p",
+    "ci_low",
+    "ci_high",
+    "dz",
+    "dav",
+    "wilcoxon_p",
+    "p_holm",
+    "test_used",
+    "unit",
+    "mean_diff",
+    "sd_diff",
+    "excluded",
+    "notes",
+];
+
+/// A text cell as polars writes it: an empty string is `""` (a null would be
+/// empty).
+fn text(s: &str) -> String {
+    if s.is_empty() {
+        "\"\"".into()
+    } else {
+        field(s)
+    }
+}
+
+fn numbers(r: &ComparisonRow) -> [f64; 22] {
+    [
+        r.load_kg,
+        r.n as f64,
+        r.mean_noexo,
+        r.sd_noexo,
+        r.mean_exo,
+        r.sd_exo,
+        r.change_pct,
+        r.ks_p_noexo,
+        r.ks_p_exo,
+        r.ks_p_diff,
+        r.lilliefors_p_diff,
+        r.shapiro_p_diff,
+        r.t.t,
+        r.t.df,
+        r.t.p_value,
+        r.t.ci_low,
+        r.t.ci_high,
+        r.t.dz,
+        r.t.dav,
+        r.wilcoxon_p,
+        r.p_holm,
+        f64::NAN, // placeholder, not written (test_used)
+    ]
+}
+
+/// The table as CSV, written by spinelab's own writer.
+pub fn to_csv_plain(t: &StatsTable) -> String {
+    let mut out = COLUMNS.join(",");
+    out.push('\n');
+    for r in &t.rows {
+        let v = numbers(r);
+        let mut cells = vec![text(&r.variable)];
+        for (k, x) in v.iter().enumerate().take(21) {
+            cells.push(if k == 1 { r.n.to_string() } else { num(*x) });
+        }
+        cells.push(r.test_used.to_string());
+        cells.push(text(&r.unit));
+        cells.push(num(r.t.mean_diff));
+        cells.push(num(r.t.sd_diff));
+        cells.push(text(&r.excluded.join(";")));
+        cells.push(text(&r.notes.join("; ")));
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// The table as CSV (polars' writer with the `tables` feature).
+pub fn to_csv(t: &StatsTable) -> String {
+    #[cfg(feature = "tables")]
+    {
+        match polars_csv(t) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("warning: polars CSV writer failed ({e}); using spinelab's");
+                to_csv_plain(t)
+            }
+        }
+    }
+    #[cfg(not(feature = "tables"))]
+    {
+        to_csv_plain(t)
+    }
+}
+
+#[cfg(feature = "tables")]
+fn polars_csv(t: &StatsTable) -> polars::prelude::PolarsResult<String> {
+    use polars::prelude::*;
+    let rows = &t.rows;
+    let mut cols: Vec<Column> = Vec::new();
+    cols.push(Column::new(
+        "variable".into(),
+        rows.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>(),
+    ));
+    for (k, name) in COLUMNS.iter().enumerate().skip(1).take(21) {
+        if *name == "n" {
+            cols.push(Column::new(
+                "n".into(),
+                rows.iter().map(|r| r.n as u32).collect::<Vec<_>>(),
+            ));
+        } else {
+            cols.push(Column::new(
+                (*name).into(),
+                rows.iter().map(|r| numbers(r)[k - 1]).collect::<Vec<_>>(),
+            ));
+        }
+    }
+    cols.push(Column::new(
+        "test_used".into(),
+        rows.iter().map(|r| r.test_used).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "unit".into(),
+        rows.iter().map(|r| r.unit.as_str()).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "mean_diff".into(),
+        rows.iter().map(|r| r.t.mean_diff).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "sd_diff".into(),
+        rows.iter().map(|r| r.t.sd_diff).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "excluded".into(),
+        rows.iter()
+            .map(|r| r.excluded.join(";"))
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "notes".into(),
+        rows.iter().map(|r| r.notes.join("; ")).collect::<Vec<_>>(),
+    ));
+    let mut df = DataFrame::new_infer_height(cols)?;
+    let mut buf = Vec::new();
+    CsvWriter::new(&mut buf)
+        .include_header(true)
+        .finish(&mut df)?;
+    String::from_utf8(buf).map_err(|e| PolarsError::ComputeError(e.to_string().into()))
+}
+
+/// The table as Markdown, rounded for reading, with its notes.
+pub fn to_markdown(t: &StatsTable, alpha: f64, ci_level: f64) -> String {
+    let mut units: Vec<&str> = t.rows.iter().map(|r| r.unit.as_str()).collect();
+    units.dedup();
+    let one_unit = if units.len() == 1 {
+        Some(units[0])
+    } else {
+        None
+    };
+    let u = |label: &str| match one_unit {
+        Some(unit) => format!("{label} ({unit})"),
+        None => label.to_string(),
+    };
+    let ci = format!("{:.0} % CI", ci_level * 100.0);
+    let mut out = format!("# {}\n\n", t.title);
+    let mut head = vec![
+        "Variable".to_string(),
+        "Load (kg)".into(),
+        "n".into(),
+        u("No exo, mean ± SD"),
+        u("Exo, mean ± SD"),
+        "Change (%)".into(),
+        "KS p (no exo / exo / diff)".into(),
+        "Lilliefors p (diff)".into(),
+        "Shapiro–Wilk p (diff)".into(),
+        "t (df)".into(),
+        "p (t)".into(),
+        u(&ci),
+        "d_z".into(),
+        "d_av".into(),
+        "Wilcoxon p".into(),
+        "p (Holm)".into(),
+        "Test".into(),
+    ];
+    if one_unit.is_none() {
+        head.insert(1, "Unit".into());
+    }
+    out.push_str(&format!("| {} |\n", head.join(" | ")));
+    out.push_str(&format!(
+        "|{}\n",
+        head.iter().map(|_| "---|").collect::<String>()
+    ));
+    let mut notes = Vec::new();
+    for r in &t.rows {
+        let sig = if r.p_to_read() < alpha { " *" } else { "" };
+        let mut cells = vec![
+            r.variable.clone(),
+            fixed(r.load_kg, 0),
+            r.n.to_string(),
+            format!("{} ± {}", fixed(r.mean_noexo, 2), fixed(r.sd_noexo, 2)),
+            format!("{} ± {}", fixed(r.mean_exo, 2), fixed(r.sd_exo, 2)),
+            fixed(r.change_pct, 1),
+            format!(
+                "{} / {} / {}",
+                pvalue(r.ks_p_noexo),
+                pvalue(r.ks_p_exo),
+                pvalue(r.ks_p_diff)
+            ),
+            pvalue(r.lilliefors_p_diff),
+            pvalue(r.shapiro_p_diff),
+            format!("{} ({})", fixed(r.t.t, 2), fixed(r.t.df, 0)),
+            pvalue(r.t.p_value),
+            format!("[{}, {}]", fixed(r.t.ci_low, 2), fixed(r.t.ci_high, 2)),
+            fixed(r.t.dz, 2),
+            fixed(r.t.dav, 2),
+            pvalue(r.wilcoxon_p),
+            format!("{}{sig}", pvalue(r.p_holm)),
+            r.test_used.to_string(),
+        ];
+        if one_unit.is_none() {
+            cells.insert(1, r.unit.clone());
+        }
+        out.push_str(&format!("| {} |\n", cells.join(" | ")));
+        let label = format!("{} at {} kg", r.variable, fixed(r.load_kg, 0));
+        if !r.excluded.is_empty() {
+            notes.push(format!(
+                "{label}: excluded (a condition missing): {}",
+                r.excluded.join(", ")
+            ));
+        }
+        for n in &r.notes {
+            notes.push(format!("{label}: {n}"));
+        }
+    }
+    out.push_str(&format!(
+        "\nDifferences are exo − no exo; subject values are means over repetitions. \
+         * = p (Holm) < {alpha} for the test used.\n"
+    ));
+    if !notes.is_empty() {
+        out.push_str("\nNotes:\n\n");
+        for n in notes {
+            out.push_str(&format!("- {n}\n"));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::config::StatsCfg;
+    use crate::stats::aggregate::SubjectMean;
+
+    fn table() -> StatsTable {
+        let mut means = Vec::new();
+        for (i, (a, b)) in [(40.0, 37.5), (50.0, 46.0), (30.0, 29.0), (45.5, 41.0)]
+            .iter()
+            .enumerate()
+        {
+            for (exo, v) in [(false, *a), (true, *b)] {
+                means.push(SubjectMean {
+                    subject: format!("S0{i}"),
+                    variable: "peak_pct_mvc_LES".into(),
+                    unit: "%MVC".into(),
+                    load_kg: 8.0,
+                    exo,
+                    value: v,
+                    trials: 6,
+                });
+            }
+        }
+        let cfg = StatsCfg::default();
+        crate::stats::table::build_table(&cfg.table[0], &means, &cfg)
+    }
+
+    #[test]
+    fn polars_and_plain_csv_are_the_same_bytes() {
+        let t = table();
+        assert_eq!(to_csv(&t), to_csv_plain(&t));
+        assert!(to_csv(&t).starts_with("variable,load_kg,n,mean_noexo"));
+    }
+
+    #[test]
+    fn markdown_has_units_in_headers() {
+        let md = to_markdown(&table(), 0.05, 0.95);
+        assert!(md.contains("No exo, mean ± SD (%MVC)"), "{md}");
+        assert!(md.contains("| peak_pct_mvc_LES | 8 | 4 |"), "{md}");
+    }
+}

@@ -1,0 +1,218 @@
+//! The long metrics table `sessions/<subject>/trials.csv`: one row per value.
+//!
+//! ```text
+//! subject,trial,exo,load_kg,repetition,cycle,variable,unit,value
+//! S01,exo_8kg_1,true,8.0,1,1,peak_pct_mvc_LES,%MVC,41.7
+//! S01,exo_8kg_1,true,8.0,1,,mdf_hz_LES,Hz,78.2
+//! ```
+//! `cycle` is empty for whole-trial values. Every stage adds its rows here.
+
+use std::path::{Path, PathBuf};
+
+use crate::report::format::{field, num};
+
+/// One value of one variable of one trial (and cycle).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricRow {
+    /// Subject id.
+    pub subject: String,
+    /// Trial id.
+    pub trial: String,
+    /// With the exoskeleton.
+    pub exo: bool,
+    /// Hand load, kg.
+    pub load_kg: f64,
+    /// Repetition.
+    pub repetition: u32,
+    /// Cycle number from 1, `None` for whole-trial values.
+    pub cycle: Option<u32>,
+    /// Variable name, e.g. `peak_pct_mvc_LES`.
+    pub variable: String,
+    /// Unit, e.g. `%MVC`.
+    pub unit: String,
+    /// Value (NaN = not available, e.g. a flagged metric).
+    pub value: f64,
+}
+
+/// The header of `trials.csv`.
+pub const HEADER: &str = "subject,trial,exo,load_kg,repetition,cycle,variable,unit,value";
+
+/// Render rows as `trials.csv`.
+pub fn to_csv(rows: &[MetricRow]) -> String {
+    let mut out = String::with_capacity(64 * rows.len() + 64);
+    out.push_str(HEADER);
+    out.push('\n');
+    for r in rows {
+        let cycle = r.cycle.map_or_else(String::new, |c| c.to_string());
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            field(&r.subject),
+            field(&r.trial),
+            r.exo,
+            num(r.load_kg),
+            r.repetition,
+            cycle,
+            field(&r.variable),
+            field(&r.unit),
+            num(r.value)
+        ));
+    }
+    out
+}
+
+/// A `trials.csv` that cannot be read.
+#[derive(Debug, thiserror::Error)]
+#[error("{}:{line}: {message}", path.display())]
+pub struct MetricsError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line.
+    pub line: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Split a CSV line honouring double quotes.
+fn split_csv(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (quoted, c) {
+            (true, '"') if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            (true, '"') => quoted = false,
+            (false, '"') => quoted = true,
+            (false, ',') => out.push(std::mem::take(&mut cur)),
+            (_, c) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// Parse `trials.csv` text; `path` is used in messages.
+pub fn parse_csv(text: &str, path: &Path) -> Result<Vec<MetricRow>, MetricsError> {
+    let err = |line: usize, message: String| MetricsError {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut lines = text.lines().enumerate();
+    match lines.next() {
+        Some((_, h)) if h.trim_end_matches('\r') == HEADER => {}
+        Some((_, h)) => {
+            return Err(err(
+                1,
+                format!("expected the header `{HEADER}`, found `{h}`"),
+            ));
+        }
+        None => return Err(err(1, "empty file".into())),
+    }
+    let mut rows = Vec::new();
+    for (i, line) in lines {
+        let line_no = i + 1;
+        let line = line.trim_end_matches('\r');
+        if line.is_empty() {
+            continue;
+        }
+        let c = split_csv(line);
+        if c.len() != 9 {
+            return Err(err(
+                line_no,
+                format!("expected 9 fields, found {}", c.len()),
+            ));
+        }
+        let exo = match c[2].as_str() {
+            "true" => true,
+            "false" => false,
+            o => {
+                return Err(err(
+                    line_no,
+                    format!("exo must be `true` or `false`, found `{o}`"),
+                ));
+            }
+        };
+        let number = |k: usize, name: &str| -> Result<f64, MetricsError> {
+            c[k].parse::<f64>()
+                .map_err(|_| err(line_no, format!("{name} `{}` is not a number", c[k])))
+        };
+        let load_kg = number(3, "load_kg")?;
+        let repetition = c[4]
+            .parse::<u32>()
+            .map_err(|_| err(line_no, format!("repetition `{}` is not an integer", c[4])))?;
+        let cycle = if c[5].is_empty() {
+            None
+        } else {
+            Some(
+                c[5].parse::<u32>()
+                    .map_err(|_| err(line_no, format!("cycle `{}` is not an integer", c[5])))?,
+            )
+        };
+        let value = number(8, "value")?;
+        rows.push(MetricRow {
+            subject: c[0].clone(),
+            trial: c[1].clone(),
+            exo,
+            load_kg,
+            repetition,
+            cycle,
+            variable: c[6].clone(),
+            unit: c[7].clone(),
+            value,
+        });
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip() {
+        let rows = vec![
+            MetricRow {
+                subject: "S01".into(),
+                trial: "exo_8kg_1".into(),
+                exo: true,
+                load_kg: 8.0,
+                repetition: 1,
+                cycle: Some(1),
+                variable: "peak_pct_mvc_LES".into(),
+                unit: "%MVC".into(),
+                value: 41.7,
+            },
+            MetricRow {
+                subject: "S,02".into(),
+                trial: "t".into(),
+                exo: false,
+                load_kg: 0.0,
+                repetition: 2,
+                cycle: None,
+                variable: "mdf_hz_LES".into(),
+                unit: "Hz".into(),
+                value: f64::NAN,
+            },
+        ];
+        let text = to_csv(&rows);
+        let back = parse_csv(&text, Path::new("t.csv")).unwrap();
+        assert_eq!(back[0], rows[0]);
+        assert_eq!(back[1].subject, "S,02");
+        assert!(back[1].value.is_nan());
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let e = parse_csv(
+            &format!("{HEADER}\nS01,t,maybe,0,1,,v,u,1\n"),
+            Path::new("t.csv"),
+        )
+        .unwrap_err();
+        assert_eq!(e.line, 2);
+        assert!(e.to_string().contains("maybe"));
+    }
+}
