@@ -253,7 +253,7 @@ mod tests {
 
     #[test]
     fn pairs_by_subject_and_lists_the_missing() {
-        let means = vec![
+        let means = [
             m("S01", false, 40.0),
             m("S01", true, 37.0),
             m("S02", false, 50.0),
@@ -273,7 +273,7 @@ mod tests {
 
     #[test]
     fn degenerate_rows_have_notes_not_panics() {
-        let means = vec![m("S01", false, 40.0), m("S01", true, 37.0)];
+        let means = [m("S01", false, 40.0), m("S01", true, 37.0)];
         let refs: Vec<&SubjectMean> = means.iter().collect();
         let r = compare("v", 0.0, &refs, &StatsCfg::default());
         assert_eq!(r.n, 1);
