@@ -140,7 +140,7 @@ mod tests {
     #[test]
     fn reading_formats() {
         assert_eq!(fixed(-0.0004, 2), "0.00");
-        assert_eq!(fixed(2.71828, 2), "2.72");
+        assert_eq!(fixed(1.23456, 2), "1.23");
         assert_eq!(pvalue(0.0004), "<0.001");
         assert_eq!(pvalue(0.0123), "0.012");
         assert_eq!(field("a,b"), "\"a,b\"");

@@ -61,8 +61,9 @@ fn sort_means(means: &mut [SubjectMean], order: &[String]) {
 pub fn subject_means_plain(rows: &[MetricRow]) -> Vec<SubjectMean> {
     // stage 1: (subject, trial, variable) -> (cycle values, whole-trial values)
     type TrialKey = (String, String, String);
-    let mut per_trial: BTreeMap<TrialKey, (Vec<f64>, Vec<f64>, bool, u64, String)> =
-        BTreeMap::new();
+    // cycle values, whole-trial values, exo, load bits, unit
+    type TrialValues = (Vec<f64>, Vec<f64>, bool, u64, String);
+    let mut per_trial: BTreeMap<TrialKey, TrialValues> = BTreeMap::new();
     for r in rows.iter().filter(|r| !r.value.is_nan()) {
         let e = per_trial
             .entry((r.subject.clone(), r.trial.clone(), r.variable.clone()))
