@@ -19,9 +19,11 @@
 //! - A [`model::Signal`] carries its sample rate and start time.
 //! - Filters follow `scipy.signal` semantics exactly ([`signal`]).
 
+pub mod emg;
 pub mod ingest;
 pub mod model;
 pub mod pipeline;
 pub mod report;
+pub mod signal;
 pub mod stats;
 pub mod units;

@@ -195,8 +195,115 @@ def stats_refs():
                         "holm": holm, "wilcoxon": wil, "t_isf": tq})
 
 
+# ------------------------------------------------------------------- signal
+def lcg_signal(n, seed, modulate=True):
+    """Deterministic test input, bit-identical in Rust (tests/integration/common.rs):
+    a 64-bit LCG mapped to [-0.5, 0.5) (exact 53-bit fractions), amplitude-modulated
+    by a triangle of period 400 samples, with an offset. Only exactly rounded IEEE
+    operations, so both languages produce the same doubles."""
+    state = seed & (2**64 - 1)
+    out = np.empty(n)
+    for i in range(n):
+        state = (state * 6364136223846793005 + 1442695040888963407) & (2**64 - 1)
+        u = (state >> 11) / 2.0**53 - 0.5
+        if modulate:
+            tri = (i % 400) / 400.0
+            u = u * (1.0 + 3.0 * tri) + 0.25
+        out[i] = u
+    return out
+
+
+def signal_refs():
+    designs = []
+    def design(n, btype, wn, fs):
+        entry = {"n": n, "btype": btype, "wn": list(np.atleast_1d(wn).astype(float)), "fs": fs}
+        try:
+            sos = sig.butter(n, wn, btype, fs=fs, output="sos")
+            entry["sos"] = [[float(v) for v in row] for row in sos]
+        except ValueError as e:
+            entry["error"] = str(e)
+        designs.append(entry)
+    for n in range(1, 9):
+        for fs in (1000.0, 2000.0, 2148.148):
+            for band in ((10.0, 500.0), (20.0, 450.0), (30.0, 400.0)):
+                design(n, "bandpass", band, fs)
+        for fs in (100.0, 200.0):
+            design(n, "lowpass", 6.0, fs)
+        design(n, "highpass", 20.0, 2000.0)
+        design(n, "bandstop", (48.0, 52.0), 1000.0)
+    for n in (9, 10, 12):
+        design(n, "bandpass", (20.0, 450.0), 2000.0)
+        design(n, "lowpass", 6.0, 200.0)
+
+    x = lcg_signal(600, 12345)
+    filters = []
+    cases = [
+        (4, "bandpass", (20.0, 450.0), 2000.0, "odd", None),
+        (4, "bandpass", (20.0, 450.0), 2148.148, "odd", None),
+        (2, "lowpass", 6.0, 200.0, "odd", None),
+        (2, "lowpass", 6.0, 100.0, "odd", None),
+        (1, "highpass", 20.0, 2000.0, "odd", None),
+        (2, "bandstop", (48.0, 52.0), 1000.0, "odd", None),
+        (3, "bandpass", (10.0, 400.0), 1000.0, "even", None),
+        (3, "bandpass", (10.0, 400.0), 1000.0, "constant", None),
+        (3, "bandpass", (10.0, 400.0), 1000.0, None, None),
+        (4, "bandpass", (20.0, 450.0), 2000.0, "odd", 100),
+        (8, "bandpass", (20.0, 450.0), 2000.0, "odd", None),
+    ]
+    for n, btype, wn, fs, padtype, padlen in cases:
+        sos = sig.butter(n, wn, btype, fs=fs, output="sos")
+        y = sig.sosfiltfilt(sos, x, padtype=padtype, padlen=padlen)
+        y1 = sig.sosfilt(sos, x)
+        filters.append({"n": n, "btype": btype, "wn": list(np.atleast_1d(wn).astype(float)), "fs": fs,
+                        "padtype": padtype or "none", "padlen": padlen,
+                        "filtfilt": [float(v) for v in y]})
+        if len(filters) <= 3:
+            filters[-1]["sosfilt"] = [float(v) for v in y1]
+
+    # the EMG chain: band-pass -> rectify -> centred moving RMS -> %MVC
+    fs = 2000.0
+    trial = lcg_signal(2400, 777)
+    mvc = 3.0 * lcg_signal(1500, 4242)
+    sos = sig.butter(4, (20.0, 450.0), "bandpass", fs=fs, output="sos")
+    h = int(np.floor(50.0 * fs / 2000.0 + 0.5))
+
+    def rms(v):
+        sq = np.convolve(v * v, np.ones(2 * h + 1), mode="full")[h:h + len(v)]
+        idx = np.arange(len(v))
+        count = np.minimum(idx + h, len(v) - 1) - np.maximum(idx - h, 0) + 1
+        return np.sqrt(sq / count)
+    env = rms(np.abs(sig.sosfiltfilt(sos, trial)))
+    mvc_env = rms(np.abs(sig.sosfiltfilt(sos, mvc)))
+    ref = mvc_env.max()
+    pct = env / ref * 100.0
+    # best 500 ms window mean of the MVC envelope
+    w = int(round(500.0 * fs / 1000.0))
+    best = np.convolve(mvc_env, np.ones(w) / w, mode="valid").max()
+    chain = {"fs": fs, "h": h, "mvc_peak": float(ref),
+             "mvc_best_window": float(best), "window": w, "pct_mvc": [float(v) for v in pct]}
+
+    # Welch and the fatigue indicators
+    welch = []
+    for nperseg, noverlap in ((256, None), (512, None), (500, 100), (3000, None)):
+        f, p = sig.welch(trial, fs=fs, nperseg=nperseg, noverlap=noverlap)
+        c = np.cumsum(p)
+        half = c[-1] / 2
+        k = int(np.argmax(c >= half))
+        if k == 0:
+            mdf = f[0]
+        else:
+            mdf = f[k - 1] + (half - c[k - 1]) / p[k] * (f[k] - f[k - 1])
+        mnf = float(np.sum(f * p) / np.sum(p))
+        welch.append({"nperseg": nperseg, "noverlap": noverlap, "nfreq": len(f), "df": float(f[1] - f[0]),
+                      "psd": [float(v) for v in p], "mdf": float(mdf), "mnf": mnf})
+    dump("signal.json", {"versions": versions(), "designs": designs, "input_seed": 12345,
+                         "input_len": 600, "filters": filters, "chain": chain, "welch": welch})
+
+
 if __name__ == "__main__":
-    what = sys.argv[1:] or ["stats"]
+    what = sys.argv[1:] or ["stats", "signal"]
     if "stats" in what:
         lilliefors_table()
         stats_refs()
+    if "signal" in what:
+        signal_refs()

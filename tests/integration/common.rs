@@ -85,3 +85,20 @@ pub fn real_data() -> Option<PathBuf> {
     );
     None
 }
+
+/// The deterministic test input of `tools/refgen.py` (`lcg_signal`): a 64-bit
+/// LCG mapped to [-0.5, 0.5), amplitude-modulated by a triangle of 400 samples,
+/// offset by 0.25 — the same doubles as numpy computes.
+pub fn lcg_signal(n: usize, seed: u64) -> Vec<f64> {
+    let mut state = seed;
+    (0..n)
+        .map(|i| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (state >> 11) as f64 / 2f64.powi(53) - 0.5;
+            let tri = (i % 400) as f64 / 400.0;
+            u * (1.0 + 3.0 * tri) + 0.25
+        })
+        .collect()
+}

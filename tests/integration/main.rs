@@ -6,4 +6,5 @@
 //! - `bad_input`: malformed files fail with a message that names the place.
 
 mod common;
+mod reference_signal;
 mod reference_stats;

@@ -1,0 +1,499 @@
+//! EMG: band-pass -> full-wave rectification -> envelope -> %MVC -> metrics.
+//!
+//! As the seed study (000, §3.3): a 4th-order Butterworth band-pass (N = 4 in
+//! `butter(N, [lo, hi])`, so 8 poles; run forward-backward it is zero-phase with
+//! twice the attenuation), full-wave rectification, a moving RMS, and
+//! normalisation to the subject's MVC. Filter semantics are `scipy.signal`'s
+//! ([`crate::signal`]).
+//!
+//! - One MVC reference per muscle and session, from that muscle's MVC trials
+//!   processed exactly like the task trials: the peak of the envelope, or
+//!   (`best-window`) the largest mean of the envelope over `window_ms`
+//!   (round(window_ms·fs/1000) samples, full windows only).
+//! - %MVC = 100 × envelope / reference; samples above 100 % are counted.
+//! - Spectra come from the band-passed signal (before rectification).
+
+use crate::model::{Channel, Resolve, Signal};
+use crate::pipeline::config::{EmgCfg, EnvelopeKind, MvcMethod};
+use crate::signal::butterworth::{Band, DesignError, Sos, butter};
+use crate::signal::envelope::{half_window, moving_rms, rectify};
+use crate::signal::filtfilt::{self, FilterError, Padding, sosfilt, sosfiltfilt_many};
+use crate::signal::spectrum::{line_noise_ratio, mean_frequency, median_frequency, welch};
+use crate::units::{Quantity, Unit};
+
+/// An EMG stage that cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EmgError {
+    /// A filter of the pipeline cannot be designed at this rate.
+    #[error("`{key}` at {fs_hz} Hz: {source}")]
+    Design {
+        /// Pipeline key.
+        key: &'static str,
+        /// Sample rate.
+        fs_hz: f64,
+        /// Why.
+        source: DesignError,
+    },
+    /// A channel cannot be filtered.
+    #[error("channel `{channel}`: {source}{}", time_s.map_or_else(String::new, |t| format!(" (t = {t:.4} s)")))]
+    Filter {
+        /// Channel name.
+        channel: String,
+        /// Time of the bad sample, when there is one.
+        time_s: Option<f64>,
+        /// Why.
+        source: FilterError,
+    },
+    /// A muscle's channel is not in the file.
+    #[error("muscle `{muscle}`: no channel `{label}` in the file (channels: {available})")]
+    MissingChannel {
+        /// Muscle.
+        muscle: String,
+        /// Label looked up.
+        label: String,
+        /// What the file has.
+        available: String,
+    },
+    /// A label matches several channels.
+    #[error(
+        "muscle `{muscle}`: label `{label}` matches several channels: {matches} (give the full name in emg.channels)"
+    )]
+    Ambiguous {
+        /// Muscle.
+        muscle: String,
+        /// Label.
+        label: String,
+        /// Matching names.
+        matches: String,
+    },
+    /// A channel that is not a voltage.
+    #[error("muscle `{muscle}`: channel `{channel}` is in `{unit}`, not a voltage (V, mV, uV)")]
+    NotVolts {
+        /// Muscle.
+        muscle: String,
+        /// Channel.
+        channel: String,
+        /// Its unit.
+        unit: String,
+    },
+    /// No MVC trial serves a muscle.
+    #[error("session `{session}`: no MVC trial for muscle `{muscle}`")]
+    NoMvc {
+        /// Session (subject id).
+        session: String,
+        /// Muscle.
+        muscle: String,
+    },
+    /// The MVC reference is zero.
+    #[error(
+        "session `{session}`: the MVC reference of muscle `{muscle}` is {value} (flat MVC trial `{trial}`?)"
+    )]
+    ZeroReference {
+        /// Session.
+        session: String,
+        /// Muscle.
+        muscle: String,
+        /// Trial that gave it.
+        trial: String,
+        /// The value.
+        value: f64,
+    },
+}
+
+/// The filters of the EMG chain for one sample rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EmgDesign {
+    /// Sample rate, Hz.
+    pub fs: f64,
+    /// Band-pass sections.
+    pub bandpass: Sos,
+    /// Forward-backward or one pass.
+    pub zero_phase: bool,
+    /// Padding of the zero-phase filter.
+    pub pad: Padding,
+    /// Envelope.
+    pub envelope: EnvelopeDesign,
+    /// `best-window` length in samples (0 for `peak`).
+    pub mvc_window: usize,
+    /// MVC method.
+    pub mvc: MvcMethod,
+}
+
+/// The envelope after rectification.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EnvelopeDesign {
+    /// Centred moving RMS with half window h.
+    Rms {
+        /// Half window, samples.
+        h: usize,
+    },
+    /// Zero-phase low-pass of the rectified signal.
+    Linear {
+        /// Low-pass sections.
+        sos: Sos,
+    },
+}
+
+impl EmgDesign {
+    /// Design the chain of `cfg` at `fs`; every band edge is checked against
+    /// Nyquist here, before any data is touched.
+    pub fn new(cfg: &EmgCfg, fs: f64) -> Result<EmgDesign, EmgError> {
+        let [lo, hi] = cfg.bandpass_hz;
+        let bandpass =
+            butter(cfg.order, Band::Bandpass(lo, hi), fs).map_err(|source| EmgError::Design {
+                key: "emg.bandpass_hz",
+                fs_hz: fs,
+                source,
+            })?;
+        let envelope = match cfg.envelope {
+            EnvelopeKind::Rms => EnvelopeDesign::Rms {
+                h: half_window(cfg.rms_window_ms, fs),
+            },
+            EnvelopeKind::Linear => EnvelopeDesign::Linear {
+                sos: butter(cfg.linear_order, Band::Lowpass(cfg.linear_lowpass_hz), fs).map_err(
+                    |source| EmgError::Design {
+                        key: "emg.linear_lowpass_hz",
+                        fs_hz: fs,
+                        source,
+                    },
+                )?,
+            },
+        };
+        Ok(EmgDesign {
+            fs,
+            bandpass,
+            zero_phase: cfg.zero_phase,
+            pad: Padding {
+                kind: cfg.padtype,
+                len: cfg.padlen,
+            },
+            envelope,
+            mvc_window: match cfg.mvc.method {
+                MvcMethod::Peak => 0,
+                MvcMethod::BestWindow => {
+                    (cfg.mvc.window_ms * fs / 1000.0).round().max(1.0) as usize
+                }
+            },
+            mvc: cfg.mvc.method,
+        })
+    }
+}
+
+/// Where the chain stops.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// After the band-pass.
+    Bandpass,
+    /// After rectification.
+    Rectified,
+    /// The envelope (RMS or linear).
+    Envelope,
+}
+
+/// Resolve the pipeline's muscles to channel indices of `signal`, once.
+pub fn resolve_muscles(signal: &Signal, cfg: &EmgCfg) -> Result<Vec<usize>, EmgError> {
+    cfg.muscles
+        .iter()
+        .map(|m| {
+            let label = cfg.channel_of(m);
+            let i = signal.resolve(label).map_err(|r| match r {
+                Resolve::Missing => EmgError::MissingChannel {
+                    muscle: m.clone(),
+                    label: label.to_string(),
+                    available: signal
+                        .channels
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                },
+                Resolve::Ambiguous(names) => EmgError::Ambiguous {
+                    muscle: m.clone(),
+                    label: label.to_string(),
+                    matches: names.join(", "),
+                },
+            })?;
+            let c = &signal.channels[i];
+            if c.unit.quantity != Quantity::Voltage {
+                return Err(EmgError::NotVolts {
+                    muscle: m.clone(),
+                    channel: c.name.clone(),
+                    unit: c.unit.declared.clone(),
+                });
+            }
+            Ok(i)
+        })
+        .collect()
+}
+
+/// Band-pass the selected channels (named `names` in the result).
+pub fn bandpass(
+    signal: &Signal,
+    channels: &[usize],
+    names: &[String],
+    d: &EmgDesign,
+) -> Result<Signal, EmgError> {
+    let mut data: Vec<Vec<f64>> = channels
+        .iter()
+        .map(|&i| signal.channels[i].data.clone())
+        .collect();
+    let filter_err = |c: usize, source: FilterError| EmgError::Filter {
+        channel: signal.channels[channels[c]].name.clone(),
+        time_s: match source {
+            FilterError::NotFinite { index } => Some(signal.time_of(index)),
+            FilterError::TooShort { .. } => None,
+        },
+        source,
+    };
+    if d.zero_phase {
+        sosfiltfilt_many(&d.bandpass, &mut data, d.pad).map_err(|(c, e)| filter_err(c, e))?;
+    } else {
+        for (c, x) in data.iter_mut().enumerate() {
+            if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+                return Err(filter_err(c, FilterError::NotFinite { index }));
+            }
+            *x = sosfilt(&d.bandpass, x);
+        }
+    }
+    Ok(Signal {
+        rate_hz: signal.rate_hz,
+        start_s: signal.start_s,
+        channels: names
+            .iter()
+            .zip(data)
+            .map(|(n, data)| Channel {
+                name: n.clone(),
+                component: n.clone(),
+                unit: Unit::volt(),
+                data,
+            })
+            .collect(),
+    })
+}
+
+/// Rectify and form the envelope of a band-passed signal, stopping at `stage`.
+pub fn envelope(mut filtered: Signal, d: &EmgDesign, stage: Stage) -> Result<Signal, EmgError> {
+    if stage == Stage::Bandpass {
+        return Ok(filtered);
+    }
+    for c in filtered.channels.iter_mut() {
+        rectify(&mut c.data);
+    }
+    if stage == Stage::Rectified {
+        return Ok(filtered);
+    }
+    match &d.envelope {
+        EnvelopeDesign::Rms { h } => {
+            for c in filtered.channels.iter_mut() {
+                c.data = moving_rms(&c.data, *h);
+            }
+        }
+        EnvelopeDesign::Linear { sos } => {
+            let mut data: Vec<Vec<f64>> =
+                filtered.channels.iter().map(|c| c.data.clone()).collect();
+            sosfiltfilt_many(sos, &mut data, d.pad).map_err(|(c, source)| EmgError::Filter {
+                channel: filtered.channels[c].name.clone(),
+                time_s: None,
+                source,
+            })?;
+            for (c, x) in filtered.channels.iter_mut().zip(data) {
+                c.data = x;
+            }
+        }
+    }
+    Ok(filtered)
+}
+
+/// The largest mean of `x` over `w` consecutive samples (full windows only).
+pub fn best_window_mean(x: &[f64], w: usize) -> f64 {
+    best_window(x, w).0
+}
+
+/// Value and start index of the best window.
+fn best_window(x: &[f64], w: usize) -> (f64, usize) {
+    let w = w.clamp(1, x.len().max(1));
+    if x.len() < w {
+        return (f64::NAN, 0);
+    }
+    // prefix sums in double-double would be overkill: windows are short
+    let mut best = (f64::NEG_INFINITY, 0);
+    let mut sum: f64 = x[..w].iter().sum();
+    for start in 0..=x.len() - w {
+        if start > 0 {
+            // recompute every window directly from time to time to bound drift
+            if start % 4096 == 0 {
+                sum = x[start..start + w].iter().sum();
+            } else {
+                sum += x[start + w - 1] - x[start - 1];
+            }
+        }
+        let m = sum / w as f64;
+        if m > best.0 {
+            best = (m, start);
+        }
+    }
+    best
+}
+
+/// The MVC reference of one envelope channel: (value, time of the peak or of the
+/// window's centre).
+pub fn mvc_reference(env: &[f64], rate_hz: f64, start_s: f64, d: &EmgDesign) -> (f64, f64) {
+    match d.mvc {
+        MvcMethod::Peak => {
+            let (i, v) = env
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |b, (i, v)| if *v > b.1 { (i, *v) } else { b },
+                );
+            (v, start_s + i as f64 / rate_hz)
+        }
+        MvcMethod::BestWindow => {
+            let (v, i) = best_window(env, d.mvc_window);
+            (
+                v,
+                start_s + (i as f64 + (d.mvc_window as f64 - 1.0) / 2.0) / rate_hz,
+            )
+        }
+    }
+}
+
+/// %MVC: `100 × envelope / reference` per channel, and the count of samples above
+/// 100 % per channel.
+pub fn normalise(env: &Signal, references: &[f64]) -> (Signal, Vec<usize>) {
+    let mut out = env.clone();
+    let mut above = Vec::with_capacity(references.len());
+    for (c, r) in out.channels.iter_mut().zip(references) {
+        let mut n = 0;
+        for v in c.data.iter_mut() {
+            *v = 100.0 * *v / r;
+            if *v > 100.0 {
+                n += 1;
+            }
+        }
+        above.push(n);
+        c.unit = Unit {
+            quantity: Quantity::Other,
+            declared: "%MVC".into(),
+            to_si: 1.0,
+        };
+    }
+    (out, above)
+}
+
+/// Quality of one raw channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quality {
+    /// Standard deviation of the raw signal, V.
+    pub sd_v: f64,
+    /// Fraction of samples within 0.1 % of the largest magnitude (the rails).
+    pub clip_fraction: f64,
+    /// Fraction of the band-passed power at the mains frequency and harmonics.
+    pub line_ratio: f64,
+    /// SD below the pipeline's `flat_sd_v`.
+    pub flat: bool,
+    /// Clip fraction above the pipeline's `clip_fraction`.
+    pub clipping: bool,
+    /// Line ratio above the pipeline's `line_ratio_max`.
+    pub line_noise: bool,
+}
+
+/// Quality flags of a raw channel (`raw`) with its band-passed version.
+pub fn quality(raw: &[f64], filtered: &[f64], fs: f64, cfg: &EmgCfg) -> Quality {
+    let sd_v = crate::stats::describe::sd(raw);
+    let max = raw.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let at_rail = if max > 0.0 {
+        raw.iter().filter(|v| v.abs() >= 0.999 * max).count()
+    } else {
+        0
+    };
+    let clip_fraction = at_rail as f64 / raw.len().max(1) as f64;
+    let psd = welch(filtered, fs, cfg.welch_nperseg, cfg.welch_noverlap);
+    let line_ratio = line_noise_ratio(&psd, cfg.line_hz, 1.0, cfg.bandpass_hz[1]);
+    Quality {
+        sd_v,
+        clip_fraction,
+        line_ratio,
+        flat: !(sd_v >= cfg.flat_sd_v),
+        clipping: clip_fraction > cfg.clip_fraction && max > 0.0,
+        line_noise: line_ratio > cfg.line_ratio_max,
+    }
+}
+
+/// Median and mean power frequency of a band-passed channel (Welch).
+pub fn spectral_frequencies(filtered: &[f64], fs: f64, cfg: &EmgCfg) -> (f64, f64) {
+    let psd = welch(filtered, fs, cfg.welch_nperseg, cfg.welch_noverlap);
+    (median_frequency(&psd), mean_frequency(&psd))
+}
+
+/// Peak (value, time) and mean of `x[from..to]`.
+pub fn peak_and_mean(
+    x: &[f64],
+    rate_hz: f64,
+    start_s: f64,
+    from: usize,
+    to: usize,
+) -> (f64, f64, f64) {
+    let to = to.min(x.len());
+    if from >= to {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let (i, v) = x[from..to]
+        .iter()
+        .enumerate()
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |b, (i, v)| if *v > b.1 { (i, *v) } else { b },
+        );
+    let mean = x[from..to].iter().sum::<f64>() / (to - from) as f64;
+    (v, start_s + (from + i) as f64 / rate_hz, mean)
+}
+
+/// The padding length the band-pass uses (for the provenance and methods text).
+pub fn padding_samples(d: &EmgDesign) -> usize {
+    filtfilt::padlen(&d.bandpass, d.pad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn best_window_finds_the_plateau() {
+        let mut x = vec![1.0; 1000];
+        for v in x.iter_mut().skip(300).take(100) {
+            *v = 5.0;
+        }
+        let (v, i) = best_window(&x, 100);
+        assert_eq!((v, i), (5.0, 300));
+        assert_eq!(best_window_mean(&x, 200), 3.0);
+    }
+
+    #[test]
+    fn design_rejects_edges_above_nyquist_with_numbers() {
+        let cfg = EmgCfg::default();
+        let e = EmgDesign::new(&cfg, 800.0).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`emg.bandpass_hz` at 800 Hz: cut-off 450 Hz must lie strictly between 0 and the Nyquist frequency 400 Hz (sample rate 800 Hz)"
+        );
+    }
+
+    #[test]
+    fn normalise_counts_samples_above_100() {
+        let env = Signal {
+            rate_hz: 10.0,
+            start_s: 0.0,
+            channels: vec![Channel {
+                name: "LES".into(),
+                component: "LES".into(),
+                unit: Unit::volt(),
+                data: vec![0.5, 1.0, 1.5],
+            }],
+        };
+        let (pct, above) = normalise(&env, &[1.0]);
+        assert_eq!(pct.channels[0].data, vec![50.0, 100.0, 150.0]);
+        assert_eq!(above, vec![1]);
+    }
+}

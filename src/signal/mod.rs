@@ -1,0 +1,11 @@
+//! Signal processing with `scipy.signal` semantics.
+//!
+//! - [`butterworth`]: filter design as second-order sections (`butter(..., output='sos')`);
+//! - [`filtfilt`]: `sosfilt` and zero-phase `sosfiltfilt` (odd padding, `sosfilt_zi`);
+//! - [`envelope`]: rectification, centred moving RMS;
+//! - [`spectrum`]: Welch PSD, median and mean power frequency.
+
+pub mod butterworth;
+pub mod envelope;
+pub mod filtfilt;
+pub mod spectrum;
