@@ -319,7 +319,7 @@ fn zpk2sos(z: Vec<C>, p: Vec<C>, k: f64) -> Sos {
     while z.len() < p.len() {
         z.push(zero);
     }
-    let n_sections = (p.len().max(z.len()) + 1) / 2;
+    let n_sections = p.len().max(z.len()).div_ceil(2);
     if p.len() % 2 == 1 {
         p.push(zero);
         z.push(zero);

@@ -54,7 +54,7 @@ pub fn welch(x: &[f64], fs: f64, nperseg: usize, noverlap: Option<usize>) -> Psd
             *a += c.norm_sqr() * scale;
         }
     }
-    let even = nperseg % 2 == 0;
+    let even = nperseg.is_multiple_of(2);
     for (k, a) in acc.iter_mut().enumerate() {
         *a /= nseg.max(1) as f64;
         let edge = k == 0 || (even && k == nfreq - 1);
