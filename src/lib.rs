@@ -21,6 +21,7 @@
 
 pub mod emg;
 pub mod ingest;
+pub mod kinematics;
 pub mod model;
 pub mod pipeline;
 pub mod report;

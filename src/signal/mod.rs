@@ -9,3 +9,4 @@ pub mod butterworth;
 pub mod envelope;
 pub mod filtfilt;
 pub mod spectrum;
+pub mod spline;

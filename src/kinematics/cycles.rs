@@ -1,0 +1,153 @@
+//! Flexion–extension cycles and time normalisation.
+//!
+//! A cycle starts when the cycle angle (default: trunk) rises above `onset_deg`,
+//! has its maximum flexion in between, and ends when the angle falls back below
+//! `onset_deg`. Crossing times are interpolated linearly between frames.
+//! Excursions shorter than `min_duration_s` are not cycles.
+//!
+//! Normalisation to `points` samples (101 = 0..100 %): `piecewise` maps onset ->
+//! maximum to 0-50 % and maximum -> end to 50-100 %; `linear` maps onset -> end to
+//! 0-100 %. A curve is read at the warped times by linear interpolation, whatever
+//! its own rate (EMG 2000 Hz, markers 200 Hz), on the shared time base.
+
+use crate::pipeline::config::Warp;
+
+/// One cycle, in seconds on the trial's time base.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cycle {
+    /// Onset time.
+    pub t_onset: f64,
+    /// Time of maximum flexion.
+    pub t_max: f64,
+    /// End time.
+    pub t_end: f64,
+    /// Maximum of the cycle angle, degrees.
+    pub max_deg: f64,
+}
+
+/// Find the cycles of `angle_deg` sampled at `rate_hz` from `start_s`.
+pub fn find_cycles(angle_deg: &[f64], rate_hz: f64, start_s: f64, onset_deg: f64, min_duration_s: f64) -> Vec<Cycle> {
+    let n = angle_deg.len();
+    let t = |i: f64| start_s + i / rate_hz;
+    let cross = |i: usize| -> f64 {
+        // crossing between frames i-1 and i
+        let (a, b) = (angle_deg[i - 1], angle_deg[i]);
+        let frac = if b != a { (onset_deg - a) / (b - a) } else { 0.0 };
+        t(i as f64 - 1.0 + frac)
+    };
+    let mut cycles = Vec::new();
+    let mut i = 1;
+    while i < n {
+        if angle_deg[i - 1] <= onset_deg && angle_deg[i] > onset_deg {
+            let on = i;
+            let mut j = i;
+            while j < n && angle_deg[j] > onset_deg {
+                j += 1;
+            }
+            if j == n {
+                break; // never returned: not a complete cycle
+            }
+            let (kmax, vmax) = (on..j).fold((on, f64::NEG_INFINITY), |b, k| {
+                if angle_deg[k] > b.1 { (k, angle_deg[k]) } else { b }
+            });
+            let c = Cycle {
+                t_onset: cross(on),
+                t_max: t(kmax as f64),
+                t_end: cross(j),
+                max_deg: vmax,
+            };
+            if c.t_end - c.t_onset >= min_duration_s {
+                cycles.push(c);
+            }
+            i = j + 1;
+        } else {
+            i += 1;
+        }
+    }
+    cycles
+}
+
+/// The time of normalised point k of `points` in a cycle.
+pub fn warp_time(c: &Cycle, k: usize, points: usize, warp: Warp) -> f64 {
+    let p = k as f64 / (points - 1) as f64;
+    match warp {
+        Warp::Linear => c.t_onset + p * (c.t_end - c.t_onset),
+        Warp::Piecewise => {
+            if p <= 0.5 {
+                c.t_onset + 2.0 * p * (c.t_max - c.t_onset)
+            } else {
+                c.t_max + (2.0 * p - 1.0) * (c.t_end - c.t_max)
+            }
+        }
+    }
+}
+
+/// Linear interpolation of a uniformly sampled curve at time `time`.
+pub fn sample_at(x: &[f64], rate_hz: f64, start_s: f64, time: f64) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let pos = ((time - start_s) * rate_hz).clamp(0.0, (x.len() - 1) as f64);
+    let i = pos.floor() as usize;
+    if i + 1 >= x.len() {
+        return x[x.len() - 1];
+    }
+    let f = pos - i as f64;
+    x[i] + f * (x[i + 1] - x[i])
+}
+
+/// Normalise a curve over a cycle to `points` samples.
+pub fn normalise(x: &[f64], rate_hz: f64, start_s: f64, c: &Cycle, points: usize, warp: Warp) -> Vec<f64> {
+    (0..points)
+        .map(|k| sample_at(x, rate_hz, start_s, warp_time(c, k, points, warp)))
+        .collect()
+}
+
+/// Sample indices `[from, to)` of a curve inside a cycle's time window.
+pub fn window(c: &Cycle, rate_hz: f64, start_s: f64, len: usize) -> (usize, usize) {
+    let from = ((c.t_onset - start_s) * rate_hz).ceil().max(0.0) as usize;
+    let to = (((c.t_end - start_s) * rate_hz).floor() as usize + 1).min(len);
+    (from.min(len), to)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bump(n: usize, rate: f64) -> Vec<f64> {
+        // 0 until 1 s, then a half sine of 4 s peaking at 3 s with 80 deg
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / rate;
+                if (1.0..5.0).contains(&t) { 80.0 * (std::f64::consts::PI * (t - 1.0) / 4.0).sin() } else { 0.0 }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn finds_a_cycle_at_the_known_times() {
+        let x = bump(1200, 200.0);
+        let c = find_cycles(&x, 200.0, 0.0, 5.0, 1.0);
+        assert_eq!(c.len(), 1);
+        let on = 1.0 + 4.0 / std::f64::consts::PI * (5.0f64 / 80.0).asin();
+        assert!((c[0].t_onset - on).abs() < 1.0 / 200.0, "{c:?}");
+        assert!((c[0].t_max - 3.0).abs() <= 1.0 / 200.0);
+        assert!((c[0].t_end - (6.0 - on)).abs() < 1.0 / 200.0);
+        let curve = normalise(&x, 200.0, 0.0, &c[0], 101, Warp::Piecewise);
+        assert!((curve[50] - 80.0).abs() < 1e-6);
+        assert!((curve[0] - 5.0).abs() < 0.1 && (curve[100] - 5.0).abs() < 0.1);
+    }
+
+    #[test]
+    fn short_and_incomplete_excursions_are_not_cycles() {
+        let mut x = vec![0.0; 400];
+        for v in x.iter_mut().skip(100).take(50) {
+            *v = 10.0;
+        }
+        for v in x.iter_mut().skip(350) {
+            *v = 10.0;
+        }
+        assert!(find_cycles(&x, 200.0, 0.0, 5.0, 0.5).is_empty());
+        assert_eq!(find_cycles(&x, 200.0, 0.0, 5.0, 0.1).len(), 1);
+    }
+}

@@ -1,0 +1,331 @@
+//! Kinematics: markers -> gap fill -> low-pass -> sagittal plane -> angles ->
+//! cycles.
+//!
+//! Conventions:
+//! - Lab frame as in the file (Vicon: Z up); the sagittal plane is spanned by the
+//!   pipeline's up axis and the anterior direction of the pelvis ([`plane`]).
+//! - Angles are degrees in outputs, positive in flexion, zeroed on the mean of
+//!   the standing phase at the start of the trial (`plane.standing_s`).
+//! - Filtering is the zero-phase Butterworth of [`crate::signal`], the same code
+//!   as for EMG (default 6 Hz, 2nd order per pass).
+//! - Marker names are resolved once: pipeline names map to file labels through
+//!   `markers.labels`; virtual markers are midpoints of resolved markers.
+
+pub mod angles;
+pub mod cycles;
+pub mod gaps;
+pub mod plane;
+
+use std::collections::BTreeSet;
+
+use crate::model::Markers;
+use crate::pipeline::config::{LongGap, Pipeline, parse_axis};
+use crate::signal::butterworth::Sos;
+use crate::signal::filtfilt::{FilterError, Padding, sosfiltfilt_many};
+use cycles::Cycle;
+use gaps::GapRun;
+use plane::{Planar, SagittalFrame};
+
+/// Why the kinematics of a trial failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KinError {
+    /// A marker the pipeline needs is not in the file.
+    #[error("marker `{marker}` (file label `{label}`), needed by {needed_by}, is not in the file (markers: {available})")]
+    MissingMarker {
+        /// Pipeline name.
+        marker: String,
+        /// Label looked up.
+        label: String,
+        /// What needs it.
+        needed_by: String,
+        /// What the file has.
+        available: String,
+    },
+    /// A gap that cannot be filled.
+    #[error("{gap} (longest fillable: {max} frames, markers.max_gap_frames)")]
+    Gap {
+        /// The gap.
+        gap: GapRun,
+        /// The pipeline's limit.
+        max: usize,
+    },
+    /// The marker trajectories cannot be filtered.
+    #[error("marker `{marker}`: {source}")]
+    Filter {
+        /// Marker.
+        marker: String,
+        /// Why.
+        source: FilterError,
+    },
+    /// The sagittal plane is not defined.
+    #[error("cannot define the sagittal plane: {0}")]
+    Plane(String),
+    /// No complete cycle.
+    #[error("no complete flexion-extension cycle: angle `{angle}` never rises above {onset_deg} deg and falls back (its maximum is {max_deg:.1} deg)")]
+    NoCycle {
+        /// The cycle angle.
+        angle: String,
+        /// Threshold.
+        onset_deg: f64,
+        /// The angle's maximum.
+        max_deg: f64,
+    },
+    /// The cycle angle is unusable (its markers have unfillable gaps).
+    #[error("the cycle angle `{0}` cannot be computed (markers with unfillable gaps)")]
+    CycleAngleExcluded(String),
+}
+
+/// A named curve sampled at the marker rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// Name (`lumbar`).
+    pub name: String,
+    /// Values (degrees for angles).
+    pub values: Vec<f64>,
+}
+
+/// The kinematics of one trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KinematicsOut {
+    /// Filtered planar trajectories (pipeline names, virtual markers included).
+    pub planar: Planar,
+    /// The sagittal frame used.
+    pub frame: SagittalFrame,
+    /// Angles in degrees (flexion positive, zeroed on standing), pipeline order.
+    pub angles: Vec<Curve>,
+    /// Cycles of the cycle angle.
+    pub cycles: Vec<Cycle>,
+    /// Point-frames filled per marker.
+    pub filled: Vec<(String, usize)>,
+    /// Markers with unfillable gaps (flag mode) and why.
+    pub flags: Vec<String>,
+    /// Angles left out because a marker had an unfillable gap.
+    pub excluded_angles: Vec<String>,
+    /// Markers left out for that reason.
+    pub bad_markers: Vec<String>,
+    /// Frames in the standing phase.
+    pub standing_frames: usize,
+}
+
+impl KinematicsOut {
+    /// An angle by name.
+    pub fn angle(&self, name: &str) -> Option<&Curve> {
+        self.angles.iter().find(|c| c.name == name)
+    }
+}
+
+/// Every marker name the pipeline uses, with what needs it.
+fn needed(p: &Pipeline) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    let mut add = |m: &str, by: String| {
+        if !out.iter().any(|(n, _)| n == m) {
+            out.push((m.to_string(), by));
+        }
+    };
+    for (name, a) in &p.angles {
+        for m in a.segment.iter().chain(a.relative_to.iter().flatten()) {
+            add(m, format!("angle `{name}`"));
+        }
+    }
+    if p.plane.anterior == "auto" {
+        for m in &p.plane.pelvis {
+            add(m, "the sagittal plane (plane.pelvis)".into());
+        }
+    }
+    for m in &p.chain.points {
+        add(m, "the chain (chain.points)".into());
+    }
+    out
+}
+
+/// Run the kinematics of one trial. `lowpass` is the marker low-pass designed at
+/// the marker rate.
+pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<KinematicsOut, KinError> {
+    let needed = needed(p);
+    // base markers (virtual ones are replaced by their parts)
+    let mut base: BTreeSet<String> = BTreeSet::new();
+    let mut base_needed_by: Vec<(String, String)> = Vec::new();
+    for (m, by) in &needed {
+        match p.markers.virtual_markers.get(m) {
+            Some(parts) => {
+                for part in parts {
+                    if base.insert(part.clone()) {
+                        base_needed_by.push((part.clone(), format!("virtual marker `{m}` for {by}")));
+                    }
+                }
+            }
+            None => {
+                if base.insert(m.clone()) {
+                    base_needed_by.push((m.clone(), by.clone()));
+                }
+            }
+        }
+    }
+    let mut sub = Markers {
+        rate_hz: markers.rate_hz,
+        first_frame: markers.first_frame,
+        start_s: markers.start_s,
+        names: Vec::new(),
+        positions: Vec::new(),
+    };
+    for (m, by) in &base_needed_by {
+        let label = p.markers.labels.get(m).map_or(m.as_str(), String::as_str);
+        let Some(i) = markers.index(label) else {
+            let mut avail: Vec<&str> = markers.names.iter().map(String::as_str).take(30).collect();
+            if markers.names.len() > 30 {
+                avail.push("...");
+            }
+            return Err(KinError::MissingMarker {
+                marker: m.clone(),
+                label: label.to_string(),
+                needed_by: by.clone(),
+                available: avail.join(", "),
+            });
+        };
+        sub.names.push(m.clone());
+        sub.positions.push(markers.positions[i].clone());
+    }
+
+    // gaps
+    let mut filled = Vec::new();
+    let mut flags = Vec::new();
+    let mut bad: BTreeSet<String> = BTreeSet::new();
+    for m in 0..sub.names.len() {
+        let r = gaps::fill_marker(&mut sub, m, p.markers.max_gap_frames);
+        filled.push((sub.names[m].clone(), r.filled));
+        if let Some(first) = r.unfilled.first() {
+            match p.markers.on_long_gap {
+                LongGap::Fail => {
+                    return Err(KinError::Gap {
+                        gap: first.clone(),
+                        max: p.markers.max_gap_frames,
+                    });
+                }
+                LongGap::Flag => {
+                    for g in &r.unfilled {
+                        flags.push(g.to_string());
+                    }
+                    bad.insert(sub.names[m].clone());
+                }
+            }
+        }
+    }
+
+    // virtual markers: midpoints
+    for (name, parts) in &p.markers.virtual_markers {
+        if !needed.iter().any(|(n, _)| n == name) {
+            continue;
+        }
+        let idx: Vec<usize> = parts.iter().map(|q| sub.index(q).expect("parts were resolved")).collect();
+        if parts.iter().any(|q| bad.contains(q)) {
+            bad.insert(name.clone());
+        }
+        let n = sub.frames();
+        let k = idx.len() as f64;
+        let mid: Vec<[f64; 3]> = (0..n)
+            .map(|f| {
+                let mut s = [0.0; 3];
+                for &i in &idx {
+                    for a in 0..3 {
+                        s[a] += sub.positions[i][f][a];
+                    }
+                }
+                s.map(|v| v / k)
+            })
+            .collect();
+        sub.names.push(name.clone());
+        sub.positions.push(mid);
+    }
+
+    // low-pass the usable markers
+    let good: Vec<usize> = (0..sub.names.len()).filter(|&m| !bad.contains(&sub.names[m])).collect();
+    let mut chans: Vec<Vec<f64>> = Vec::with_capacity(3 * good.len());
+    for &m in &good {
+        for a in 0..3 {
+            chans.push(sub.positions[m].iter().map(|p| p[a]).collect());
+        }
+    }
+    sosfiltfilt_many(lowpass, &mut chans, Padding::default()).map_err(|(c, source)| KinError::Filter {
+        marker: sub.names[good[c / 3]].clone(),
+        source,
+    })?;
+    for (k, &m) in good.iter().enumerate() {
+        for (f, pos) in sub.positions[m].iter_mut().enumerate() {
+            for a in 0..3 {
+                pos[a] = chans[3 * k + a][f];
+            }
+        }
+    }
+
+    // the sagittal plane
+    let standing = ((p.plane.standing_s * sub.rate_hz).round() as usize).clamp(1, sub.frames().max(1));
+    let up = parse_axis(&p.plane.up).map_err(KinError::Plane)?;
+    let anterior = if p.plane.anterior == "auto" {
+        let [from, to] = &p.plane.pelvis;
+        let (Some(a), Some(b)) = (sub.index(from), sub.index(to)) else {
+            return Err(KinError::Plane(format!("pelvis markers `{from}`/`{to}` missing")));
+        };
+        if bad.contains(from) || bad.contains(to) {
+            return Err(KinError::Plane(format!("pelvis markers `{from}`/`{to}` have unfillable gaps")));
+        }
+        plane::anterior_from(&sub, a, b, standing, up).ok_or_else(|| {
+            KinError::Plane(format!(
+                "the horizontal direction {from} -> {to} over the first {} s is shorter than 1 cm or undefined",
+                p.plane.standing_s
+            ))
+        })?
+    } else {
+        parse_axis(&p.plane.anterior).map_err(KinError::Plane)?
+    };
+    let frame = SagittalFrame { up, anterior };
+    let planar = plane::project(&sub, &frame);
+
+    // angles
+    let mut out_angles = Vec::new();
+    let mut excluded = Vec::new();
+    for (name, def) in &p.angles {
+        let markers_of: Vec<&String> = def.segment.iter().chain(def.relative_to.iter().flatten()).collect();
+        if markers_of.iter().any(|m| bad.contains(*m)) {
+            excluded.push(name.clone());
+            continue;
+        }
+        let idx = |m: &String| planar.index(m).expect("resolved above");
+        let mut a = angles::inclination(&planar, idx(&def.segment[0]), idx(&def.segment[1]));
+        if let Some(rel) = &def.relative_to {
+            let r = angles::inclination(&planar, idx(&rel[0]), idx(&rel[1]));
+            for (v, w) in a.iter_mut().zip(&r) {
+                *v -= w;
+            }
+        }
+        for v in a.iter_mut() {
+            *v = v.to_degrees() * if def.flip { -1.0 } else { 1.0 };
+        }
+        angles::zero_on(&mut a, standing);
+        out_angles.push(Curve { name: name.clone(), values: a });
+    }
+
+    // cycles
+    let signal = &p.cycles.signal;
+    let Some(c) = out_angles.iter().find(|c| &c.name == signal) else {
+        return Err(KinError::CycleAngleExcluded(signal.clone()));
+    };
+    let cycles = cycles::find_cycles(&c.values, planar.rate_hz, planar.start_s, p.cycles.onset_deg, p.cycles.min_duration_s);
+    if cycles.is_empty() {
+        return Err(KinError::NoCycle {
+            angle: signal.clone(),
+            onset_deg: p.cycles.onset_deg,
+            max_deg: c.values.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)),
+        });
+    }
+    Ok(KinematicsOut {
+        planar,
+        frame,
+        angles: out_angles,
+        cycles,
+        filled,
+        flags,
+        excluded_angles: excluded,
+        bad_markers: bad.into_iter().collect(),
+        standing_frames: standing,
+    })
+}
