@@ -19,6 +19,7 @@
 //! - A [`model::Signal`] carries its sample rate and start time.
 //! - Filters follow `scipy.signal` semantics exactly ([`signal`]).
 
+pub mod dynamics;
 pub mod emg;
 pub mod ingest;
 pub mod kinematics;

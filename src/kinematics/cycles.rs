@@ -26,13 +26,23 @@ pub struct Cycle {
 }
 
 /// Find the cycles of `angle_deg` sampled at `rate_hz` from `start_s`.
-pub fn find_cycles(angle_deg: &[f64], rate_hz: f64, start_s: f64, onset_deg: f64, min_duration_s: f64) -> Vec<Cycle> {
+pub fn find_cycles(
+    angle_deg: &[f64],
+    rate_hz: f64,
+    start_s: f64,
+    onset_deg: f64,
+    min_duration_s: f64,
+) -> Vec<Cycle> {
     let n = angle_deg.len();
     let t = |i: f64| start_s + i / rate_hz;
     let cross = |i: usize| -> f64 {
         // crossing between frames i-1 and i
         let (a, b) = (angle_deg[i - 1], angle_deg[i]);
-        let frac = if b != a { (onset_deg - a) / (b - a) } else { 0.0 };
+        let frac = if b != a {
+            (onset_deg - a) / (b - a)
+        } else {
+            0.0
+        };
         t(i as f64 - 1.0 + frac)
     };
     let mut cycles = Vec::new();
@@ -48,7 +58,11 @@ pub fn find_cycles(angle_deg: &[f64], rate_hz: f64, start_s: f64, onset_deg: f64
                 break; // never returned: not a complete cycle
             }
             let (kmax, vmax) = (on..j).fold((on, f64::NEG_INFINITY), |b, k| {
-                if angle_deg[k] > b.1 { (k, angle_deg[k]) } else { b }
+                if angle_deg[k] > b.1 {
+                    (k, angle_deg[k])
+                } else {
+                    b
+                }
             });
             let c = Cycle {
                 t_onset: cross(on),
@@ -97,7 +111,14 @@ pub fn sample_at(x: &[f64], rate_hz: f64, start_s: f64, time: f64) -> f64 {
 }
 
 /// Normalise a curve over a cycle to `points` samples.
-pub fn normalise(x: &[f64], rate_hz: f64, start_s: f64, c: &Cycle, points: usize, warp: Warp) -> Vec<f64> {
+pub fn normalise(
+    x: &[f64],
+    rate_hz: f64,
+    start_s: f64,
+    c: &Cycle,
+    points: usize,
+    warp: Warp,
+) -> Vec<f64> {
     (0..points)
         .map(|k| sample_at(x, rate_hz, start_s, warp_time(c, k, points, warp)))
         .collect()
@@ -119,7 +140,11 @@ mod tests {
         (0..n)
             .map(|i| {
                 let t = i as f64 / rate;
-                if (1.0..5.0).contains(&t) { 80.0 * (std::f64::consts::PI * (t - 1.0) / 4.0).sin() } else { 0.0 }
+                if (1.0..5.0).contains(&t) {
+                    80.0 * (std::f64::consts::PI * (t - 1.0) / 4.0).sin()
+                } else {
+                    0.0
+                }
             })
             .collect()
     }

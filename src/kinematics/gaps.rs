@@ -130,7 +130,9 @@ pub fn fill_marker(markers: &mut Markers, m: usize, max_gap: usize) -> FillRepor
         return report;
     }
     let pos = &markers.positions[m];
-    let valid: Vec<usize> = (0..n).filter(|&f| pos[f].iter().all(|v| !v.is_nan())).collect();
+    let valid: Vec<usize> = (0..n)
+        .filter(|&f| pos[f].iter().all(|v| !v.is_nan()))
+        .collect();
     if valid.len() < 2 {
         return report;
     }
@@ -163,7 +165,11 @@ mod tests {
             first_frame: 11,
             start_s: 0.1,
             names: vec!["T12".into()],
-            positions: vec![(0..n).map(|i| [i as f64 * 0.01, (i as f64 * 0.05).sin(), 1.0]).collect()],
+            positions: vec![
+                (0..n)
+                    .map(|i| [i as f64 * 0.01, (i as f64 * 0.05).sin(), 1.0])
+                    .collect(),
+            ],
         }
     }
 

@@ -30,7 +30,9 @@ use plane::{Planar, SagittalFrame};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum KinError {
     /// A marker the pipeline needs is not in the file.
-    #[error("marker `{marker}` (file label `{label}`), needed by {needed_by}, is not in the file (markers: {available})")]
+    #[error(
+        "marker `{marker}` (file label `{label}`), needed by {needed_by}, is not in the file (markers: {available})"
+    )]
     MissingMarker {
         /// Pipeline name.
         marker: String,
@@ -61,7 +63,9 @@ pub enum KinError {
     #[error("cannot define the sagittal plane: {0}")]
     Plane(String),
     /// No complete cycle.
-    #[error("no complete flexion-extension cycle: angle `{angle}` never rises above {onset_deg} deg and falls back (its maximum is {max_deg:.1} deg)")]
+    #[error(
+        "no complete flexion-extension cycle: angle `{angle}` never rises above {onset_deg} deg and falls back (its maximum is {max_deg:.1} deg)"
+    )]
     NoCycle {
         /// The cycle angle.
         angle: String,
@@ -150,7 +154,8 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
             Some(parts) => {
                 for part in parts {
                     if base.insert(part.clone()) {
-                        base_needed_by.push((part.clone(), format!("virtual marker `{m}` for {by}")));
+                        base_needed_by
+                            .push((part.clone(), format!("virtual marker `{m}` for {by}")));
                     }
                 }
             }
@@ -216,7 +221,10 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
         if !needed.iter().any(|(n, _)| n == name) {
             continue;
         }
-        let idx: Vec<usize> = parts.iter().map(|q| sub.index(q).expect("parts were resolved")).collect();
+        let idx: Vec<usize> = parts
+            .iter()
+            .map(|q| sub.index(q).expect("parts were resolved"))
+            .collect();
         if parts.iter().any(|q| bad.contains(q)) {
             bad.insert(name.clone());
         }
@@ -238,16 +246,20 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
     }
 
     // low-pass the usable markers
-    let good: Vec<usize> = (0..sub.names.len()).filter(|&m| !bad.contains(&sub.names[m])).collect();
+    let good: Vec<usize> = (0..sub.names.len())
+        .filter(|&m| !bad.contains(&sub.names[m]))
+        .collect();
     let mut chans: Vec<Vec<f64>> = Vec::with_capacity(3 * good.len());
     for &m in &good {
         for a in 0..3 {
             chans.push(sub.positions[m].iter().map(|p| p[a]).collect());
         }
     }
-    sosfiltfilt_many(lowpass, &mut chans, Padding::default()).map_err(|(c, source)| KinError::Filter {
-        marker: sub.names[good[c / 3]].clone(),
-        source,
+    sosfiltfilt_many(lowpass, &mut chans, Padding::default()).map_err(|(c, source)| {
+        KinError::Filter {
+            marker: sub.names[good[c / 3]].clone(),
+            source,
+        }
     })?;
     for (k, &m) in good.iter().enumerate() {
         for (f, pos) in sub.positions[m].iter_mut().enumerate() {
@@ -258,15 +270,20 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
     }
 
     // the sagittal plane
-    let standing = ((p.plane.standing_s * sub.rate_hz).round() as usize).clamp(1, sub.frames().max(1));
+    let standing =
+        ((p.plane.standing_s * sub.rate_hz).round() as usize).clamp(1, sub.frames().max(1));
     let up = parse_axis(&p.plane.up).map_err(KinError::Plane)?;
     let anterior = if p.plane.anterior == "auto" {
         let [from, to] = &p.plane.pelvis;
         let (Some(a), Some(b)) = (sub.index(from), sub.index(to)) else {
-            return Err(KinError::Plane(format!("pelvis markers `{from}`/`{to}` missing")));
+            return Err(KinError::Plane(format!(
+                "pelvis markers `{from}`/`{to}` missing"
+            )));
         };
         if bad.contains(from) || bad.contains(to) {
-            return Err(KinError::Plane(format!("pelvis markers `{from}`/`{to}` have unfillable gaps")));
+            return Err(KinError::Plane(format!(
+                "pelvis markers `{from}`/`{to}` have unfillable gaps"
+            )));
         }
         plane::anterior_from(&sub, a, b, standing, up).ok_or_else(|| {
             KinError::Plane(format!(
@@ -284,7 +301,11 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
     let mut out_angles = Vec::new();
     let mut excluded = Vec::new();
     for (name, def) in &p.angles {
-        let markers_of: Vec<&String> = def.segment.iter().chain(def.relative_to.iter().flatten()).collect();
+        let markers_of: Vec<&String> = def
+            .segment
+            .iter()
+            .chain(def.relative_to.iter().flatten())
+            .collect();
         if markers_of.iter().any(|m| bad.contains(*m)) {
             excluded.push(name.clone());
             continue;
@@ -301,7 +322,10 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
             *v = v.to_degrees() * if def.flip { -1.0 } else { 1.0 };
         }
         angles::zero_on(&mut a, standing);
-        out_angles.push(Curve { name: name.clone(), values: a });
+        out_angles.push(Curve {
+            name: name.clone(),
+            values: a,
+        });
     }
 
     // cycles
@@ -309,7 +333,13 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
     let Some(c) = out_angles.iter().find(|c| &c.name == signal) else {
         return Err(KinError::CycleAngleExcluded(signal.clone()));
     };
-    let cycles = cycles::find_cycles(&c.values, planar.rate_hz, planar.start_s, p.cycles.onset_deg, p.cycles.min_duration_s);
+    let cycles = cycles::find_cycles(
+        &c.values,
+        planar.rate_hz,
+        planar.start_s,
+        p.cycles.onset_deg,
+        p.cycles.min_duration_s,
+    );
     if cycles.is_empty() {
         return Err(KinError::NoCycle {
             angle: signal.clone(),

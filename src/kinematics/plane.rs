@@ -23,7 +23,13 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// Anterior direction from the mean of `to - from` over frames `0..standing`,
 /// with its vertical part removed. `None` when a marker has no valid frame there
 /// or the horizontal part is shorter than 1 cm.
-pub fn anterior_from(markers: &Markers, from: usize, to: usize, standing: usize, up: [f64; 3]) -> Option<[f64; 3]> {
+pub fn anterior_from(
+    markers: &Markers,
+    from: usize,
+    to: usize,
+    standing: usize,
+    up: [f64; 3],
+) -> Option<[f64; 3]> {
     let mut sum = [0.0; 3];
     let mut count = 0;
     for f in 0..standing.min(markers.frames()) {
@@ -83,7 +89,11 @@ pub fn project(markers: &Markers, frame: &SagittalFrame) -> Planar {
         points: markers
             .positions
             .iter()
-            .map(|traj| traj.iter().map(|p| [dot(*p, frame.anterior), dot(*p, frame.up)]).collect())
+            .map(|traj| {
+                traj.iter()
+                    .map(|p| [dot(*p, frame.anterior), dot(*p, frame.up)])
+                    .collect()
+            })
             .collect(),
     }
 }

@@ -6,5 +6,6 @@
 //! - `bad_input`: malformed files fail with a message that names the place.
 
 mod common;
+mod dynamics;
 mod reference_signal;
 mod reference_stats;
