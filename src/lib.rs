@@ -28,4 +28,5 @@ pub mod pipeline;
 pub mod report;
 pub mod signal;
 pub mod stats;
+pub mod synth;
 pub mod units;

@@ -3,11 +3,22 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
+use spinelab::pipeline::emg_tool::{EmgArgs, OutStage};
+use spinelab::pipeline::runner::{self, RunError, RunOptions};
 
 /// From lumbar-exoskeleton study recordings to the statistics a paper reports.
+///
+/// A study folder holds one folder per subject session (session.toml plus the
+/// trial files: Vicon Nexus CSV exports or tidy CSV). `spinelab run STUDY`
+/// processes every session — EMG band-pass, rectification, RMS, %MVC; marker
+/// gap filling, filtering, sagittal angles and cycles; Gordon joint torques —
+/// then compares exo vs no exo per muscle and load with normality tests and
+/// paired tests, and writes tables, figures, a methods text and provenance.
+/// Every parameter is in the pipeline file (default: pipelines/lumbar-exo.toml).
 #[derive(Debug, Parser)]
-#[command(name = "spinelab", version, about, long_about = None)]
+#[command(name = "spinelab", version, about, long_about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -15,6 +26,71 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Process every session of a study, then the statistics.
+    Run {
+        /// Study folder (one subfolder with a session.toml per subject).
+        study: PathBuf,
+        /// Pipeline file (default: study.toml's `pipeline`, else lumbar-exo).
+        #[arg(long)]
+        pipeline: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "spinelab-out")]
+        out: PathBuf,
+        /// Also write full-rate signals per trial (sessions/<id>/signals/).
+        #[arg(long)]
+        signals: bool,
+        /// No progress output.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Process one session folder (its metrics, MVC audit, QC and curves).
+    Process {
+        /// Session folder with a session.toml.
+        session: PathBuf,
+        /// Pipeline file (default: lumbar-exo).
+        #[arg(long)]
+        pipeline: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "spinelab-out")]
+        out: PathBuf,
+        /// Also write full-rate signals per trial.
+        #[arg(long)]
+        signals: bool,
+    },
+    /// Regenerate OUT/tables/ from OUT/sessions/*/trials.csv alone.
+    Stats {
+        /// A run's output folder.
+        out: PathBuf,
+        /// Pipeline file (default: the one recorded in OUT/provenance.json, else lumbar-exo).
+        #[arg(long)]
+        pipeline: Option<PathBuf>,
+    },
+    /// The EMG chain on a tidy CSV: band-pass, rectify, moving RMS, %MVC.
+    Emg {
+        /// Tidy CSV: optional `t` column (s), one column per channel.
+        input: PathBuf,
+        /// Sample rate in Hz (required without a time column).
+        #[arg(long)]
+        fs: Option<f64>,
+        /// Band-pass edges in Hz.
+        #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [20.0, 450.0])]
+        band: Vec<f64>,
+        /// Butterworth order N (the band-pass has 2N poles).
+        #[arg(long, default_value_t = 4)]
+        order: usize,
+        /// Moving RMS window in ms (centred).
+        #[arg(long, default_value_t = 50.0)]
+        rms_ms: f64,
+        /// MVC tidy CSV with the same columns: %MVC = 100 x envelope / its peak.
+        #[arg(long)]
+        mvc: Option<PathBuf>,
+        /// Stage to write (default: pct-mvc with --mvc, else rms).
+        #[arg(long, value_enum)]
+        stage: Option<OutStage>,
+        /// Output CSV.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Show what a file holds: format, sections, rates, frames, channels, gaps.
     Inspect {
         /// A Vicon Nexus CSV export or a tidy CSV.
@@ -25,6 +101,34 @@ enum Command {
         /// Keep `Subject:` prefixes of marker names.
         #[arg(long)]
         keep_prefix: bool,
+    },
+    /// Write a synthetic study with known truth (truth.json).
+    Synth {
+        /// Folder to write the study into.
+        dir: PathBuf,
+        /// Number of subjects.
+        #[arg(long, default_value_t = 8)]
+        subjects: usize,
+        /// Random seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Repetitions per condition.
+        #[arg(long, default_value_t = 6)]
+        reps: u32,
+        /// Hand loads in kg.
+        #[arg(long, value_delimiter = ',', default_values_t = [0.0, 8.0])]
+        loads: Vec<f64>,
+        /// Camera rate in Hz.
+        #[arg(long, default_value_t = 200.0)]
+        marker_rate: f64,
+    },
+    /// Synthesise an 8-subject study, run it, print the main table.
+    Demo {
+        /// Where to put the study and the outputs (default: a temporary folder).
+        dir: Option<PathBuf>,
+        /// Random seed of the synthetic study.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
 }
 
@@ -41,6 +145,90 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Run {
+            study,
+            pipeline,
+            out,
+            signals,
+            quiet,
+        } => {
+            let p = runner::resolve_pipeline(pipeline.as_deref(), Some(&study))?;
+            let opts = RunOptions {
+                out: out.clone(),
+                signals,
+                progress: !quiet,
+                base: None,
+            };
+            let r = runner::run_study(&study, &p, &opts)?;
+            let trials: usize = r.sessions.iter().map(|s| s.curves.len()).sum();
+            eprintln!(
+                "spinelab: {} sessions, {trials} trials; outputs in {}",
+                r.sessions.len(),
+                out.display()
+            );
+            if let Some(s) = runner::failure_summary(&r.failures) {
+                return Err(RunError::Incomplete(s).into());
+            }
+        }
+        Command::Process {
+            session,
+            pipeline,
+            out,
+            signals,
+        } => {
+            let p = runner::resolve_pipeline(pipeline.as_deref(), None)?;
+            let opts = RunOptions {
+                out: out.clone(),
+                signals,
+                progress: false,
+                base: None,
+            };
+            let s = runner::run_session(&session, &p, &opts)?;
+            eprintln!(
+                "spinelab: {}: {} trials; outputs in {}",
+                s.subject.id,
+                s.curves.len(),
+                out.join("sessions").join(&s.subject.id).display()
+            );
+            if let Some(f) = runner::failure_summary(&s.failures) {
+                return Err(RunError::Incomplete(f).into());
+            }
+        }
+        Command::Stats { out, pipeline } => {
+            let p = match pipeline {
+                Some(path) => spinelab::pipeline::Pipeline::from_file(&path)?,
+                None => recorded_pipeline(&out)?,
+            };
+            let tables = runner::stats_from_out(&out, &p)?;
+            eprintln!(
+                "spinelab: {} tables in {}",
+                tables.len(),
+                out.join("tables").display()
+            );
+        }
+        Command::Emg {
+            input,
+            fs,
+            band,
+            order,
+            rms_ms,
+            mvc,
+            stage,
+            out,
+        } => {
+            let args = EmgArgs {
+                input,
+                fs,
+                band: [band[0], band[1]],
+                order,
+                rms_ms,
+                mvc,
+                stage,
+                out,
+            };
+            let rows = spinelab::pipeline::emg_tool::run(&args)?;
+            eprintln!("spinelab: {rows} rows written to {}", args.out.display());
+        }
         Command::Inspect {
             file,
             json,
@@ -57,14 +245,87 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 print!("{}", info.to_text());
             }
         }
+        Command::Synth {
+            dir,
+            subjects,
+            seed,
+            reps,
+            loads,
+            marker_rate,
+        } => {
+            let opts = spinelab::synth::SynthOptions {
+                subjects,
+                seed,
+                reps,
+                loads,
+                marker_rate,
+                ..Default::default()
+            };
+            let s = spinelab::synth::synthesize(&opts);
+            runner::write_files(&dir, &s.files)?;
+            eprintln!(
+                "spinelab: {} files written to {} (truth in truth.json)",
+                s.files.len(),
+                dir.display()
+            );
+        }
+        Command::Demo { dir, seed } => {
+            let dir = dir.unwrap_or_else(|| {
+                std::env::temp_dir().join(format!("spinelab-demo-{}", std::process::id()))
+            });
+            let opts = spinelab::synth::SynthOptions {
+                seed,
+                ..Default::default()
+            };
+            let start = std::time::Instant::now();
+            let (r, out) = runner::demo(&dir, &opts, true)?;
+            let elapsed = start.elapsed();
+            if let Some(t) = r.tables.first() {
+                print!(
+                    "{}",
+                    std::fs::read_to_string(out.join("tables").join(format!("{}.md", t.name)))
+                        .context("reading the main table")?
+                );
+            }
+            let trials: usize = r.sessions.iter().map(|s| s.curves.len()).sum();
+            println!(
+                "\n{} subjects, {trials} trials processed in {:.2} s.\nStudy: {}\nOutputs: {} (tables/, figures/, METHODS.md, provenance.json)",
+                r.sessions.len(),
+                elapsed.as_secs_f64(),
+                dir.join("study").display(),
+                out.display()
+            );
+            if let Some(s) = runner::failure_summary(&r.failures) {
+                return Err(RunError::Incomplete(s).into());
+            }
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The pipeline recorded in a run's provenance.json, else the default.
+fn recorded_pipeline(out: &std::path::Path) -> anyhow::Result<spinelab::pipeline::Pipeline> {
+    let path = out.join("provenance.json");
+    if !path.is_file() {
+        return Ok(spinelab::pipeline::Pipeline::default());
+    }
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let doc: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let p: spinelab::pipeline::Pipeline = serde_json::from_value(doc["pipeline"].clone())
+        .with_context(|| format!("{}: the recorded pipeline", path.display()))?;
+    p.validate(&path)?;
+    Ok(p)
 }
 
 /// 2 for bad input (a file or configuration that cannot be used), 1 otherwise.
 fn exit_code(err: &anyhow::Error) -> u8 {
     let bad_input = err.chain().any(|e| {
-        e.is::<spinelab::ingest::IngestError>() || e.is::<spinelab::pipeline::ConfigError>()
+        e.is::<spinelab::ingest::IngestError>()
+            || e.is::<spinelab::pipeline::ConfigError>()
+            || e.downcast_ref::<RunError>()
+                .is_some_and(RunError::is_bad_input)
     });
     if bad_input { 2 } else { 1 }
 }

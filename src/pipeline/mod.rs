@@ -1,8 +1,11 @@
-//! The pipeline: its configuration file, validation, and the runner that wires
-//! the stages to the file system.
+//! The pipeline: its configuration file, validation, the per-trial stage chain
+//! and the runner that wires the stages to the file system.
 
 pub mod config;
+pub mod emg_tool;
 pub mod error;
+pub mod runner;
+pub mod trial;
 
 pub use config::Pipeline;
 pub use error::ConfigError;

@@ -220,7 +220,7 @@ pub fn to_markdown(t: &StatsTable, alpha: f64, ci_level: f64) -> String {
     ));
     let mut notes = Vec::new();
     for r in &t.rows {
-        let sig = if r.p_to_read() < alpha { " *" } else { "" };
+        let sig = if r.p_holm < alpha { " *" } else { "" };
         let mut cells = vec![
             r.variable.clone(),
             fixed(r.load_kg, 0),

@@ -1,0 +1,368 @@
+//! Figures: ensemble mean ± SD across subjects over the normalised cycle, exo vs
+//! no exo, as self-contained SVG (no fonts to embed, no system libraries;
+//! deterministic text).
+//!
+//! A subject's curve per condition is the mean over its trials and cycles; the
+//! ensemble is the mean and SD (ddof = 1) of the subject curves, point by point.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use crate::pipeline::config::Pipeline;
+use crate::pipeline::runner::SessionOutput;
+
+/// One line with its band.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Colour (`#rrggbb`).
+    pub colour: String,
+    /// Mean per point.
+    pub mean: Vec<f64>,
+    /// SD per point (NaN: no band).
+    pub sd: Vec<f64>,
+    /// Subjects.
+    pub n: usize,
+}
+
+/// A figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// Title.
+    pub title: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// Series.
+    pub series: Vec<Series>,
+}
+
+fn nice_step(span: f64) -> f64 {
+    let raw = span / 5.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let r = raw / mag;
+    let s = if r < 1.5 {
+        1.0
+    } else if r < 3.0 {
+        2.0
+    } else if r < 7.0 {
+        5.0
+    } else {
+        10.0
+    };
+    s * mag
+}
+
+fn fmt_tick(v: f64, step: f64) -> String {
+    let decimals = if step >= 1.0 {
+        0
+    } else {
+        (-step.log10().floor()) as usize
+    };
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Render a figure as SVG.
+pub fn svg(f: &Figure) -> String {
+    let (w, h) = (640.0, 400.0);
+    let (ml, mr, mt, mb) = (70.0, 20.0, 40.0, 50.0);
+    let (pw, ph) = (w - ml - mr, h - mt - mb);
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for s in &f.series {
+        for (m, d) in s.mean.iter().zip(&s.sd) {
+            let d = if d.is_nan() { 0.0 } else { *d };
+            if m.is_finite() {
+                lo = lo.min(m - d);
+                hi = hi.max(m + d);
+            }
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        lo = 0.0;
+        hi = 1.0;
+    }
+    if hi - lo < 1e-12 {
+        hi = lo + 1.0;
+    }
+    let step = nice_step(hi - lo);
+    let (y0, y1) = ((lo / step).floor() * step, (hi / step).ceil() * step);
+    let x = |pct: f64| ml + pct / 100.0 * pw;
+    let y = |v: f64| mt + (y1 - v) / (y1 - y0) * ph;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(out, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    let _ = writeln!(
+        out,
+        r#"<text x="{}" y="22" text-anchor="middle" font-size="15">{}</text>"#,
+        w / 2.0,
+        esc(&f.title)
+    );
+    // grid and ticks
+    let mut v = y0;
+    while v <= y1 + step * 1e-9 {
+        let yy = y(v);
+        let _ = writeln!(
+            out,
+            r##"<line x1="{ml}" y1="{yy:.2}" x2="{:.2}" y2="{yy:.2}" stroke="#dddddd"/>"##,
+            ml + pw
+        );
+        let _ = writeln!(
+            out,
+            r#"<text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"#,
+            ml - 6.0,
+            yy + 4.0,
+            fmt_tick(v, step)
+        );
+        v += step;
+    }
+    for k in 0..=10 {
+        let pct = k as f64 * 10.0;
+        let xx = x(pct);
+        let _ = writeln!(
+            out,
+            r##"<line x1="{xx:.2}" y1="{:.2}" x2="{xx:.2}" y2="{:.2}" stroke="#333333"/>"##,
+            mt + ph,
+            mt + ph + 5.0
+        );
+        let _ = writeln!(
+            out,
+            r#"<text x="{xx:.2}" y="{:.2}" text-anchor="middle">{}</text>"#,
+            mt + ph + 18.0,
+            pct as i64
+        );
+    }
+    let _ = writeln!(
+        out,
+        r##"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="#333333"/>"##
+    );
+    let _ = writeln!(
+        out,
+        r#"<text x="{:.2}" y="{:.2}" text-anchor="middle">Cycle (%; 50 % = maximum flexion)</text>"#,
+        ml + pw / 2.0,
+        h - 12.0
+    );
+    let _ = writeln!(
+        out,
+        r#"<text transform="translate(18,{:.2}) rotate(-90)" text-anchor="middle">{}</text>"#,
+        mt + ph / 2.0,
+        esc(&f.y_label)
+    );
+    for s in &f.series {
+        let n = s.mean.len();
+        if n < 2 {
+            continue;
+        }
+        let px = |k: usize| 100.0 * k as f64 / (n - 1) as f64;
+        if s.sd.iter().all(|d| d.is_finite()) {
+            let mut d = String::new();
+            for k in 0..n {
+                let _ = write!(
+                    d,
+                    "{}{:.2},{:.2} ",
+                    if k == 0 { "M" } else { "L" },
+                    x(px(k)),
+                    y(s.mean[k] + s.sd[k])
+                );
+            }
+            for k in (0..n).rev() {
+                let _ = write!(d, "L{:.2},{:.2} ", x(px(k)), y(s.mean[k] - s.sd[k]));
+            }
+            let _ = writeln!(
+                out,
+                r#"<path d="{}Z" fill="{}" fill-opacity="0.18" stroke="none"/>"#,
+                d, s.colour
+            );
+        }
+        let mut d = String::new();
+        for k in 0..n {
+            let _ = write!(
+                d,
+                "{}{:.2},{:.2} ",
+                if k == 0 { "M" } else { "L" },
+                x(px(k)),
+                y(s.mean[k])
+            );
+        }
+        let _ = writeln!(
+            out,
+            r#"<path d="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
+            d.trim_end(),
+            s.colour
+        );
+    }
+    // legend
+    for (i, s) in f.series.iter().enumerate() {
+        let ly = mt + 14.0 + 18.0 * i as f64;
+        let lx = ml + pw - 262.0;
+        let _ = writeln!(
+            out,
+            r#"<rect x="{lx:.2}" y="{:.2}" width="22" height="10" fill="{}" fill-opacity="0.35" stroke="{}"/>"#,
+            ly - 9.0,
+            s.colour,
+            s.colour
+        );
+        let _ = writeln!(
+            out,
+            r#"<text x="{:.2}" y="{ly:.2}">{} (mean ± SD, n = {})</text>"#,
+            lx + 28.0,
+            esc(&s.label),
+            s.n
+        );
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
+/// Mean and SD point by point over curves of equal length.
+pub fn ensemble(curves: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
+    let n = curves.first().map_or(0, Vec::len);
+    let mut mean = vec![0.0; n];
+    let mut sd = vec![f64::NAN; n];
+    for k in 0..n {
+        let col: Vec<f64> = curves.iter().map(|c| c[k]).collect();
+        mean[k] = crate::stats::describe::mean(&col);
+        sd[k] = crate::stats::describe::sd(&col);
+    }
+    (mean, sd)
+}
+
+type Key = (String, u64, bool); // variable, load bits, exo
+
+/// Subject curves per (variable, load, exo): each the mean over the subject's
+/// trials and cycles.
+fn subject_curves(sessions: &[SessionOutput]) -> BTreeMap<Key, Vec<Vec<f64>>> {
+    let mut out: BTreeMap<Key, Vec<Vec<f64>>> = BTreeMap::new();
+    for s in sessions {
+        let mut per: BTreeMap<Key, Vec<Vec<f64>>> = BTreeMap::new();
+        for (meta, c) in &s.curves {
+            for (name, cycles) in c.variables.iter().zip(&c.values) {
+                for cyc in cycles {
+                    per.entry((name.clone(), meta.load_kg.to_bits(), meta.exo))
+                        .or_default()
+                        .push(cyc.clone());
+                }
+            }
+        }
+        for (k, curves) in per {
+            out.entry(k).or_default().push(ensemble(&curves).0);
+        }
+    }
+    out
+}
+
+/// The study's figures: %MVC per muscle × load, the lumbar angle and the base
+/// joint torque per load. Returns (file name, SVG).
+pub fn study_figures(sessions: &[SessionOutput], p: &Pipeline) -> Vec<(String, String)> {
+    let curves = subject_curves(sessions);
+    let mut vars: Vec<(String, String, String)> = p
+        .emg
+        .muscles
+        .iter()
+        .map(|m| {
+            (
+                format!("{m}_pct_mvc"),
+                format!("{m} EMG"),
+                "EMG (%MVC)".to_string(),
+            )
+        })
+        .collect();
+    if p.angles.contains_key("lumbar") {
+        vars.push((
+            "lumbar_deg".into(),
+            "Lumbar flexion".into(),
+            "Lumbar angle (deg, flexion +)".into(),
+        ));
+    }
+    if let Some(j) = p.chain.joint_names().first() {
+        vars.push((
+            format!("tau_{j}_nm"),
+            format!("{j} joint torque"),
+            format!("Torque at {j} (N m, extensor +)"),
+        ));
+    }
+    let mut loads: Vec<u64> = curves.keys().map(|k| k.1).collect();
+    loads.sort_by(|a, b| f64::from_bits(*a).total_cmp(&f64::from_bits(*b)));
+    loads.dedup();
+    let mut out = Vec::new();
+    for (var, title, ylab) in &vars {
+        for &load in &loads {
+            let kg = f64::from_bits(load);
+            let mut series = Vec::new();
+            for (exo, label, colour) in [
+                (false, "No exoskeleton", "#1f77b4"),
+                (true, "Exoskeleton", "#d62728"),
+            ] {
+                if let Some(c) = curves.get(&(var.clone(), load, exo)) {
+                    let (mean, sd) = ensemble(c);
+                    series.push(Series {
+                        label: label.into(),
+                        colour: colour.into(),
+                        mean,
+                        sd,
+                        n: c.len(),
+                    });
+                }
+            }
+            if series.is_empty() {
+                continue;
+            }
+            let fig = Figure {
+                title: format!("{title}, {} kg", crate::report::format::fixed(kg, 0)),
+                y_label: ylab.clone(),
+                series,
+            };
+            out.push((
+                format!("{var}_{}kg.svg", crate::report::format::fixed(kg, 0)),
+                svg(&fig),
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn svg_has_axes_legend_and_band() {
+        let f = Figure {
+            title: "LES EMG, 8 kg".into(),
+            y_label: "EMG (%MVC)".into(),
+            series: vec![Series {
+                label: "Exoskeleton".into(),
+                colour: "#d62728".into(),
+                mean: (0..101)
+                    .map(|k| (k as f64 / 10.0).sin() * 20.0 + 30.0)
+                    .collect(),
+                sd: vec![3.0; 101],
+                n: 8,
+            }],
+        };
+        let s = svg(&f);
+        assert!(s.starts_with("<svg"));
+        assert!(s.contains("EMG (%MVC)") && s.contains("Cycle (%"));
+        assert!(s.contains("fill-opacity=\"0.18\""));
+        assert!(s.contains("n = 8"));
+        assert_eq!(nice_step(47.0), 10.0);
+        assert_eq!(fmt_tick(-0.0, 0.5), "0");
+    }
+}

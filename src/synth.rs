@@ -1,0 +1,635 @@
+//! A synthetic study with known truth, in the formats a lab has.
+//!
+//! Per subject: a session folder with `session.toml` (trials found by the
+//! default file-name pattern), task trials `{exo,noexo}_{load}kg_{rep}.csv` as
+//! Vicon Nexus CSV exports (Devices: EMG TES/LES/RA at 2000 Hz in V;
+//! Trajectories: the seed 000 markers at 200 Hz in mm with `Sxx:` prefixes), and
+//! one MVC trial per muscle. `truth.json` holds what the pipeline should recover.
+//!
+//! The model:
+//! - a stoop: standing 0.75 s, 2 s flexion, 2 s extension, standing 0.75 s, with
+//!   a C³ smooth-step profile; the trunk's inclination change is split between
+//!   pelvis tilt (hip) and lumbar flexion by a subject-specific share, with a
+//!   little thoracic flexion and knee flexion; legs in a parallel plane;
+//! - the sagittal plane turned to a subject-specific heading (exact rational
+//!   rotations) in a Z-up lab frame; 0.3 mm marker noise; a few occlusion gaps;
+//! - EMG = σ_MVC · a(t) · n(t) with n band-limited noise (20–300 Hz), a(t) the
+//!   activation as a fraction of MVC: erector spinae bursts in flexion and early
+//!   extension with flexion–relaxation near full flexion, a small rectus
+//!   abdominis burst; 50 Hz interference and a baseline offset;
+//! - the exoskeleton scales activation per subject around LES −7 %, RA −16 %,
+//!   TES 0 % (seed 000's reported effects); 8 kg raises the erector bursts.
+//!
+//! Deterministic for a seed: a SplitMix64 generator, normal deviates as the sum
+//! of 12 uniforms (no transcendental functions in the noise).
+
+use std::fmt::Write;
+use std::path::PathBuf;
+
+use serde_json::json;
+
+use crate::dynamics::{self, integral_abs};
+use crate::kinematics::plane::Planar;
+use crate::model::Subject;
+use crate::pipeline::config::Pipeline;
+use crate::signal::butterworth::{Band, butter};
+use crate::signal::filtfilt::sosfilt;
+
+/// What to generate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthOptions {
+    /// Number of subjects.
+    pub subjects: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Repetitions per condition.
+    pub reps: u32,
+    /// Hand loads, kg.
+    pub loads: Vec<f64>,
+    /// Camera rate, Hz.
+    pub marker_rate: f64,
+    /// EMG rate, Hz.
+    pub emg_rate: f64,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            subjects: 8,
+            seed: 1,
+            reps: 6,
+            loads: vec![0.0, 8.0],
+            marker_rate: 200.0,
+            emg_rate: 2000.0,
+        }
+    }
+}
+
+/// The generated files (relative paths) and the truth document.
+#[derive(Debug, Clone)]
+pub struct SynthStudy {
+    /// Files to write.
+    pub files: Vec<(PathBuf, Vec<u8>)>,
+}
+
+/// SplitMix64.
+#[derive(Debug, Clone)]
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / 9_007_199_254_740_992.0
+    }
+    /// Approximately standard normal (Irwin–Hall of 12 uniforms).
+    fn normal(&mut self) -> f64 {
+        (0..12).map(|_| self.uniform()).sum::<f64>() - 6.0
+    }
+}
+
+/// The muscles and their bursts: (name, MVC SD in V, standing activation,
+/// flexion burst, extension burst, load gain at 8 kg, population exo effect).
+const MUSCLES: [(&str, f64, f64, f64, f64, f64, f64); 3] = [
+    ("TES", 4.0e-4, 0.04, 0.16, 0.30, 1.35, 0.0),
+    ("LES", 5.0e-4, 0.05, 0.22, 0.42, 1.45, -0.07),
+    ("RA", 2.5e-4, 0.03, 0.05, 0.03, 1.10, -0.16),
+];
+
+const MARKERS: [&str; 11] = [
+    "T7", "T12", "S1", "PSIS", "ASIS", "HIP", "THIGH", "KNEE", "SHANK", "ANKLE", "TOE",
+];
+
+/// Subject-level parameters.
+#[derive(Debug, Clone)]
+struct SubjectParams {
+    subject: Subject,
+    lumbar_share: f64,
+    trunk_max_deg: f64,
+    knee_max_deg: f64,
+    /// Heading as an exact rotation (cos, sin).
+    heading: (f64, f64),
+    origin: (f64, f64),
+    mvc_sd: [f64; 3],
+    exo_effect: [f64; 3],
+}
+
+/// C³ smooth step 0 -> 1.
+fn smooth_step(u: f64) -> f64 {
+    let u = u.clamp(0.0, 1.0);
+    u * u * u * u * (35.0 - 84.0 * u + 70.0 * u * u - 20.0 * u * u * u)
+}
+
+/// Timeline of a trial.
+#[derive(Debug, Clone, Copy)]
+struct Timing {
+    stand: f64,
+    flex: f64,
+    ext: f64,
+    total: f64,
+}
+
+impl Timing {
+    /// Stoop profile s(t) in [0, 1] and the cycle phase in [0, 1] (NaN outside).
+    fn at(&self, t: f64) -> (f64, f64) {
+        let t1 = self.stand;
+        let t2 = t1 + self.flex;
+        let t3 = t2 + self.ext;
+        if t < t1 || t > t3 {
+            (0.0, f64::NAN)
+        } else if t <= t2 {
+            (
+                smooth_step((t - t1) / self.flex),
+                0.5 * (t - t1) / self.flex,
+            )
+        } else {
+            (
+                1.0 - smooth_step((t - t2) / self.ext),
+                0.5 + 0.5 * (t - t2) / self.ext,
+            )
+        }
+    }
+}
+
+/// Planar positions (x anterior, y up; metres) of the seed markers at stoop s.
+fn planar_markers(h: f64, lumbar_share: f64, trunk: f64, knee: f64) -> [[f64; 2]; 11] {
+    let rot = |th: f64, p: [f64; 2]| {
+        [
+            p[0] * th.cos() + p[1] * th.sin(),
+            -p[0] * th.sin() + p[1] * th.cos(),
+        ]
+    };
+    let add = |a: [f64; 2], b: [f64; 2]| [a[0] + b[0], a[1] + b[1]];
+    let dir = |incl: f64, l: f64| [l * incl.sin(), l * incl.cos()];
+    let ankle = [0.0, 0.039 * h];
+    let toe = [0.13 * h, 0.015 * h];
+    let k2 = knee / 2.0;
+    let knee_p = add(ankle, dir(k2, 0.246 * h));
+    let hip = add(knee_p, dir(-k2, 0.245 * h));
+    let pelvis = (1.0 - lumbar_share) * trunk;
+    let lumbar = lumbar_share * trunk;
+    let asis = add(hip, rot(pelvis, [0.029 * h, 0.046 * h]));
+    let psis = add(hip, rot(pelvis, [-0.086 * h, 0.057 * h]));
+    let s1 = add(hip, rot(pelvis, [-0.080 * h, 0.045 * h]));
+    let base = -5f64.to_radians();
+    let t12 = add(s1, dir(base + pelvis + lumbar, 0.11 * h));
+    let t7 = add(t12, dir(base + pelvis + 1.08 * lumbar, 0.075 * h));
+    let mid = |a: [f64; 2], b: [f64; 2]| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+    [
+        t7,
+        t12,
+        s1,
+        psis,
+        asis,
+        hip,
+        mid(hip, knee_p),
+        knee_p,
+        mid(knee_p, ankle),
+        ankle,
+        toe,
+    ]
+}
+
+/// Lateral offsets of the markers from the midsagittal plane (m): legs lateral.
+const LATERAL: [f64; 11] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.09, 0.10, 0.10, 0.08, 0.07, 0.07];
+
+fn activation(m: usize, phase: f64, load_kg: f64) -> f64 {
+    let (_, _, stand, flex, ext, gain, _) = MUSCLES[m];
+    if phase.is_nan() {
+        return stand;
+    }
+    let g = |c: f64, w: f64| (-((phase - c) / w).powi(2)).exp();
+    let load = 1.0 + (gain - 1.0) * (load_kg / 8.0);
+    if m == 2 {
+        // rectus abdominis: a small burst around maximum flexion
+        stand + load * (flex * g(0.5, 0.12) + ext * g(0.8, 0.1))
+    } else {
+        // erector spinae: eccentric burst in flexion, flexion-relaxation near the
+        // bottom, concentric burst in early extension
+        stand + load * (flex * g(0.27, 0.09) + ext * g(0.68, 0.08))
+    }
+}
+
+fn subjects(opts: &SynthOptions, rng: &mut Rng) -> Vec<SubjectParams> {
+    let headings = [
+        (0.6, 0.8),
+        (1.0, 0.0),
+        (5.0 / 13.0, 12.0 / 13.0),
+        (-0.8, 0.6),
+        (15.0 / 17.0, 8.0 / 17.0),
+        (0.0, -1.0),
+        (-7.0 / 25.0, -24.0 / 25.0),
+        (0.8, -0.6),
+    ];
+    (0..opts.subjects)
+        .map(|i| {
+            let height = 1.75 + 0.06 * rng.normal();
+            let mass = 72.0 + 8.0 * rng.normal();
+            SubjectParams {
+                subject: Subject {
+                    id: format!("S{:02}", i + 1),
+                    mass_kg: (mass * 10.0).round() / 10.0,
+                    height_m: (height * 100.0).round() / 100.0,
+                },
+                lumbar_share: 0.45 + 0.05 * rng.normal(),
+                trunk_max_deg: 92.0 + 6.0 * rng.normal(),
+                knee_max_deg: 6.0 + 1.5 * rng.normal(),
+                heading: headings[i % headings.len()],
+                origin: (0.5 * rng.normal(), 0.5 * rng.normal()),
+                mvc_sd: [0, 1, 2].map(|m| MUSCLES[m].1 * (1.0 + 0.15 * rng.normal())),
+                exo_effect: [0, 1, 2].map(|m| MUSCLES[m].6 + [0.02, 0.02, 0.04][m] * rng.normal()),
+            }
+        })
+        .collect()
+}
+
+/// Band-limited unit-variance noise of `n` samples.
+fn emg_noise(n: usize, fs: f64, rng: &mut Rng) -> Vec<f64> {
+    let sos = butter(2, Band::Bandpass(20.0, 300.0), fs).expect("a valid band");
+    let white: Vec<f64> = (0..n + 400).map(|_| rng.normal()).collect();
+    let mut y = sosfilt(&sos, &white);
+    y.drain(..400);
+    let sd = crate::stats::describe::sd(&y);
+    for v in y.iter_mut() {
+        *v /= sd;
+    }
+    y
+}
+
+/// A Vicon Nexus CSV export with a Devices and a Trajectories section.
+#[allow(clippy::too_many_arguments)]
+fn vicon_csv(
+    subject: &str,
+    emg: &[Vec<f64>],
+    emg_rate: f64,
+    markers: &[Vec<[f64; 3]>],
+    rate: f64,
+    first_frame: i64,
+) -> Vec<u8> {
+    let per = (emg_rate / rate).round() as usize;
+    let frames = markers[0].len();
+    let mut s = String::with_capacity(frames * (per * 48 + 300));
+    s.push_str("Devices\r\n");
+    let _ = write!(s, "{emg_rate}\r\n");
+    s.push_str(",,Noraxon Ultium EMG,,\r\nFrame,Sub Frame,TES,LES,RA\r\n,,V,V,V\r\n");
+    for f in 0..frames {
+        for k in 0..per {
+            let i = f * per + k;
+            let _ = write!(
+                s,
+                "{},{k},{:.5e},{:.5e},{:.5e}\r\n",
+                first_frame + f as i64,
+                emg[0][i],
+                emg[1][i],
+                emg[2][i]
+            );
+        }
+    }
+    s.push_str("\r\nTrajectories\r\n");
+    let _ = write!(s, "{rate}\r\n,");
+    for m in MARKERS {
+        let _ = write!(s, ",{subject}:{m},,");
+    }
+    s.push_str("\r\nFrame,Sub Frame");
+    for _ in MARKERS {
+        s.push_str(",X,Y,Z");
+    }
+    s.push_str("\r\n,");
+    for _ in MARKERS {
+        s.push_str(",mm,mm,mm");
+    }
+    s.push_str("\r\n");
+    for f in 0..frames {
+        let _ = write!(s, "{},0", first_frame + f as i64);
+        for traj in markers {
+            let p = traj[f];
+            if p[0].is_nan() {
+                s.push_str(",,,");
+            } else {
+                let _ = write!(
+                    s,
+                    ",{:.3},{:.3},{:.3}",
+                    p[0] * 1000.0,
+                    p[1] * 1000.0,
+                    p[2] * 1000.0
+                );
+            }
+        }
+        s.push_str("\r\n");
+    }
+    s.into_bytes()
+}
+
+/// Generate a study.
+pub fn synthesize(opts: &SynthOptions) -> SynthStudy {
+    let mut rng = Rng(opts.seed ^ 0x5EED_5EED_5EED_5EED);
+    let subjects = subjects(opts, &mut rng);
+    let p = Pipeline::default();
+    let mut files = Vec::new();
+    let mut truth_subjects = Vec::new();
+    let mut truth_conditions = Vec::new();
+    for sp in &subjects {
+        let sid = &sp.subject.id;
+        let dir = PathBuf::from(sid);
+        let toml = format!(
+            "# synthetic subject (spinelab synth, seed {})\nsubject = \"{sid}\"\nmass_kg = {}\nheight_m = {}\n",
+            opts.seed, sp.subject.mass_kg, sp.subject.height_m
+        );
+        files.push((dir.join("session.toml"), toml.into_bytes()));
+        // MVC trials: 3 s, a plateau of full activation for the target muscle
+        for (m, (name, ..)) in MUSCLES.iter().enumerate() {
+            let n_frames = (3.0 * opts.marker_rate) as usize;
+            let n = n_frames * (opts.emg_rate / opts.marker_rate).round() as usize;
+            let emg: Vec<Vec<f64>> = (0..3)
+                .map(|c| {
+                    let noise = emg_noise(n, opts.emg_rate, &mut rng);
+                    (0..n)
+                        .map(|i| {
+                            let t = i as f64 / opts.emg_rate;
+                            let a = if c == m {
+                                smooth_step((t - 0.4) / 0.3) * (1.0 - smooth_step((t - 2.3) / 0.3))
+                            } else {
+                                0.05
+                            };
+                            sp.mvc_sd[c] * a.max(0.02) * noise[i] + 2e-4
+                        })
+                        .collect()
+                })
+                .collect();
+            let markers = still_markers(sp, n_frames, &mut rng);
+            files.push((
+                dir.join(format!("mvc_{name}.csv")),
+                vicon_csv(sid, &emg, opts.emg_rate, &markers, opts.marker_rate, 1),
+            ));
+        }
+        truth_subjects.push(json!({
+            "subject": sid,
+            "mass_kg": sp.subject.mass_kg,
+            "height_m": sp.subject.height_m,
+            "lumbar_share": sp.lumbar_share,
+            "trunk_max_deg": sp.trunk_max_deg,
+            "exo_effect_pct": {"TES": 100.0 * sp.exo_effect[0], "LES": 100.0 * sp.exo_effect[1], "RA": 100.0 * sp.exo_effect[2]},
+        }));
+        for &load in &opts.loads {
+            for exo in [false, true] {
+                let mut acc: Vec<(String, Vec<f64>)> = Vec::new();
+                for rep in 1..=opts.reps {
+                    let (bytes, truth) = task_trial(sp, opts, &p, load, exo, rep, &mut rng);
+                    let name = format!(
+                        "{}_{}kg_{rep}.csv",
+                        if exo { "exo" } else { "noexo" },
+                        crate::report::format::fixed(load, 0)
+                    );
+                    files.push((dir.join(name), bytes));
+                    for (k, v) in truth {
+                        match acc.iter_mut().find(|(n, _)| *n == k) {
+                            Some((_, vals)) => vals.push(v),
+                            None => acc.push((k, vec![v])),
+                        }
+                    }
+                }
+                let mut cond = serde_json::Map::new();
+                cond.insert("subject".into(), json!(sid));
+                cond.insert("exo".into(), json!(exo));
+                cond.insert("load_kg".into(), json!(load));
+                for (k, vals) in acc {
+                    cond.insert(k, json!(vals.iter().sum::<f64>() / vals.len() as f64));
+                }
+                truth_conditions.push(serde_json::Value::Object(cond));
+            }
+        }
+    }
+    let truth = json!({
+        "generator": format!("spinelab {} synth", env!("CARGO_PKG_VERSION")),
+        "seed": opts.seed,
+        "options": {"subjects": opts.subjects, "reps": opts.reps, "loads": opts.loads, "marker_rate_hz": opts.marker_rate, "emg_rate_hz": opts.emg_rate},
+        "population_exo_effect_pct": {"TES": 100.0 * MUSCLES[0].6, "LES": 100.0 * MUSCLES[1].6, "RA": 100.0 * MUSCLES[2].6},
+        "notes": "Per condition: means over repetitions of the true per-trial values. Angles are the generating geometry's (deg, zeroed on standing); peak_pct_mvc is the true peak activation in % of the MVC plateau; torques come from Gordon's method on the noise-free generating motion at 2000 Hz with the default pipeline's anthropometry.",
+        "subjects": truth_subjects,
+        "conditions": truth_conditions,
+    });
+    let mut text = serde_json::to_string_pretty(&truth).expect("JSON");
+    text.push('\n');
+    files.push((PathBuf::from("truth.json"), text.into_bytes()));
+    files.push((
+        PathBuf::from("study.toml"),
+        format!("# synthetic study (spinelab synth --subjects {} --seed {})\nname = \"synthetic lumbar-exo study\"\n", opts.subjects, opts.seed).into_bytes(),
+    ));
+    SynthStudy { files }
+}
+
+/// Lab coordinates of planar marker positions.
+fn to_lab(sp: &SubjectParams, planar: &[[f64; 2]; 11]) -> [[f64; 3]; 11] {
+    let (c, s) = sp.heading;
+    let (ox, oy) = sp.origin;
+    let mut out = [[0.0; 3]; 11];
+    for (k, p) in planar.iter().enumerate() {
+        let lat = LATERAL[k];
+        out[k] = [p[0] * c - lat * s + ox, p[0] * s + lat * c + oy, p[1]];
+    }
+    out
+}
+
+fn still_markers(sp: &SubjectParams, frames: usize, rng: &mut Rng) -> Vec<Vec<[f64; 3]>> {
+    let lab = to_lab(
+        sp,
+        &planar_markers(sp.subject.height_m, sp.lumbar_share, 0.0, 0.0),
+    );
+    (0..11)
+        .map(|k| {
+            (0..frames)
+                .map(|_| lab[k].map(|v| v + 3e-4 * rng.normal()))
+                .collect()
+        })
+        .collect()
+}
+
+type Truth = Vec<(String, f64)>;
+
+fn task_trial(
+    sp: &SubjectParams,
+    opts: &SynthOptions,
+    p: &Pipeline,
+    load: f64,
+    exo: bool,
+    rep: u32,
+    rng: &mut Rng,
+) -> (Vec<u8>, Truth) {
+    let h = sp.subject.height_m;
+    let timing = {
+        let flex = 2.0 * (1.0 + 0.04 * rng.normal());
+        let ext = 2.0 * (1.0 + 0.04 * rng.normal());
+        Timing {
+            stand: 0.75,
+            flex,
+            ext,
+            total: 0.75 + flex + ext + 0.75,
+        }
+    };
+    let amp = sp.trunk_max_deg
+        * (1.0 + 0.03 * rng.normal())
+        * if load > 0.0 { 0.97 } else { 1.0 }
+        * if exo { 0.98 } else { 1.0 };
+    let knee_amp = sp.knee_max_deg * (1.0 + 0.05 * rng.normal());
+    let rate = opts.marker_rate;
+    let frames = (timing.total * rate).round() as usize;
+    let per = (opts.emg_rate / rate).round() as usize;
+    let n = frames * per;
+    let first_frame: i64 = if rep.is_multiple_of(2) { 1 } else { 101 };
+    let t0 = (first_frame - 1) as f64 / rate;
+    let geometry = |t: f64| {
+        let (s, _) = timing.at(t - t0);
+        planar_markers(
+            h,
+            sp.lumbar_share,
+            (amp * s).to_radians(),
+            (knee_amp * s).to_radians(),
+        )
+    };
+    // markers with noise and occlusion gaps
+    let mut markers: Vec<Vec<[f64; 3]>> = (0..11).map(|_| Vec::with_capacity(frames)).collect();
+    for f in 0..frames {
+        let lab = to_lab(sp, &geometry(t0 + f as f64 / rate));
+        for k in 0..11 {
+            markers[k].push(lab[k].map(|v| v + 3e-4 * rng.normal()));
+        }
+    }
+    if rng.uniform() < 0.4 {
+        let k = [6usize, 8, 10, 7][(rng.uniform() * 4.0) as usize % 4];
+        let len = 4 + (rng.uniform() * 12.0) as usize;
+        let start = (rate * (1.2 + 3.0 * rng.uniform())) as usize;
+        for f in start..(start + len).min(frames - 10) {
+            markers[k][f] = [f64::NAN; 3];
+        }
+    }
+    // EMG
+    let mut emg = Vec::with_capacity(3);
+    let mut truth: Truth = Vec::new();
+    for m in 0..3 {
+        let noise = emg_noise(n, opts.emg_rate, rng);
+        let rep_gain = 1.0 + 0.04 * rng.normal();
+        let gain = rep_gain * if exo { 1.0 + sp.exo_effect[m] } else { 1.0 };
+        let phase_line = rng.uniform() * 6.0;
+        let mut peak: f64 = 0.0;
+        let data: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = i as f64 / opts.emg_rate;
+                let (_, phase) = timing.at(t);
+                let a = gain * activation(m, phase, load);
+                peak = peak.max(a);
+                let line = 0.04
+                    * sp.mvc_sd[m]
+                    * (2.0 * std::f64::consts::PI * 50.0 * t + phase_line).sin();
+                sp.mvc_sd[m] * a * noise[i] + line + 2e-4
+            })
+            .collect();
+        truth.push((format!("peak_pct_mvc_{}", MUSCLES[m].0), 100.0 * peak));
+        emg.push(data);
+    }
+    // true angles from the noise-free geometry
+    let incl = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).atan2(b[1] - a[1]);
+    let rest = geometry(t0);
+    let peak_g = geometry(t0 + timing.stand + timing.flex);
+    let ang = |g: &[[f64; 2]; 11]| {
+        let pel = incl(g[3], g[4]);
+        [
+            incl(g[2], g[0]),
+            incl(g[2], g[1]) - pel,
+            pel - incl(g[5], g[7]),
+            -(incl(g[5], g[7]) - incl(g[7], g[9]) - std::f64::consts::TAU),
+        ]
+    };
+    let (a0, a1) = (ang(&rest), ang(&peak_g));
+    for (k, name) in ["trunk", "lumbar", "hip", "knee"].iter().enumerate() {
+        let d = (a1[k] - a0[k] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        truth.push((format!("peak_{name}_deg"), d.to_degrees()));
+    }
+    // true torques: Gordon on the noise-free motion at 10x the camera rate
+    let fine = 10.0 * rate;
+    let nf = (timing.total * fine).round() as usize;
+    let pts: Vec<Vec<[f64; 2]>> = {
+        let mut pts: Vec<Vec<[f64; 2]>> = (0..3).map(|_| Vec::with_capacity(nf)).collect();
+        for f in 0..nf {
+            let g = geometry(t0 + f as f64 / fine);
+            pts[0].push(g[2]);
+            pts[1].push(g[1]);
+            pts[2].push(g[0]);
+        }
+        pts
+    };
+    let planar = Planar {
+        rate_hz: fine,
+        start_s: t0,
+        names: vec!["S1".into(), "T12".into(), "T7".into()],
+        points: pts,
+    };
+    let standing = (p.plane.standing_s * fine) as usize;
+    if let Ok(chain) = dynamics::build_chain(&p.chain, &sp.subject, &planar, standing, load)
+        && let Ok(motion) = dynamics::motion(&p.chain, &chain, &planar)
+    {
+        let tau = dynamics::torques(&chain, &motion);
+        let peak = tau.tau[0].iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
+        truth.push(("peak_tau_L5_nm".into(), peak));
+        truth.push(("clbl_L5_nms".into(), integral_abs(&tau.tau[0], fine, 0, nf)));
+    }
+    (
+        vicon_csv(
+            &sp.subject.id,
+            &emg,
+            opts.emg_rate,
+            &markers,
+            rate,
+            first_frame,
+        ),
+        truth,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deterministic_for_a_seed() {
+        let o = SynthOptions {
+            subjects: 1,
+            reps: 1,
+            loads: vec![8.0],
+            ..SynthOptions::default()
+        };
+        let a = synthesize(&o);
+        let b = synthesize(&o);
+        assert_eq!(a.files.len(), b.files.len());
+        for (x, y) in a.files.iter().zip(&b.files) {
+            assert_eq!(x, y);
+        }
+        let c = synthesize(&SynthOptions { seed: 2, ..o });
+        assert_ne!(a.files[1].1, c.files[1].1);
+    }
+
+    #[test]
+    fn the_exo_effect_is_in_the_truth() {
+        let o = SynthOptions {
+            subjects: 2,
+            reps: 1,
+            loads: vec![0.0],
+            ..SynthOptions::default()
+        };
+        let s = synthesize(&o);
+        let truth = &s
+            .files
+            .iter()
+            .find(|(p, _)| p == &PathBuf::from("truth.json"))
+            .unwrap()
+            .1;
+        let v: serde_json::Value = serde_json::from_slice(truth).unwrap();
+        assert_eq!(v["population_exo_effect_pct"]["RA"], json!(-16.0));
+        assert_eq!(v["conditions"].as_array().unwrap().len(), 4);
+    }
+}
