@@ -121,6 +121,15 @@ enum Command {
         /// Camera rate in Hz.
         #[arg(long, default_value_t = 200.0)]
         marker_rate: f64,
+        /// Duration of the flexion and of the extension phase in s.
+        #[arg(long, default_value_t = 2.0)]
+        phase_s: f64,
+        /// Standing before and after the stoop in s.
+        #[arg(long, default_value_t = 0.75)]
+        standing_s: f64,
+        /// One MVC trial per subject for all muscles instead of one per muscle.
+        #[arg(long)]
+        single_mvc: bool,
     },
     /// Synthesise an 8-subject study, run it, print the main table.
     Demo {
@@ -252,6 +261,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             reps,
             loads,
             marker_rate,
+            phase_s,
+            standing_s,
+            single_mvc,
         } => {
             let opts = spinelab::synth::SynthOptions {
                 subjects,
@@ -259,6 +271,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 reps,
                 loads,
                 marker_rate,
+                phase_s,
+                standing_s,
+                single_mvc,
                 ..Default::default()
             };
             let s = spinelab::synth::synthesize(&opts);

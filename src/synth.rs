@@ -50,6 +50,13 @@ pub struct SynthOptions {
     pub marker_rate: f64,
     /// EMG rate, Hz.
     pub emg_rate: f64,
+    /// Duration of the flexion phase, and of the extension phase, s.
+    pub phase_s: f64,
+    /// Standing before and after the stoop, s.
+    pub standing_s: f64,
+    /// One MVC trial per subject for all muscles (`mvc_all.csv`) instead of one
+    /// per muscle.
+    pub single_mvc: bool,
 }
 
 impl Default for SynthOptions {
@@ -61,6 +68,9 @@ impl Default for SynthOptions {
             loads: vec![0.0, 8.0],
             marker_rate: 200.0,
             emg_rate: 2000.0,
+            phase_s: 2.0,
+            standing_s: 0.75,
+            single_mvc: false,
         }
     }
 }
@@ -282,7 +292,7 @@ fn vicon_csv(
             let i = f * per + k;
             let _ = write!(
                 s,
-                "{},{k},{:.5e},{:.5e},{:.5e}\r\n",
+                "{},{k},{:.4e},{:.4e},{:.4e}\r\n",
                 first_frame + f as i64,
                 emg[0][i],
                 emg[1][i],
@@ -341,9 +351,18 @@ pub fn synthesize(opts: &SynthOptions) -> SynthStudy {
             opts.seed, sp.subject.mass_kg, sp.subject.height_m
         );
         files.push((dir.join("session.toml"), toml.into_bytes()));
-        // MVC trials: 3 s, a plateau of full activation for the target muscle
-        for (m, (name, ..)) in MUSCLES.iter().enumerate() {
-            let n_frames = (3.0 * opts.marker_rate) as usize;
+        // MVC trials: 3 s (2 s when shortened), a plateau of full activation for
+        // the target muscle(s)
+        let targets: Vec<(String, Vec<usize>)> = if opts.single_mvc {
+            vec![("all".into(), vec![0, 1, 2])]
+        } else {
+            (0..3)
+                .map(|m| (MUSCLES[m].0.to_string(), vec![m]))
+                .collect()
+        };
+        let mvc_s = if opts.phase_s < 2.0 { 2.0 } else { 3.0 };
+        for (name, muscles) in targets {
+            let n_frames = (mvc_s * opts.marker_rate) as usize;
             let n = n_frames * (opts.emg_rate / opts.marker_rate).round() as usize;
             let emg: Vec<Vec<f64>> = (0..3)
                 .map(|c| {
@@ -351,8 +370,9 @@ pub fn synthesize(opts: &SynthOptions) -> SynthStudy {
                     (0..n)
                         .map(|i| {
                             let t = i as f64 / opts.emg_rate;
-                            let a = if c == m {
-                                smooth_step((t - 0.4) / 0.3) * (1.0 - smooth_step((t - 2.3) / 0.3))
+                            let a = if muscles.contains(&c) {
+                                smooth_step((t - 0.3) / 0.3)
+                                    * (1.0 - smooth_step((t - (mvc_s - 0.6)) / 0.3))
                             } else {
                                 0.05
                             };
@@ -462,13 +482,14 @@ fn task_trial(
 ) -> (Vec<u8>, Truth) {
     let h = sp.subject.height_m;
     let timing = {
-        let flex = 2.0 * (1.0 + 0.04 * rng.normal());
-        let ext = 2.0 * (1.0 + 0.04 * rng.normal());
+        let flex = opts.phase_s * (1.0 + 0.04 * rng.normal());
+        let ext = opts.phase_s * (1.0 + 0.04 * rng.normal());
+        let stand = opts.standing_s;
         Timing {
-            stand: 0.75,
+            stand,
             flex,
             ext,
-            total: 0.75 + flex + ext + 0.75,
+            total: stand + flex + ext + stand,
         }
     };
     let amp = sp.trunk_max_deg
@@ -502,7 +523,8 @@ fn task_trial(
     if rng.uniform() < 0.4 {
         let k = [6usize, 8, 10, 7][(rng.uniform() * 4.0) as usize % 4];
         let len = 4 + (rng.uniform() * 12.0) as usize;
-        let start = (rate * (1.2 + 3.0 * rng.uniform())) as usize;
+        let start = (rate * (timing.stand + 0.3 + (timing.flex + timing.ext - 0.6) * rng.uniform()))
+            as usize;
         for f in start..(start + len).min(frames - 10) {
             markers[k][f] = [f64::NAN; 3];
         }

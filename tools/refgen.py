@@ -300,8 +300,30 @@ def signal_refs():
                          "input_len": 600, "filters": filters, "chain": chain, "welch": welch})
 
 
+# ------------------------------------------------------------- real EMG file
+def real_refs():
+    """The EMG chain on the real Delsys recording of kineticstoolkit (read from
+    ../shared/data/real, never copied): band-pass, rectify, moving RMS."""
+    path = os.path.join(ROOT, "..", "shared", "data", "real", "kineticstoolkit", "emg_biceps_brachii.csv")
+    data = np.genfromtxt(path, delimiter=",", skip_header=1)
+    t, x = data[:, 0], data[:, 1]
+    fs = (len(t) - 1) / (t[-1] - t[0])
+    sos = sig.butter(4, (20.0, 450.0), "bandpass", fs=fs, output="sos")
+    y = np.abs(sig.sosfiltfilt(sos, x))
+    h = int(np.floor(50.0 * fs / 2000.0 + 0.5))
+    sq = np.convolve(y * y, np.ones(2 * h + 1), mode="full")[h:h + len(y)]
+    idx = np.arange(len(y))
+    count = np.minimum(idx + h, len(y) - 1) - np.maximum(idx - h, 0) + 1
+    rms = np.sqrt(sq / count)
+    step = 10
+    dump("real_emg.json", {"versions": versions(), "file": "kineticstoolkit/emg_biceps_brachii.csv",
+                           "fs": float(fs), "h": h, "step": step, "rms": [float(v) for v in rms[::step]]})
+
+
 if __name__ == "__main__":
-    what = sys.argv[1:] or ["stats", "signal"]
+    what = sys.argv[1:] or ["stats", "signal", "real"]
+    if "real" in what:
+        real_refs()
     if "stats" in what:
         lilliefors_table()
         stats_refs()

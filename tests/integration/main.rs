@@ -5,7 +5,10 @@
 //! - `real_files`: the readers on the public files in `../shared/data/real`.
 //! - `bad_input`: malformed files fail with a message that names the place.
 
+mod bad_input;
 mod common;
 mod dynamics;
+mod pipeline_e2e;
+mod real_files;
 mod reference_signal;
 mod reference_stats;

@@ -1,0 +1,244 @@
+//! Malformed inputs: each must fail with one line that names the file, the line
+//! and (where there is one) the column, and what was expected — never a panic.
+
+use std::path::Path;
+use std::process::Command;
+
+use spinelab::ingest::tidy_csv::{self, TidyOptions};
+use spinelab::ingest::vicon_csv::{self, ViconOptions};
+use spinelab::ingest::{ErrorKind, IngestError};
+
+const GOOD: &str = "Trajectories,,,,,,,,\n100,,,,,,,,\n,,Sub:T12,,,Sub:S1,,,\nFrame,Sub Frame,X,Y,Z,X,Y,Z,\n,,mm,mm,mm,mm,mm,mm,\n1,0,1,2,3,4,5,6,\n2,0,1.5,2.5,3.5,4.5,5.5,6.5,\n3,0,2,3,4,5,6,7,\n";
+
+fn vicon(text: &str) -> IngestError {
+    vicon_csv::read_from(
+        text.as_bytes(),
+        Path::new("bad.csv"),
+        &ViconOptions::default(),
+    )
+    .expect_err("must fail")
+}
+
+fn tidy(text: &str) -> IngestError {
+    tidy_csv::read_from(
+        text.as_bytes(),
+        Path::new("bad.csv"),
+        &TidyOptions::default(),
+    )
+    .expect_err("must fail")
+}
+
+/// Assert the error sits at (line, column) and its message has `words`.
+fn at(e: &IngestError, line: usize, column: Option<usize>, words: &str) {
+    let msg = e.to_string();
+    assert_eq!(e.line, Some(line), "{msg}");
+    assert_eq!(e.column, column, "{msg}");
+    assert!(msg.starts_with("bad.csv:"), "{msg}");
+    assert!(msg.contains(words), "`{words}` not in: {msg}");
+    assert!(!msg.contains('\n'), "one line: {msg}");
+}
+
+#[test]
+fn the_good_file_reads() {
+    let v = vicon_csv::read_from(
+        GOOD.as_bytes(),
+        Path::new("good.csv"),
+        &ViconOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(v.sections[0].frames, 3);
+}
+
+#[test]
+fn non_numeric_cell() {
+    let e = vicon(&GOOD.replace("2,0,1.5,2.5", "2,0,1.5,abc"));
+    at(&e, 7, Some(4), "`abc` is not a number in column `T12 Y`");
+}
+
+#[test]
+fn wrong_row_width_beyond_padding() {
+    let e = vicon(&GOOD.replace("3,0,2,3,4,5,6,7,", "3,0,2,3,4,5,6,7,8"));
+    at(&e, 8, Some(9), "beyond the 8 columns of the header");
+}
+
+#[test]
+fn missing_components_row() {
+    let e = vicon(&GOOD.replace("Frame,Sub Frame,X,Y,Z,X,Y,Z,\n", ""));
+    at(
+        &e,
+        4,
+        Some(1),
+        "expected the components row starting `Frame,Sub Frame`",
+    );
+}
+
+#[test]
+fn missing_units_row() {
+    let e = vicon(&GOOD.replace(",,mm,mm,mm,mm,mm,mm,\n", ""));
+    at(&e, 5, None, "expected the units row");
+}
+
+#[test]
+fn rate_zero_or_negative_or_text() {
+    for bad in ["0", "-100", "fast"] {
+        let e = vicon(&GOOD.replacen("100,", &format!("{bad},"), 1));
+        at(
+            &e,
+            2,
+            Some(1),
+            &format!("the rate must be a number > 0 Hz, found `{bad}`"),
+        );
+    }
+}
+
+#[test]
+fn sub_frame_inconsistent_with_the_rates() {
+    let text = "Devices,,\n1000,,\n,,EMG,\nFrame,Sub Frame,LES\n,,V\n1,0,1\n1,1,2\n2,0,3\n2,1,4\n\nTrajectories,,,\n200,,,\n,,T12,,\nFrame,Sub Frame,X,Y,Z\n,,mm,mm,mm\n1,0,1,2,3\n2,0,1,2,3\n";
+    let e = vicon(text);
+    at(
+        &e,
+        2,
+        Some(1),
+        "has 2 sub frames per camera frame, but its rate 1000 Hz / camera rate 200 Hz = 5",
+    );
+}
+
+#[test]
+fn sub_frame_out_of_sequence() {
+    let text = "Devices,,\n1000,,\n,,EMG,\nFrame,Sub Frame,LES\n,,V\n1,0,1\n1,1,2\n2,0,3\n2,2,4\n";
+    let e = vicon(text);
+    at(&e, 9, Some(2), "sub frame 2 in frame 2 (expected 1");
+}
+
+#[test]
+fn duplicate_marker_names() {
+    let e = vicon(&GOOD.replace("Sub:S1", "Other:T12"));
+    at(&e, 3, Some(6), "duplicate name `T12` (first at column 3)");
+}
+
+#[test]
+fn empty_file_and_blank_lines_only() {
+    for text in ["", "\n\n,,,\n\r\n"] {
+        let e = vicon(text);
+        assert!(matches!(e.kind, ErrorKind::Empty), "{e}");
+        assert!(
+            e.to_string().starts_with("bad.csv: the file is empty"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn truncated_last_row() {
+    let text = &GOOD[..GOOD.len() - 6];
+    let e = vicon(text);
+    at(
+        &e,
+        8,
+        Some(7),
+        "the row ends after 6 of 8 columns (truncated file?)",
+    );
+}
+
+#[test]
+fn unknown_unit() {
+    let e = vicon(&GOOD.replacen(",,mm,mm,mm,mm,mm,mm", ",,mm,mm,mm,furlong,mm,mm", 1));
+    at(&e, 5, Some(6), "unknown unit `furlong` for column `S1 X`");
+}
+
+#[test]
+fn marker_unit_that_is_not_a_length() {
+    let text = GOOD.replacen(",,mm,mm,mm,mm,mm,mm", ",,V,V,V,mm,mm,mm", 1);
+    let v = vicon_csv::read_from(
+        text.as_bytes(),
+        Path::new("bad.csv"),
+        &ViconOptions::default(),
+    )
+    .unwrap();
+    let e = v.markers(Path::new("bad.csv")).unwrap_err();
+    at(&e, 5, Some(3), "unit `V` of column `T12 X` is not a length");
+}
+
+#[test]
+fn frames_that_skip() {
+    let e = vicon(&GOOD.replace("3,0,2,3", "5,0,2,3"));
+    at(&e, 8, Some(1), "frame 5 follows frame 2 (expected 3)");
+}
+
+#[test]
+fn trajectories_without_xyz() {
+    let e = vicon(&GOOD.replace(
+        "Frame,Sub Frame,X,Y,Z,X,Y,Z,",
+        "Frame,Sub Frame,X,Y,Q,X,Y,Z,",
+    ));
+    at(
+        &e,
+        4,
+        None,
+        "marker `T12` has components `X,Y,Q` (expected X,Y,Z)",
+    );
+}
+
+#[test]
+fn section_without_data() {
+    let e = vicon(&GOOD[..GOOD.find("1,0,1").unwrap()]);
+    at(&e, 1, None, "section `Trajectories` has no data rows");
+}
+
+#[test]
+fn data_column_without_a_name() {
+    let e = vicon(&GOOD.replace(",,Sub:T12,,,Sub:S1,,,", ",,,,,Sub:S1,,,"));
+    at(&e, 3, Some(3), "column 3 has no marker or device name");
+}
+
+#[test]
+fn frame_that_is_not_an_integer() {
+    let e = vicon(&GOOD.replace("2,0,1.5", "2.5,0,1.5"));
+    at(&e, 7, Some(1), "`2.5` is not an integer in column `Frame`");
+}
+
+#[test]
+fn tidy_non_numeric_and_duplicate_and_jitter_and_no_time() {
+    let e = tidy("time,LES,TES\n0,1,2\n0.001,x,2\n");
+    at(&e, 3, Some(2), "`x` is not a number in column `LES`");
+    let e = tidy("time,LES,LES\n0,1,2\n");
+    at(&e, 1, Some(3), "duplicate name `LES` (first at column 2)");
+    let e = tidy("t,a\n0,1\n0.01,1\n0.026,1\n0.03,1\n");
+    at(&e, 4, Some(1), "is not on the uniform grid");
+    let e = tidy("a,b\n1,2\n");
+    assert!(matches!(e.kind, ErrorKind::NoTime), "{e}");
+    let e = tidy("t,LES [parsec]\n0,1\n");
+    at(&e, 1, Some(2), "unknown unit `parsec`");
+}
+
+#[test]
+fn the_command_line_says_one_line_and_exits_2() {
+    let dir = std::env::temp_dir().join(format!("spinelab-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("bad.csv");
+    std::fs::write(&f, GOOD.replace("2,0,1.5,2.5", "2,0,1.5,abc")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_spinelab"))
+        .arg("inspect")
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("bad.csv:7:4: `abc` is not a number"), "{err}");
+    // a pipeline with an unknown key: exit 2, the key and its line
+    let p = dir.join("p.toml");
+    std::fs::write(&p, "[emg]\nbandpas_hz = [20.0, 450.0]\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_spinelab"))
+        .args(["stats", "/nonexistent", "--pipeline"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("p.toml:2:1") && err.contains("bandpas_hz"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}

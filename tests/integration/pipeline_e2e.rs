@@ -1,0 +1,316 @@
+//! The fixture study `fixtures/study-small/` (3 subjects, 8 kg, exo/no exo × 2
+//! repetitions, short stoops; `spinelab synth --subjects 3 --reps 2 --loads 8
+//! --marker-rate 100 --phase-s 1.2 --standing-s 0.5 --single-mvc --seed 7`) run
+//! end to end: recovered values against its `truth.json`, and the tables against
+//! golden copies.
+//!
+//! Tolerances, and where they come from:
+//! - angles: the generator's geometry is exact and the noise is 0.3 mm per
+//!   coordinate on segments of 10–40 cm, ~0.05° after the 6 Hz filter; the
+//!   filter's attenuation at the stoop's ~0.4 Hz is ~1e-4: 0.5° (knee 0.3°);
+//! - L5 torque: the marker noise twice differentiated, filtered at 6 Hz, gives
+//!   ~1 % ripple on the inertial part; ±3 % on the peak, ±1 % on the CLBL
+//!   integral (which averages it out);
+//! - peak %MVC: the envelope of band-limited noise has a relative SD of ~11 %
+//!   (101-sample RMS of 20–300 Hz noise, ~40 independent samples); the MVC
+//!   reference is the *maximum* of such an envelope over a 1.4 s plateau
+//!   (~+2.5 SD, ≈ +25 %), the trial peak over a short burst less so; so %MVC
+//!   comes out 0–25 % low: allowed −30 % … +15 % (RA, 3–9 %MVC with 50 Hz
+//!   interference on top: ±30 %);
+//! - exo effect (% change): the MVC bias cancels in the ratio; the per-trial
+//!   peak noise (~10 %) over 3 subjects × 2 repetitions leaves ~6 points of SD on
+//!   a difference of two means: ±12 points, and the sign of the LES and RA
+//!   effects (−7 % and −16 % in the population) must come out negative.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+use spinelab::pipeline::Pipeline;
+use spinelab::pipeline::runner::{RunOptions, run_study};
+
+use crate::common::root;
+
+fn fixture() -> PathBuf {
+    root().join("fixtures/study-small")
+}
+
+fn golden() -> PathBuf {
+    root().join("fixtures/study-small-golden")
+}
+
+fn run_into(out: &Path, threads: usize) -> spinelab::pipeline::runner::StudyOutput {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let opts = RunOptions {
+        out: out.to_path_buf(),
+        signals: false,
+        progress: false,
+        base: Some(fixture()),
+    };
+    pool.install(|| run_study(&fixture(), &Pipeline::default(), &opts))
+        .unwrap()
+}
+
+fn temp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("spinelab-e2e-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn files_under(dir: &Path, base: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            files_under(&p, base, out);
+        } else {
+            out.insert(
+                p.strip_prefix(base).unwrap().display().to_string(),
+                std::fs::read(&p).unwrap(),
+            );
+        }
+    }
+}
+
+/// Subject means of whole-trial values per (subject, exo, variable).
+fn recovered(
+    out: &spinelab::pipeline::runner::StudyOutput,
+) -> BTreeMap<(String, bool, String), f64> {
+    let mut acc: BTreeMap<(String, bool, String), Vec<f64>> = BTreeMap::new();
+    for s in &out.sessions {
+        for r in s.metrics.iter().filter(|r| r.cycle.is_none()) {
+            acc.entry((r.subject.clone(), r.exo, r.variable.clone()))
+                .or_default()
+                .push(r.value);
+        }
+    }
+    acc.into_iter()
+        .map(|(k, v)| (k, v.iter().sum::<f64>() / v.len() as f64))
+        .collect()
+}
+
+#[test]
+fn recovers_the_truth_of_the_fixture_study() {
+    let out = temp("truth");
+    let r = run_into(&out, 2);
+    assert!(r.failures.is_empty(), "{:?}", r.failures);
+    assert_eq!(r.sessions.len(), 3);
+    let truth: Value =
+        serde_json::from_slice(&std::fs::read(fixture().join("truth.json")).unwrap()).unwrap();
+    let got = recovered(&r);
+    let mut worst: BTreeMap<&str, f64> = BTreeMap::new();
+    let mut note = |k: &'static str, v: f64| {
+        let e = worst.entry(k).or_insert(0.0);
+        *e = e.max(v.abs());
+    };
+    for c in truth["conditions"].as_array().unwrap() {
+        let subject = c["subject"].as_str().unwrap().to_string();
+        let exo = c["exo"].as_bool().unwrap();
+        let g = |v: &str| got[&(subject.clone(), exo, v.to_string())];
+        let t = |v: &str| c[v].as_f64().unwrap();
+        for (v, tol) in [
+            ("peak_trunk_deg", 0.5),
+            ("peak_lumbar_deg", 0.5),
+            ("peak_hip_deg", 0.5),
+            ("peak_knee_deg", 0.3),
+        ] {
+            let d = g(v) - t(v);
+            note("angles (deg)", d);
+            assert!(
+                d.abs() < tol,
+                "{subject} exo={exo} {v}: {} vs truth {}",
+                g(v),
+                t(v)
+            );
+        }
+        let rel = |v: &str| (g(v) - t(v)) / t(v);
+        note("peak L5 torque (rel)", rel("peak_tau_L5_nm"));
+        assert!(
+            rel("peak_tau_L5_nm").abs() < 0.03,
+            "{subject} exo={exo} peak torque {} vs {}",
+            g("peak_tau_L5_nm"),
+            t("peak_tau_L5_nm")
+        );
+        note("CLBL (rel)", rel("clbl_L5_nms"));
+        assert!(
+            rel("clbl_L5_nms").abs() < 0.01,
+            "{subject} exo={exo} CLBL {} vs {}",
+            g("clbl_L5_nms"),
+            t("clbl_L5_nms")
+        );
+        for m in ["TES", "LES", "RA"] {
+            let v = format!("peak_pct_mvc_{m}");
+            let d = rel(&v);
+            note("peak %MVC (rel)", d);
+            let (lo, hi) = if m == "RA" {
+                (-0.30, 0.30)
+            } else {
+                (-0.30, 0.15)
+            };
+            assert!(
+                d > lo && d < hi,
+                "{subject} exo={exo} {v}: {} vs truth {}",
+                g(&v),
+                t(&v)
+            );
+        }
+    }
+    // the exo effect, from the main table against the truth's subject means
+    let table = &r.tables[0];
+    assert_eq!(table.name, "emg_peak");
+    for m in ["TES", "LES", "RA"] {
+        let v = format!("peak_pct_mvc_{m}");
+        let row = table
+            .rows
+            .iter()
+            .find(|r| r.variable == v && r.load_kg == 8.0)
+            .unwrap();
+        let mean = |exo: bool| {
+            let vals: Vec<f64> = truth["conditions"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|c| c["exo"] == exo)
+                .map(|c| c[&v].as_f64().unwrap())
+                .collect();
+            vals.iter().sum::<f64>() / vals.len() as f64
+        };
+        let true_change = (mean(true) - mean(false)) / mean(false) * 100.0;
+        println!(
+            "exo effect {m}: recovered {:+.1} %, truth {:+.1} %",
+            row.change_pct, true_change
+        );
+        note("exo effect (points)", row.change_pct - true_change);
+        assert!(
+            (row.change_pct - true_change).abs() < 12.0,
+            "{m}: {} vs {true_change}",
+            row.change_pct
+        );
+        if m != "TES" {
+            assert!(
+                row.change_pct < 0.0,
+                "{m}: the exoskeleton lowers it in the truth"
+            );
+        }
+    }
+    for (k, v) in &worst {
+        println!("largest deviation from truth, {k}: {v:.4}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn tables_equal_the_golden_copies() {
+    let out = temp("golden");
+    run_into(&out, 2);
+    let mut got = BTreeMap::new();
+    files_under(&out.join("tables"), &out, &mut got);
+    let mut want = BTreeMap::new();
+    files_under(&golden(), &golden(), &mut want);
+    assert!(!want.is_empty());
+    for (name, bytes) in &want {
+        let path = format!("tables/{}", name.trim_start_matches("tables/"));
+        let g = got
+            .get(&path)
+            .unwrap_or_else(|| panic!("{path} not written"));
+        assert!(
+            g == bytes,
+            "{path} differs from fixtures/study-small-golden/{name} (regenerate with tools/golden.sh if the change is intended)"
+        );
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn outputs_are_byte_identical_across_runs_and_thread_counts() {
+    let (a, b) = (temp("t1"), temp("t2"));
+    run_into(&a, 1);
+    run_into(&b, 2);
+    let (mut fa, mut fb) = (BTreeMap::new(), BTreeMap::new());
+    files_under(&a, &a, &mut fa);
+    files_under(&b, &b, &mut fb);
+    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
+    for (k, v) in &fa {
+        assert!(v == &fb[k], "{k} differs between 1 and 2 threads");
+    }
+    // no absolute paths or timestamps in the outputs
+    let prov = String::from_utf8(fa["provenance.json"].clone()).unwrap();
+    assert!(
+        !prov.contains(&*root().to_string_lossy()),
+        "absolute path in provenance.json"
+    );
+    assert!(prov.contains("\"file\": \"S01/session.toml\""), "{prov}");
+    std::fs::remove_dir_all(&a).unwrap();
+    std::fs::remove_dir_all(&b).unwrap();
+}
+
+#[test]
+fn stats_regenerates_the_tables_from_trials_csv_alone() {
+    let out = temp("stats");
+    run_into(&out, 2);
+    let mut before = BTreeMap::new();
+    files_under(&out.join("tables"), &out, &mut before);
+    std::fs::remove_dir_all(out.join("tables")).unwrap();
+    spinelab::pipeline::runner::stats_from_out(&out, &Pipeline::default()).unwrap();
+    let mut after = BTreeMap::new();
+    files_under(&out.join("tables"), &out, &mut after);
+    for (k, v) in &before {
+        if k.ends_with(".csv") || k.ends_with(".md") {
+            assert!(
+                after.get(k) == Some(v),
+                "{k} differs after `spinelab stats`"
+            );
+        }
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_failing_session_does_not_stop_the_others() {
+    // copy the fixture, break one trial and one session
+    let study = temp("broken-study");
+    let mut files = BTreeMap::new();
+    files_under(&fixture(), &fixture(), &mut files);
+    for (k, v) in &files {
+        let p = study.join(k);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, v).unwrap();
+    }
+    let bad = study.join("S02/exo_8kg_1.csv");
+    let text = std::fs::read_to_string(&bad)
+        .unwrap()
+        .replacen("101,3,", "101,3,abc", 1);
+    std::fs::write(&bad, text).unwrap();
+    std::fs::remove_file(study.join("S03/mvc_all.csv")).unwrap();
+    let out = temp("broken-out");
+    let opts = RunOptions {
+        out: out.clone(),
+        signals: false,
+        progress: false,
+        base: None,
+    };
+    let r = run_study(&study, &Pipeline::default(), &opts).unwrap();
+    assert_eq!(r.sessions.len(), 2, "S03 fails as a whole");
+    assert_eq!(r.failures.len(), 2);
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.trial == "exo_8kg_1" && f.error.contains("exo_8kg_1.csv:9:3: `abc")),
+        "{:?}",
+        r.failures
+    );
+    assert!(
+        r.failures
+            .iter()
+            .any(|f| f.session == "S03" && f.error.contains("no MVC trial for muscle")),
+        "{:?}",
+        r.failures
+    );
+    assert!(out.join("sessions/S01/trials.csv").is_file());
+    assert!(out.join("tables/emg_peak.csv").is_file());
+    assert!(!out.join("sessions/S03").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+    std::fs::remove_dir_all(&study).unwrap();
+}
