@@ -137,6 +137,8 @@ pub fn subject_means(rows: &[MetricRow]) -> Vec<SubjectMean> {
 
 #[cfg(feature = "tables")]
 mod polars_path {
+    use std::collections::BTreeMap;
+
     use polars::prelude::*;
 
     use super::{MetricRow, SubjectMean};
@@ -166,6 +168,10 @@ mod polars_path {
                 rows.iter().map(|r| r.cycle).collect::<Vec<_>>(),
             ),
             Column::new(
+                "has_cycle".into(),
+                rows.iter().map(|r| r.cycle.is_some()).collect::<Vec<_>>(),
+            ),
+            Column::new(
                 "variable".into(),
                 rows.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>(),
             ),
@@ -180,70 +186,107 @@ mod polars_path {
         ])
     }
 
+    fn missing() -> PolarsError {
+        PolarsError::ComputeError("unexpected null in a grouped frame".into())
+    }
+
     pub(super) fn subject_means(rows: &[MetricRow]) -> PolarsResult<Vec<SubjectMean>> {
         let df = frame(rows)?;
-        let is_cycle = col("cycle").is_not_null();
-        let per_trial = df
-            .lazy()
-            .group_by_stable([
-                col("subject"),
-                col("trial"),
-                col("exo"),
-                col("load_kg"),
-                col("variable"),
-                col("unit"),
-            ])
-            .agg([
-                col("value")
-                    .filter(is_cycle.clone())
-                    .mean()
-                    .alias("cycle_mean"),
-                col("value")
-                    .filter(is_cycle.not())
-                    .mean()
-                    .alias("trial_value"),
-            ])
-            .with_column(
-                when(col("cycle_mean").is_not_null())
-                    .then(col("cycle_mean"))
-                    .otherwise(col("trial_value"))
-                    .alias("value"),
+        // stage 1: mean per trial, variable and kind (cycle or whole-trial rows)
+        let keys1 = [
+            "subject",
+            "trial",
+            "exo",
+            "load_kg",
+            "variable",
+            "unit",
+            "has_cycle",
+        ];
+        let g1 = df.group_by_stable(keys1)?.select(["value"]).mean()?;
+        let (subject, trial, exo, load, variable, unit, has_cycle, value) = (
+            g1.column("subject")?.str()?,
+            g1.column("trial")?.str()?,
+            g1.column("exo")?.bool()?,
+            g1.column("load_kg")?.f64()?,
+            g1.column("variable")?.str()?,
+            g1.column("unit")?.str()?,
+            g1.column("has_cycle")?.bool()?,
+            g1.column("value_mean")?.f64()?,
+        );
+        // the cycle mean where a trial has cycles, else its whole-trial value
+        let mut per_trial: BTreeMap<(String, String, String), (usize, bool)> = BTreeMap::new();
+        for i in 0..g1.height() {
+            let key = (
+                subject.get(i).ok_or_else(missing)?.to_string(),
+                trial.get(i).ok_or_else(missing)?.to_string(),
+                variable.get(i).ok_or_else(missing)?.to_string(),
             );
-        let out = per_trial
-            .group_by_stable([
-                col("subject"),
-                col("exo"),
-                col("load_kg"),
-                col("variable"),
-                col("unit"),
-            ])
-            .agg([
-                col("value").mean().alias("value"),
-                col("value").count().alias("trials"),
-            ])
-            .collect()?;
-        let subject = out.column("subject")?.str()?;
-        let exo = out.column("exo")?.bool()?;
-        let load = out.column("load_kg")?.f64()?;
-        let variable = out.column("variable")?.str()?;
-        let unit = out.column("unit")?.str()?;
-        let value = out.column("value")?.f64()?;
-        let trials = out.column("trials")?.u32()?;
-        let mut means = Vec::with_capacity(out.height());
-        for i in 0..out.height() {
-            let missing =
-                || PolarsError::ComputeError("unexpected null in the grouped frame".into());
-            means.push(SubjectMean {
-                subject: subject.get(i).ok_or_else(missing)?.to_string(),
-                variable: variable.get(i).ok_or_else(missing)?.to_string(),
-                unit: unit.get(i).ok_or_else(missing)?.to_string(),
-                load_kg: load.get(i).ok_or_else(missing)?,
-                exo: exo.get(i).ok_or_else(missing)?,
-                value: value.get(i).ok_or_else(missing)?,
-                trials: trials.get(i).ok_or_else(missing)? as usize,
-            });
+            let cyc = has_cycle.get(i).ok_or_else(missing)?;
+            let e = per_trial.entry(key).or_insert((i, cyc));
+            if cyc && !e.1 {
+                *e = (i, cyc);
+            }
         }
-        Ok(means)
+        let mut chosen: Vec<usize> = per_trial.values().map(|(i, _)| *i).collect();
+        chosen.sort_unstable();
+        let pick = |ca: &StringChunked| -> PolarsResult<Vec<String>> {
+            chosen
+                .iter()
+                .map(|&i| ca.get(i).map(str::to_string).ok_or_else(missing))
+                .collect()
+        };
+        let stage2 = DataFrame::new_infer_height(vec![
+            Column::new("subject".into(), pick(subject)?),
+            Column::new(
+                "exo".into(),
+                chosen
+                    .iter()
+                    .map(|&i| exo.get(i).ok_or_else(missing))
+                    .collect::<PolarsResult<Vec<bool>>>()?,
+            ),
+            Column::new(
+                "load_kg".into(),
+                chosen
+                    .iter()
+                    .map(|&i| load.get(i).ok_or_else(missing))
+                    .collect::<PolarsResult<Vec<f64>>>()?,
+            ),
+            Column::new("variable".into(), pick(variable)?),
+            Column::new("unit".into(), pick(unit)?),
+            Column::new(
+                "value".into(),
+                chosen
+                    .iter()
+                    .map(|&i| value.get(i).ok_or_else(missing))
+                    .collect::<PolarsResult<Vec<f64>>>()?,
+            ),
+        ])?;
+        // stage 2: mean over the trials of each subject and condition
+        let keys2 = ["subject", "exo", "load_kg", "variable", "unit"];
+        let mean = stage2.group_by_stable(keys2)?.select(["value"]).mean()?;
+        let count = stage2.group_by_stable(keys2)?.select(["value"]).count()?;
+        let (subject, exo, load, variable, unit, value, trials) = (
+            mean.column("subject")?.str()?,
+            mean.column("exo")?.bool()?,
+            mean.column("load_kg")?.f64()?,
+            mean.column("variable")?.str()?,
+            mean.column("unit")?.str()?,
+            mean.column("value_mean")?.f64()?,
+            count.column("value_count")?.u32()?,
+        );
+        (0..mean.height())
+            .map(|i| {
+                Ok(SubjectMean {
+                    subject: subject.get(i).ok_or_else(missing)?.to_string(),
+                    variable: variable.get(i).ok_or_else(missing)?.to_string(),
+                    unit: unit.get(i).ok_or_else(missing)?.to_string(),
+                    load_kg: load.get(i).ok_or_else(missing)?,
+                    exo: exo.get(i).ok_or_else(missing)?,
+                    value: value.get(i).ok_or_else(missing)?,
+                    trials: trials.get(i).ok_or_else(missing)? as usize,
+                })
+            })
+            .collect()
     }
 
     /// The long metrics as a frame, for `tables/metrics.parquet`.

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Run spinelab's throughput benchmark and the Python peers on the same files, in
+# one run, and print the ratios (peer time / spinelab time). Absolute times on
+# these shared machines are noisy; the ratios of one run are what to report.
+# Needs: pip install numpy scipy pandas
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dir=${1:-$(mktemp -d)}
+mkdir -p "$dir"
+cargo bench --bench throughput -- "$dir" | tee "$dir/rust.txt"
+python3 bench/peers.py "$dir" | tee "$dir/python.txt"
+python3 - "$dir" <<'PY'
+import sys
+d = sys.argv[1]
+read = lambda f: dict((l.split()[0], float(l.split()[1])) for l in open(f) if l.strip())
+r, p = read(f"{d}/rust.txt"), read(f"{d}/python.txt")
+print("\nratio (peer time / spinelab time), one run:")
+for k, label in (("csv", "Vicon CSV reader vs pandas.read_csv"),
+                 ("emg", "EMG chain vs scipy/numpy (1 thread)"),
+                 ("study", "demo study, CSV to tables, vs pandas+scipy")):
+    print(f"  {label:45s} {p[k] / r[k]:6.1f}x   (spinelab {r[k]:.3f} s, peer {p[k]:.3f} s)")
+print(f"  spinelab EMG chain: {r['emg_msamples_per_s']:.0f} M samples/s; scipy: {p['emg_msamples_per_s']:.0f} M samples/s")
+PY

@@ -1,0 +1,177 @@
+//! Throughput benchmarks (`cargo bench --bench throughput -- DIR`), run beside the
+//! Python peers by `bench/compare.sh`, which reports the ratios of one run.
+//!
+//! 1. `csv`: the Vicon reader on a Devices section of 16 channels × 2000 Hz ×
+//!    600 s (19.2 M cells), written once into DIR.
+//! 2. `emg`: band-pass (4th order, zero phase) -> rectify -> 50 ms RMS -> %MVC on
+//!    16 channels × 2000 Hz × 600 s in memory, one thread. The samples are also
+//!    written to DIR/emg.f64 for the peer.
+//! 3. `study`: the 8-subject demo study (spinelab synth --seed 1, in DIR/study)
+//!    from the CSV files to the tables, all stages, two threads.
+//!
+//! Each is timed as the best of a few repetitions; the result is printed as
+//! `name seconds` lines.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use spinelab::emg::{self, EmgDesign, Stage};
+use spinelab::ingest::vicon_csv::{self, ViconOptions};
+use spinelab::model::{Channel, Signal};
+use spinelab::pipeline::Pipeline;
+use spinelab::pipeline::runner::{self, RunOptions};
+use spinelab::units::Unit;
+
+const CHANNELS: usize = 16;
+const FS: f64 = 2000.0;
+const SECONDS: usize = 600;
+
+fn lcg(seed: u64, n: usize) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|i| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (s >> 11) as f64 / 2f64.powi(53) - 0.5;
+            // an EMG-like amplitude modulation, ~0.1-1 mV
+            u * 1e-3 * (1.0 + ((i / 4000) % 5) as f64) + 2e-4
+        })
+        .collect()
+}
+
+fn emg_data() -> Vec<Vec<f64>> {
+    (0..CHANNELS)
+        .map(|c| lcg(1000 + c as u64, FS as usize * SECONDS))
+        .collect()
+}
+
+fn write_csv(path: &Path, data: &[Vec<f64>]) {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let per = 20; // 2000 Hz devices under a 100 Hz camera
+    write!(f, "Devices\r\n{FS}\r\n,,EMG Device,").unwrap();
+    for _ in 1..CHANNELS {
+        write!(f, ",").unwrap();
+    }
+    write!(f, "\r\nFrame,Sub Frame").unwrap();
+    for c in 0..CHANNELS {
+        write!(f, ",EMG{}", c + 1).unwrap();
+    }
+    write!(f, "\r\n,").unwrap();
+    for _ in 0..CHANNELS {
+        write!(f, ",V").unwrap();
+    }
+    write!(f, "\r\n").unwrap();
+    let n = data[0].len();
+    for i in 0..n {
+        write!(f, "{},{}", i / per + 1, i % per).unwrap();
+        for ch in data {
+            // Nexus writes 6 significant digits
+            write!(f, ",{:.5E}", ch[i]).unwrap();
+        }
+        write!(f, "\r\n").unwrap();
+    }
+}
+
+fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
+    (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn main() {
+    let dir = std::env::args()
+        .skip(1)
+        .find(|a| !a.starts_with('-'))
+        .map(PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("spinelab-bench"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = emg_data();
+    let csv = dir.join("devices_16ch_600s.csv");
+    if !csv.is_file() {
+        write_csv(&csv, &data);
+    }
+    let raw = dir.join("emg.f64");
+    if !raw.is_file() {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&raw).unwrap());
+        for ch in &data {
+            for v in ch {
+                f.write_all(&v.to_le_bytes()).unwrap();
+            }
+        }
+    }
+    let study = dir.join("study");
+    if !study.join("S01").is_dir() {
+        let s = spinelab::synth::synthesize(&spinelab::synth::SynthOptions::default());
+        runner::write_files(&study, &s.files).unwrap();
+    }
+
+    // 1. CSV reader
+    let t_csv = best(3, || {
+        let v = vicon_csv::read(&csv, &ViconOptions::default()).unwrap();
+        assert_eq!(v.sections[0].samples(), FS as usize * SECONDS);
+    });
+    println!("csv {t_csv:.4}");
+
+    // 2. EMG chain, one thread
+    let signal = Signal {
+        rate_hz: FS,
+        start_s: 0.0,
+        channels: data
+            .iter()
+            .enumerate()
+            .map(|(c, d)| Channel {
+                name: format!("EMG{}", c + 1),
+                component: format!("EMG{}", c + 1),
+                unit: Unit::volt(),
+                data: d.clone(),
+            })
+            .collect(),
+    };
+    let cfg = Pipeline::default().emg;
+    let d = EmgDesign::new(&cfg, FS).unwrap();
+    let idx: Vec<usize> = (0..CHANNELS).collect();
+    let names: Vec<String> = signal.channels.iter().map(|c| c.name.clone()).collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let t_emg = pool.install(|| {
+        best(3, || {
+            let f = emg::bandpass(&signal, &idx, &names, &d).unwrap();
+            let env = emg::envelope(f, &d, Stage::Envelope).unwrap();
+            let refs: Vec<f64> = env
+                .channels
+                .iter()
+                .map(|c| c.data.iter().fold(0.0f64, |m, v| m.max(*v)))
+                .collect();
+            let (pct, _) = emg::normalise(&env, &refs);
+            assert_eq!(pct.len(), FS as usize * SECONDS);
+        })
+    });
+    println!("emg {t_emg:.4}");
+    println!(
+        "emg_msamples_per_s {:.1}",
+        (CHANNELS * FS as usize * SECONDS) as f64 / t_emg / 1e6
+    );
+
+    // 3. the demo study, CSV to tables
+    let p = Pipeline::default();
+    let out = dir.join("out");
+    let t_study = best(3, || {
+        let opts = RunOptions {
+            out: out.clone(),
+            signals: false,
+            progress: false,
+            base: None,
+        };
+        let r = runner::run_study(&study, &p, &opts).unwrap();
+        assert!(r.failures.is_empty());
+    });
+    println!("study {t_study:.4}");
+}
