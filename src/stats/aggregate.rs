@@ -190,6 +190,11 @@ mod polars_path {
         PolarsError::ComputeError("unexpected null in a grouped frame".into())
     }
 
+    // polars marks the eager group-by aggregations deprecated in favour of its
+    // lazy engine; that engine roughly doubles the build time on the 2-core
+    // machines this runs on (measured: release 12 min with `lazy`, 8.5 without),
+    // for a group-by over a few thousand rows.
+    #[allow(deprecated)]
     pub(super) fn subject_means(rows: &[MetricRow]) -> PolarsResult<Vec<SubjectMean>> {
         let df = frame(rows)?;
         // stage 1: mean per trial, variable and kind (cycle or whole-trial rows)
