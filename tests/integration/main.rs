@@ -8,7 +8,9 @@
 mod bad_input;
 mod common;
 mod dynamics;
+mod kinematics;
 mod pipeline_e2e;
+mod properties;
 mod real_files;
 mod reference_signal;
 mod reference_stats;

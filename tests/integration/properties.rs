@@ -1,0 +1,108 @@
+//! Properties of the filters and envelopes that any correct implementation has:
+//! linearity, DC rejection of the band-pass, zero-phase symmetry under time
+//! reversal, and a moving RMS that does not drift over ten minutes.
+
+use proptest::prelude::*;
+use spinelab::pipeline::config::PadType;
+use spinelab::signal::butterworth::{Band, butter};
+use spinelab::signal::envelope::{half_window, moving_rms, moving_rms_direct};
+use spinelab::signal::filtfilt::{Padding, sosfiltfilt};
+
+use crate::common::lcg_signal;
+
+fn signal(len: usize, seed: u64) -> Vec<f64> {
+    lcg_signal(len, seed)
+}
+
+fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+
+    #[test]
+    fn filtfilt_is_linear(seed_a in 0u64..1000, seed_b in 1000u64..2000, alpha in -3.0f64..3.0, order in 1usize..6) {
+        let sos = butter(order, Band::Bandpass(20.0, 450.0), 2000.0).unwrap();
+        let (a, b) = (signal(800, seed_a), signal(800, seed_b));
+        let mix: Vec<f64> = a.iter().zip(&b).map(|(x, y)| alpha * x + y).collect();
+        let fa = sosfiltfilt(&sos, &a, Padding::default()).unwrap();
+        let fb = sosfiltfilt(&sos, &b, Padding::default()).unwrap();
+        let fm = sosfiltfilt(&sos, &mix, Padding::default()).unwrap();
+        let scale = max_abs(&fm).max(1.0);
+        for i in 0..800 {
+            prop_assert!((fm[i] - (alpha * fa[i] + fb[i])).abs() < 1e-12 * scale);
+        }
+    }
+
+    #[test]
+    fn bandpass_rejects_dc(level in -10.0f64..10.0, order in 1usize..9) {
+        let sos = butter(order, Band::Bandpass(20.0, 450.0), 2000.0).unwrap();
+        let x = vec![level; 2000];
+        let y = sosfiltfilt(&sos, &x, Padding::default()).unwrap();
+        prop_assert!(max_abs(&y) < 1e-9 * level.abs().max(1.0));
+        // an offset added to a signal changes nothing but rounding
+        let s = signal(2000, 7);
+        let shifted: Vec<f64> = s.iter().map(|v| v + level).collect();
+        let (a, b) = (sosfiltfilt(&sos, &s, Padding::default()).unwrap(), sosfiltfilt(&sos, &shifted, Padding::default()).unwrap());
+        for i in 200..1800 {
+            prop_assert!((a[i] - b[i]).abs() < 1e-9 * level.abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn zero_phase_commutes_with_time_reversal(seed in 0u64..5000, kind in 0usize..3) {
+        // filtering a reversed signal gives the reversed result. The initial
+        // conditions sit at the forward pass's start, so near the two ends the
+        // results differ by a start-up transient; it decays with the slowest pole
+        // (for the 8-pole band-pass at 2000 Hz, below 1e-9 of the signal after ~2500
+        // samples), so the interior must agree to rounding.
+        let pad = Padding { kind: [PadType::Odd, PadType::Even, PadType::Constant][kind], len: None };
+        let sos = butter(4, Band::Bandpass(20.0, 450.0), 2000.0).unwrap();
+        let n = 8000;
+        let x = signal(n, seed);
+        let mut rev = x.clone();
+        rev.reverse();
+        let y = sosfiltfilt(&sos, &x, pad).unwrap();
+        let mut yr = sosfiltfilt(&sos, &rev, pad).unwrap();
+        yr.reverse();
+        let scale = max_abs(&y);
+        for i in 3000..n - 3000 {
+            prop_assert!((y[i] - yr[i]).abs() < 1e-9 * scale, "i={} {} vs {}", i, y[i], yr[i]);
+        }
+    }
+
+    #[test]
+    fn lowpass_passes_a_slow_sine(f in 0.1f64..1.0, cutoff in 5.0f64..10.0) {
+        let sos = butter(2, Band::Lowpass(cutoff), 200.0).unwrap();
+        let x: Vec<f64> = (0..2000).map(|i| (2.0 * std::f64::consts::PI * f * i as f64 / 200.0).sin()).collect();
+        let y = sosfiltfilt(&sos, &x, Padding::default()).unwrap();
+        // |H|^2 = 1 / (1 + (f/fc)^4) for a 2nd-order Butterworth run twice
+        let gain = 1.0 / (1.0 + (f / cutoff).powi(4));
+        for i in 400..1600 {
+            prop_assert!((y[i] - gain * x[i]).abs() < 2e-3);
+        }
+    }
+}
+
+#[test]
+fn moving_rms_does_not_drift_over_ten_minutes() {
+    let fs = 2000.0;
+    let n = 600 * fs as usize;
+    let h = half_window(50.0, fs);
+    // bursts of 1 V amid 10 uV noise: the hardest case for a running sum
+    let base = signal(n, 99);
+    let x: Vec<f64> = base
+        .iter()
+        .enumerate()
+        .map(|(i, v)| if (i / 50_000) % 7 == 3 { *v } else { v * 1e-5 })
+        .collect();
+    let fast = moving_rms(&x, h);
+    let direct = moving_rms_direct(&x, h);
+    let mut worst: f64 = 0.0;
+    for (a, b) in fast.iter().zip(&direct) {
+        worst = worst.max((a - b).abs() / b.abs());
+    }
+    println!("moving RMS over 10 min: largest relative difference from the direct sum {worst:e}");
+    assert!(worst < 1e-12, "{worst}");
+}
