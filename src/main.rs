@@ -146,7 +146,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             ExitCode::from(exit_code(&e))
         }
     }
@@ -332,6 +332,20 @@ fn recorded_pipeline(out: &std::path::Path) -> anyhow::Result<spinelab::pipeline
         .with_context(|| format!("{}: the recorded pipeline", path.display()))?;
     p.validate(&path)?;
     Ok(p)
+}
+
+/// The error and its causes, each cause once (the typed errors
+/// already quote their source in their own message).
+fn one_line(err: &anyhow::Error) -> String {
+    let mut msg = err.to_string();
+    for cause in err.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.contains(&c) {
+            msg.push_str(": ");
+            msg.push_str(&c);
+        }
+    }
+    msg
 }
 
 /// 2 for bad input (a file or configuration that cannot be used), 1 otherwise.
