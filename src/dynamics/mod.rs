@@ -44,6 +44,18 @@ pub struct Chain {
     pub load_kg: f64,
 }
 
+/// The chain points among the planar markers, resolved once.
+fn point_indices(cfg: &ChainCfg, planar: &Planar) -> Result<Vec<usize>, DynError> {
+    cfg.points
+        .iter()
+        .map(|p| {
+            planar
+                .index(p)
+                .ok_or_else(|| DynError::MissingPoint(p.clone()))
+        })
+        .collect()
+}
+
 /// Build the chain's segments from the configuration, the subject and the
 /// standing-phase geometry.
 pub fn build_chain(
@@ -53,15 +65,7 @@ pub fn build_chain(
     standing: usize,
     load_kg: f64,
 ) -> Result<Chain, DynError> {
-    let idx: Vec<usize> = cfg
-        .points
-        .iter()
-        .map(|p| {
-            planar
-                .index(p)
-                .ok_or_else(|| DynError::MissingPoint(p.clone()))
-        })
-        .collect::<Result<_, _>>()?;
+    let idx = point_indices(cfg, planar)?;
     let scale = cfg.reference_mass_kg.map_or(1.0, |r| subject.mass_kg / r);
     let mut segments = Vec::with_capacity(cfg.segment.len());
     for (i, s) in cfg.segment.iter().enumerate() {
@@ -105,15 +109,7 @@ pub fn build_chain(
 
 /// Segment angles and their derivatives from the planar points.
 pub fn motion(cfg: &ChainCfg, chain: &Chain, planar: &Planar) -> Result<ChainMotion, DynError> {
-    let idx: Vec<usize> = cfg
-        .points
-        .iter()
-        .map(|p| {
-            planar
-                .index(p)
-                .ok_or_else(|| DynError::MissingPoint(p.clone()))
-        })
-        .collect::<Result<_, _>>()?;
+    let idx = point_indices(cfg, planar)?;
     let rate = planar.rate_hz;
     let n = chain.segments.len();
     let mut q = Vec::with_capacity(n);

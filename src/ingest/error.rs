@@ -49,6 +49,67 @@ impl IngestError {
     }
 }
 
+impl IngestError {
+    /// A cell beyond the header's columns (1-based `column`).
+    pub fn too_wide(
+        path: &std::path::Path,
+        line: usize,
+        column: usize,
+        width: usize,
+        cell: &[u8],
+    ) -> Self {
+        IngestError::at(
+            path,
+            line,
+            column,
+            ErrorKind::TooWide {
+                expected: width,
+                found: String::from_utf8_lossy(cell).into_owned(),
+            },
+        )
+    }
+
+    /// A row with `found` of `width` cells; `last` marks a final line without a
+    /// line end (a truncated file).
+    pub fn too_short(
+        path: &std::path::Path,
+        line: usize,
+        found: usize,
+        width: usize,
+        last: bool,
+    ) -> Self {
+        IngestError::at(
+            path,
+            line,
+            found + 1,
+            ErrorKind::TooShort {
+                expected: width,
+                found,
+                hint: if last { " (truncated file?)" } else { "" },
+            },
+        )
+    }
+
+    /// A cell that is not a number.
+    pub fn non_numeric(
+        path: &std::path::Path,
+        line: usize,
+        column: usize,
+        cell: &[u8],
+        name: String,
+    ) -> Self {
+        IngestError::at(
+            path,
+            line,
+            column,
+            ErrorKind::NonNumeric {
+                found: String::from_utf8_lossy(cell).into_owned(),
+                column: name,
+            },
+        )
+    }
+}
+
 impl fmt::Display for IngestError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.path.display())?;

@@ -239,15 +239,7 @@ pub fn read_from<R: BufRead>(
             let cell = trim(raw);
             if col >= width {
                 if !cell.is_empty() {
-                    return Err(IngestError::at(
-                        path,
-                        line_no,
-                        col + 1,
-                        ErrorKind::TooWide {
-                            expected: width,
-                            found: String::from_utf8_lossy(cell).into_owned(),
-                        },
-                    ));
+                    return Err(IngestError::too_wide(path, line_no, col + 1, width, cell));
                 }
                 col += 1;
                 continue;
@@ -256,15 +248,7 @@ pub fn read_from<R: BufRead>(
                 f64::NAN
             } else {
                 parse_f64(cell, decimal_comma).ok_or_else(|| {
-                    IngestError::at(
-                        path,
-                        line_no,
-                        col + 1,
-                        ErrorKind::NonNumeric {
-                            found: String::from_utf8_lossy(cell).into_owned(),
-                            column: header[col].clone(),
-                        },
-                    )
+                    IngestError::non_numeric(path, line_no, col + 1, cell, header[col].clone())
                 })?
             };
             match roles[col] {
@@ -293,16 +277,7 @@ pub fn read_from<R: BufRead>(
             col += 1;
         }
         if col < width {
-            return Err(IngestError::at(
-                path,
-                line_no,
-                col + 1,
-                ErrorKind::TooShort {
-                    expected: width,
-                    found: col,
-                    hint: if last { " (truncated file?)" } else { "" },
-                },
-            ));
+            return Err(IngestError::too_short(path, line_no, col, width, last));
         }
     }
     let rows = if has_time {

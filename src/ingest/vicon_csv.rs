@@ -497,14 +497,13 @@ fn read_rows<R: BufRead>(
                         match parse_f64(cell, decimal_comma) {
                             Some(v) => v * column.unit.to_si,
                             None => {
-                                return Err(IngestError::at(
+                                let name = format!("{} {}", column.group, column.component);
+                                return Err(IngestError::non_numeric(
                                     path,
                                     line_no,
                                     c + 1,
-                                    ErrorKind::NonNumeric {
-                                        found: String::from_utf8_lossy(cell).into_owned(),
-                                        column: format!("{} {}", column.group, column.component),
-                                    },
+                                    cell,
+                                    name,
                                 ));
                             }
                         }
@@ -513,31 +512,14 @@ fn read_rows<R: BufRead>(
                 }
                 c => {
                     if !cell.is_empty() {
-                        return Err(IngestError::at(
-                            path,
-                            line_no,
-                            c + 1,
-                            ErrorKind::TooWide {
-                                expected: width,
-                                found: String::from_utf8_lossy(cell).into_owned(),
-                            },
-                        ));
+                        return Err(IngestError::too_wide(path, line_no, c + 1, width, cell));
                     }
                 }
             }
             col += 1;
         }
         if col < width {
-            return Err(IngestError::at(
-                path,
-                line_no,
-                col + 1,
-                ErrorKind::TooShort {
-                    expected: width,
-                    found: col,
-                    hint: if last { " (truncated file?)" } else { "" },
-                },
-            ));
+            return Err(IngestError::too_short(path, line_no, col, width, last));
         }
         // frame / sub-frame bookkeeping
         if rows == 0 {

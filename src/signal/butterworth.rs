@@ -174,44 +174,38 @@ fn lp2hp(z: &[C], p: &[C], k: f64, wo: f64) -> Zpk {
     (zh, ph, k * g.re)
 }
 
+/// The band transforms' root mapping: each root r of the low-pass prototype
+/// goes to `l ± sqrt(l² − ω0²)` with `l = scale(r)`; all `+` roots, then all `−`.
+fn split_roots(v: &[C], wo: f64, scale: impl Fn(&C) -> C) -> Vec<C> {
+    let pairs: Vec<(C, C)> = v
+        .iter()
+        .map(|r| {
+            let l = scale(r);
+            let d = (l * l - wo * wo).sqrt();
+            (l + d, l - d)
+        })
+        .collect();
+    pairs
+        .iter()
+        .map(|x| x.0)
+        .chain(pairs.iter().map(|x| x.1))
+        .collect()
+}
+
 fn lp2bp(z: &[C], p: &[C], k: f64, wo: f64, bw: f64) -> Zpk {
     let d = degree(z, p);
-    let shift = |v: &C| -> (C, C) {
-        let l = v * (bw / 2.0);
-        let r = (l * l - wo * wo).sqrt();
-        (l + r, l - r)
-    };
-    let split = |v: &[C]| -> Vec<C> {
-        let pairs: Vec<(C, C)> = v.iter().map(shift).collect();
-        pairs
-            .iter()
-            .map(|x| x.0)
-            .chain(pairs.iter().map(|x| x.1))
-            .collect()
-    };
-    let mut zb = split(z);
-    let pb = split(p);
+    let scale = |v: &C| v * (bw / 2.0);
+    let mut zb = split_roots(z, wo, scale);
+    let pb = split_roots(p, wo, scale);
     zb.extend(std::iter::repeat_n(C::new(0.0, 0.0), d));
     (zb, pb, k * bw.powi(d as i32))
 }
 
 fn lp2bs(z: &[C], p: &[C], k: f64, wo: f64, bw: f64) -> Zpk {
     let d = degree(z, p);
-    let shift = |v: &C| -> (C, C) {
-        let l = C::new(bw / 2.0, 0.0) / v;
-        let r = (l * l - wo * wo).sqrt();
-        (l + r, l - r)
-    };
-    let split = |v: &[C]| -> Vec<C> {
-        let pairs: Vec<(C, C)> = v.iter().map(shift).collect();
-        pairs
-            .iter()
-            .map(|x| x.0)
-            .chain(pairs.iter().map(|x| x.1))
-            .collect()
-    };
-    let mut zb = split(z);
-    let pb = split(p);
+    let scale = |v: &C| C::new(bw / 2.0, 0.0) / v;
+    let mut zb = split_roots(z, wo, scale);
+    let pb = split_roots(p, wo, scale);
     zb.extend(std::iter::repeat_n(C::new(0.0, wo), d));
     zb.extend(std::iter::repeat_n(C::new(0.0, -wo), d));
     let g = prod(z.iter().map(|v| -v)) / prod(p.iter().map(|v| -v));

@@ -224,6 +224,22 @@ fn cascade<F: FnMut(usize) -> [f64; LANES]>(
     }
 }
 
+/// Initial state of every section and lane: `zi * x0(lane)`.
+fn set_state(
+    state: &mut [[[f64; LANES]; 2]],
+    zi: &[[f64; 2]],
+    x0: impl Fn(usize) -> f64,
+    lanes: usize,
+) {
+    for (s, st) in state.iter_mut().enumerate() {
+        for l in 0..lanes {
+            let x = x0(l);
+            st[0][l] = zi[s][0] * x;
+            st[1][l] = zi[s][1] * x;
+        }
+    }
+}
+
 fn filtfilt_group(sos: &Sos, zi: &[[f64; 2]], group: &mut [Vec<f64>], edge: usize, kind: PadType) {
     let lanes = group.len();
     let n = group[0].len();
@@ -232,12 +248,7 @@ fn filtfilt_group(sos: &Sos, zi: &[[f64; 2]], group: &mut [Vec<f64>], edge: usiz
     let ns = sos.len();
     // forward pass over the extended signals
     let mut state = vec![[[0.0; LANES]; 2]; ns];
-    for (s, st) in state.iter_mut().enumerate() {
-        for l in 0..lanes {
-            st[0][l] = zi[s][0] * exts[l][0];
-            st[1][l] = zi[s][1] * exts[l][0];
-        }
-    }
+    set_state(&mut state, zi, |l| exts[l][0], lanes);
     let mut fwd: Vec<Vec<f64>> = vec![vec![0.0; ext_len]; lanes];
     cascade(
         sos,
@@ -254,13 +265,7 @@ fn filtfilt_group(sos: &Sos, zi: &[[f64; 2]], group: &mut [Vec<f64>], edge: usiz
         lanes,
     );
     // backward pass over the reversed forward output
-    for (s, st) in state.iter_mut().enumerate() {
-        for l in 0..lanes {
-            let y0 = fwd[l][ext_len - 1];
-            st[0][l] = zi[s][0] * y0;
-            st[1][l] = zi[s][1] * y0;
-        }
-    }
+    set_state(&mut state, zi, |l| fwd[l][ext_len - 1], lanes);
     let mut bwd: Vec<Vec<f64>> = vec![vec![0.0; ext_len]; lanes];
     cascade(
         sos,
