@@ -481,6 +481,40 @@ mod tests {
     }
 
     #[test]
+    fn a_nan_names_the_channel_the_sample_and_its_time() {
+        let mut data = vec![0.0; 500];
+        data[123] = f64::NAN;
+        let s = Signal {
+            rate_hz: 2000.0,
+            start_s: 1.0,
+            channels: vec![Channel {
+                name: "EMG - LES".into(),
+                component: "LES".into(),
+                unit: Unit::volt(),
+                data,
+            }],
+        };
+        let d = EmgDesign::new(&EmgCfg::default(), 2000.0).unwrap();
+        let e = bandpass(&s, &[0], &["LES".into()], &d).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "channel `EMG - LES`: sample 123 is not a finite number (t = 1.0615 s)"
+        );
+        let short = Signal {
+            channels: vec![Channel {
+                data: vec![0.0; 27],
+                ..s.channels[0].clone()
+            }],
+            ..s.clone()
+        };
+        let e = bandpass(&short, &[0], &["LES".into()], &d).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "channel `EMG - LES`: the signal has 27 samples, not more than the filter padding of 27 samples"
+        );
+    }
+
+    #[test]
     fn normalise_counts_samples_above_100() {
         let env = Signal {
             rate_hz: 10.0,

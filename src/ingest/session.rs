@@ -417,6 +417,25 @@ mod tests {
     }
 
     #[test]
+    fn links_that_leave_the_folder_are_refused() {
+        let dir = folder("links", &[]);
+        let outside =
+            std::env::temp_dir().join(format!("spinelab-outside-{}.csv", std::process::id()));
+        std::fs::write(&outside, "x").unwrap();
+        std::os::unix::fs::symlink(&outside, dir.join("noexo_0kg_1.csv")).unwrap();
+        let text = "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n";
+        let e =
+            parse_session(text, &dir, &dir.join("session.toml"), &Pipeline::default()).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("is a link that leaves the session folder"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
+        std::fs::remove_file(outside).unwrap();
+    }
+
+    #[test]
     fn duplicates_and_unknown_muscles_are_errors() {
         let dir = folder("dups", &["a.csv", "b.csv", "m.csv"]);
         let p = Pipeline::default();
