@@ -150,7 +150,7 @@ fn main() {
                 .iter()
                 .map(|c| c.data.iter().fold(0.0f64, |m, v| m.max(*v)))
                 .collect();
-            let (pct, _) = emg::normalise(&env, &refs);
+            let (pct, _) = emg::normalise(env, &refs);
             assert_eq!(pct.len(), FS as usize * SECONDS);
         })
     });

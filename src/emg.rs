@@ -16,7 +16,7 @@
 use crate::model::{Channel, Resolve, Signal};
 use crate::pipeline::config::{EmgCfg, EnvelopeKind, MvcMethod};
 use crate::signal::butterworth::{Band, DesignError, Sos, butter};
-use crate::signal::envelope::{half_window, moving_rms, rectify};
+use crate::signal::envelope::{half_window, moving_rms_many, rectify};
 use crate::signal::filtfilt::{self, FilterError, Padding, sosfilt, sosfiltfilt_many};
 use crate::signal::spectrum::{line_noise_ratio, mean_frequency, median_frequency, welch};
 use crate::units::{Quantity, Unit};
@@ -284,8 +284,14 @@ pub fn envelope(mut filtered: Signal, d: &EmgDesign, stage: Stage) -> Result<Sig
     }
     match &d.envelope {
         EnvelopeDesign::Rms { h } => {
-            for c in filtered.channels.iter_mut() {
-                c.data = moving_rms(&c.data, *h);
+            let inputs: Vec<&[f64]> = filtered
+                .channels
+                .iter()
+                .map(|c| c.data.as_slice())
+                .collect();
+            let env = moving_rms_many(&inputs, *h);
+            for (c, e) in filtered.channels.iter_mut().zip(env) {
+                c.data = e;
             }
         }
         EnvelopeDesign::Linear { sos } => {
@@ -361,8 +367,8 @@ pub fn mvc_reference(env: &[f64], rate_hz: f64, start_s: f64, d: &EmgDesign) -> 
 
 /// %MVC: `100 × envelope / reference` per channel, and the count of samples above
 /// 100 % per channel.
-pub fn normalise(env: &Signal, references: &[f64]) -> (Signal, Vec<usize>) {
-    let mut out = env.clone();
+pub fn normalise(env: Signal, references: &[f64]) -> (Signal, Vec<usize>) {
+    let mut out = env;
     let mut above = Vec::with_capacity(references.len());
     for (c, r) in out.channels.iter_mut().zip(references) {
         let mut n = 0;
@@ -526,7 +532,7 @@ mod tests {
                 data: vec![0.5, 1.0, 1.5],
             }],
         };
-        let (pct, above) = normalise(&env, &[1.0]);
+        let (pct, above) = normalise(env, &[1.0]);
         assert_eq!(pct.channels[0].data, vec![50.0, 100.0, 150.0]);
         assert_eq!(above, vec![1]);
     }

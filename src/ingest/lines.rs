@@ -61,6 +61,25 @@ impl<R: BufRead> LineReader<R> {
         }))
     }
 
+    /// Append the next line (without its line end) to `dst`; returns its line
+    /// number and whether it had a line end, or `None` at the end of the file.
+    pub fn append_line(&mut self, dst: &mut Vec<u8>) -> std::io::Result<Option<(usize, bool)>> {
+        let start = dst.len();
+        let n = self.inner.read_until(b'\n', dst)?;
+        if n == 0 {
+            return Ok(None);
+        }
+        self.line_no += 1;
+        let has_newline = dst.last() == Some(&b'\n');
+        if has_newline {
+            dst.pop();
+        }
+        if dst.len() > start && dst.last() == Some(&b'\r') {
+            dst.pop();
+        }
+        Ok(Some((self.line_no, has_newline)))
+    }
+
     /// 1-based number of the line last returned.
     pub fn line_no(&self) -> usize {
         self.line_no

@@ -9,6 +9,7 @@ pub mod error;
 pub mod inspect;
 pub mod lines;
 pub mod number;
+pub mod rows;
 pub mod session;
 pub mod tidy_csv;
 pub mod vicon_csv;

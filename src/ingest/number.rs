@@ -115,6 +115,89 @@ fn fast_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
     Some(if neg { -v } else { v })
 }
 
+/// Parse the cell starting at `pos` of `line` in one pass, stopping at the
+/// delimiter `d`: `Some((value, end))` with `end` the index of the delimiter (or
+/// the line's end); an empty cell is NaN. `None` when the cell is not a plain
+/// decimal of the fast path (the caller then takes the general route).
+#[inline]
+pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<(f64, usize)> {
+    let n = line.len();
+    let mut i = pos;
+    if i == n || line[i] == d {
+        return Some((f64::NAN, i));
+    }
+    let neg = line[i] == b'-';
+    if neg || line[i] == b'+' {
+        i += 1;
+    }
+    let mut mant: u64 = 0;
+    let mut digits = 0u32;
+    let mut frac: i32 = 0;
+    let mut any = false;
+    while i < n && line[i].is_ascii_digit() {
+        let v = u64::from(line[i] - b'0');
+        if mant != 0 || v != 0 {
+            digits += 1;
+        }
+        mant = mant.wrapping_mul(10).wrapping_add(v);
+        any = true;
+        i += 1;
+    }
+    if i < n && (line[i] == b'.' || (decimal_comma && line[i] == b',')) {
+        i += 1;
+        while i < n && line[i].is_ascii_digit() {
+            let v = u64::from(line[i] - b'0');
+            if mant != 0 || v != 0 {
+                digits += 1;
+            }
+            mant = mant.wrapping_mul(10).wrapping_add(v);
+            frac += 1;
+            any = true;
+            i += 1;
+        }
+    }
+    if !any || digits > 19 {
+        return None;
+    }
+    let mut exp: i32 = 0;
+    if i < n && (line[i] == b'e' || line[i] == b'E') {
+        i += 1;
+        let eneg = i < n && line[i] == b'-';
+        if i < n && (line[i] == b'-' || line[i] == b'+') {
+            i += 1;
+        }
+        let start = i;
+        while i < n && line[i].is_ascii_digit() && i - start < 5 {
+            exp = exp * 10 + i32::from(line[i] - b'0');
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        if eneg {
+            exp = -exp;
+        }
+    }
+    if i < n && line[i] != d {
+        return None;
+    }
+    if mant > (1u64 << 53) {
+        return None;
+    }
+    let e = exp - frac;
+    let m = mant as f64;
+    let v = if mant == 0 {
+        0.0
+    } else if (0..=22).contains(&e) {
+        m * POW10[e as usize]
+    } else if (-22..0).contains(&e) {
+        m / POW10[(-e) as usize]
+    } else {
+        return None;
+    };
+    Some((if neg { -v } else { v }, i))
+}
+
 fn slow_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
     let text = std::str::from_utf8(s).ok()?;
     let parsed = if decimal_comma && text.contains(',') {
@@ -169,7 +252,29 @@ mod tests {
         }
     }
 
+    #[test]
+    fn scan_cell_stops_at_the_delimiter() {
+        let line = b"1.5,,-2.61E-05,abc,7";
+        assert_eq!(scan_cell(line, 0, b',', false), Some((1.5, 3)));
+        let (v, end) = scan_cell(line, 4, b',', false).unwrap();
+        assert!(v.is_nan() && end == 4);
+        assert_eq!(scan_cell(line, 5, b',', false), Some((-2.61e-5, 14)));
+        assert_eq!(scan_cell(line, 15, b',', false), None);
+        assert_eq!(scan_cell(line, 19, b',', false), Some((7.0, 20)));
+        assert_eq!(scan_cell(b"1,5;2", 0, b';', true), Some((1.5, 3)));
+    }
+
     proptest! {
+        #[test]
+        fn scan_cell_equals_parse(v in proptest::num::f64::NORMAL, prec in 1usize..12) {
+            let text = format!("{v:.prec$e},x");
+            let want: f64 = text[..text.len() - 2].parse().unwrap();
+            if let Some((got, end)) = scan_cell(text.as_bytes(), 0, b',', false) {
+                prop_assert_eq!(got, want);
+                prop_assert_eq!(end, text.len() - 2);
+            }
+        }
+
         #[test]
         fn equals_std_parse(v in proptest::num::f64::NORMAL, prec in 1usize..17) {
             for text in [format!("{v:.prec$e}"), format!("{v}"), format!("{:.6}", v / 1e300)] {

@@ -26,9 +26,10 @@ use std::path::Path;
 
 use super::error::{ErrorKind, IngestError};
 use super::lines::{
-    LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, trim, width_without_padding,
+    LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, width_without_padding,
 };
 use super::number::parse_f64;
+use super::rows;
 use crate::model::{Channel, Markers, Signal};
 use crate::units::{Quantity, Unit, known_units, parse_unit};
 
@@ -99,7 +100,8 @@ pub struct ViconCsv {
 /// Read an export from a file.
 pub fn read(path: &Path, opts: &ViconOptions) -> Result<ViconCsv, IngestError> {
     let file = File::open(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
-    read_from(BufReader::with_capacity(1 << 16, file), path, opts)
+    let size = file.metadata().ok().map(|m| m.len());
+    read_impl(BufReader::with_capacity(1 << 16, file), path, opts, size)
 }
 
 /// Read an export from any buffered reader; `path` is used in messages.
@@ -107,6 +109,17 @@ pub fn read_from<R: BufRead>(
     reader: R,
     path: &Path,
     opts: &ViconOptions,
+) -> Result<ViconCsv, IngestError> {
+    read_impl(reader, path, opts, None)
+}
+
+/// `size_hint`: the file's length, to size the columns once instead of growing
+/// them.
+fn read_impl<R: BufRead>(
+    reader: R,
+    path: &Path,
+    opts: &ViconOptions,
+    size_hint: Option<u64>,
 ) -> Result<ViconCsv, IngestError> {
     let mut lines = LineReader::new(reader);
     let mut sections = Vec::new();
@@ -123,7 +136,7 @@ pub fn read_from<R: BufRead>(
             continue;
         }
         let name_cells = header_cells(line, d);
-        let section = read_section(&mut lines, path, opts, d, name_cells, line_no)?;
+        let section = read_section(&mut lines, path, opts, d, name_cells, line_no, size_hint)?;
         sections.push(section);
     }
     if sections.is_empty() {
@@ -140,6 +153,7 @@ fn read_section<R: BufRead>(
     d: u8,
     name_cells: Vec<String>,
     name_line: usize,
+    size_hint: Option<u64>,
 ) -> Result<Section, IngestError> {
     let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
     let name = name_cells[0].clone();
@@ -290,7 +304,7 @@ fn read_section<R: BufRead>(
         columns,
         line: name_line,
     };
-    read_rows(lines, path, d, width, &mut section)?;
+    read_rows(lines, path, d, width, &mut section, size_hint)?;
     Ok(section)
 }
 
@@ -431,135 +445,68 @@ fn check_duplicates(
     Ok(())
 }
 
-fn parse_int(cell: &[u8]) -> Option<i64> {
-    if cell.is_empty() {
-        return None;
-    }
-    std::str::from_utf8(cell).ok()?.parse::<i64>().ok()
+/// Frame / sub-frame bookkeeping of a section's rows.
+struct FrameCheck {
+    rows: usize,
+    frame0: i64,
+    cur_frame: i64,
+    in_frame: usize,
+    per_frame: Option<usize>,
 }
 
-fn read_rows<R: BufRead>(
-    lines: &mut LineReader<R>,
-    path: &Path,
-    d: u8,
-    width: usize,
-    section: &mut Section,
-) -> Result<(), IngestError> {
-    let decimal_comma = d == b';';
-    let mut rows: usize = 0;
-    let mut frame0: i64 = 0;
-    let mut per_frame: Option<usize> = if section.kind == SectionKind::Markers {
-        Some(1)
-    } else {
-        None
-    };
-    let mut cur_frame: i64 = 0;
-    let mut in_frame: usize = 0;
-    while let Some(l) = lines
-        .next_line()
-        .map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?
-    {
-        let line = l.text;
-        if is_blank(line, d) {
-            break;
+impl FrameCheck {
+    fn new(kind: SectionKind) -> Self {
+        FrameCheck {
+            rows: 0,
+            frame0: 0,
+            cur_frame: 0,
+            in_frame: 0,
+            per_frame: (kind == SectionKind::Markers).then_some(1),
         }
-        let line_no = l.no;
-        let last = !l.has_newline;
-        let mut frame: i64 = 0;
-        let mut sub: i64 = 0;
-        let mut col = 0usize;
-        for raw in line.split(|&b| b == d) {
-            let cell = trim(raw);
-            match col {
-                0 | 1 => {
-                    let v = parse_int(cell).ok_or_else(|| {
-                        IngestError::at(
-                            path,
-                            line_no,
-                            col + 1,
-                            ErrorKind::NotInteger {
-                                found: String::from_utf8_lossy(cell).into_owned(),
-                                column: if col == 0 { "Frame" } else { "Sub Frame" },
-                            },
-                        )
-                    })?;
-                    if col == 0 {
-                        frame = v;
-                    } else {
-                        sub = v;
+    }
+
+    /// Check the next row's frame and sub frame.
+    fn next(
+        &mut self,
+        path: &Path,
+        line_no: usize,
+        frame: i64,
+        sub: i64,
+    ) -> Result<(), IngestError> {
+        if self.rows == 0 {
+            self.frame0 = frame;
+            self.cur_frame = frame;
+            self.in_frame = 0;
+        } else if frame != self.cur_frame {
+            let expected = if frame != self.cur_frame + 1 {
+                Some(self.cur_frame + 1)
+            } else {
+                match self.per_frame {
+                    None => {
+                        self.per_frame = Some(self.in_frame);
+                        None
                     }
+                    Some(p) if p != self.in_frame => Some(self.cur_frame),
+                    Some(_) => None,
                 }
-                c if c < width => {
-                    let column = &mut section.columns[c - 2];
-                    let v = if cell.is_empty() {
-                        f64::NAN
-                    } else {
-                        match parse_f64(cell, decimal_comma) {
-                            Some(v) => v * column.unit.to_si,
-                            None => {
-                                let name = format!("{} {}", column.group, column.component);
-                                return Err(IngestError::non_numeric(
-                                    path,
-                                    line_no,
-                                    c + 1,
-                                    cell,
-                                    name,
-                                ));
-                            }
-                        }
-                    };
-                    column.data.push(v);
-                }
-                c => {
-                    if !cell.is_empty() {
-                        return Err(IngestError::too_wide(path, line_no, c + 1, width, cell));
-                    }
-                }
-            }
-            col += 1;
-        }
-        if col < width {
-            return Err(IngestError::too_short(path, line_no, col, width, last));
-        }
-        // frame / sub-frame bookkeeping
-        if rows == 0 {
-            frame0 = frame;
-            cur_frame = frame;
-            in_frame = 0;
-        } else if frame != cur_frame {
-            if frame != cur_frame + 1 {
+            };
+            if let Some(expected) = expected {
                 return Err(IngestError::at(
                     path,
                     line_no,
                     1,
                     ErrorKind::FrameSequence {
-                        previous: cur_frame,
-                        expected: cur_frame + 1,
+                        previous: self.cur_frame,
+                        expected,
                         found: frame,
                     },
                 ));
             }
-            match per_frame {
-                None => per_frame = Some(in_frame),
-                Some(p) if p != in_frame => {
-                    return Err(IngestError::at(
-                        path,
-                        line_no,
-                        1,
-                        ErrorKind::FrameSequence {
-                            previous: cur_frame,
-                            expected: cur_frame,
-                            found: frame,
-                        },
-                    ));
-                }
-                Some(_) => {}
-            }
-            cur_frame = frame;
-            in_frame = 0;
+            self.cur_frame = frame;
+            self.in_frame = 0;
         }
-        let expected_sub = in_frame as i64;
-        let limit_ok = per_frame.is_none_or(|p| in_frame < p);
+        let expected_sub = self.in_frame as i64;
+        let limit_ok = self.per_frame.is_none_or(|p| self.in_frame < p);
         if sub != expected_sub || !limit_ok {
             return Err(IngestError::at(
                 path,
@@ -569,14 +516,81 @@ fn read_rows<R: BufRead>(
                     frame,
                     expected: if limit_ok { expected_sub } else { 0 },
                     found: sub,
-                    per_frame: per_frame.unwrap_or(in_frame),
+                    per_frame: self.per_frame.unwrap_or(self.in_frame),
                 },
             ));
         }
-        in_frame += 1;
-        rows += 1;
+        self.in_frame += 1;
+        self.rows += 1;
+        Ok(())
     }
-    if rows == 0 {
+}
+
+fn read_rows<R: BufRead>(
+    lines: &mut LineReader<R>,
+    path: &Path,
+    d: u8,
+    width: usize,
+    section: &mut Section,
+    size_hint: Option<u64>,
+) -> Result<(), IngestError> {
+    let names: Vec<String> = section
+        .columns
+        .iter()
+        .map(|c| format!("{} {}", c.group, c.component))
+        .collect();
+    let factors: Vec<f64> = section.columns.iter().map(|c| c.unit.to_si).collect();
+    let layout = rows::Layout {
+        delim: d,
+        width,
+        decimal_comma: d == b';',
+        factors: &factors,
+        names: &names,
+    };
+    let mut check = FrameCheck::new(section.kind);
+    let mut block = rows::Block::default();
+    let mut last_line = section.line;
+    let flush = |block: &mut rows::Block,
+                 section: &mut Section,
+                 check: &mut FrameCheck|
+     -> Result<(), IngestError> {
+        let mut k = 0;
+        for parsed in block.parse(path, &layout)? {
+            for (&frame, &sub) in parsed.frames.iter().zip(&parsed.subs) {
+                check.next(path, block.line_no(k), frame, sub)?;
+                k += 1;
+            }
+            for (col, data) in section.columns.iter_mut().zip(parsed.columns) {
+                col.data.extend_from_slice(&data);
+            }
+        }
+        block.clear();
+        Ok(())
+    };
+    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    loop {
+        let more = block.read_line(lines, d).map_err(io)?;
+        if let Some(k) = block.len().checked_sub(1) {
+            last_line = block.line_no(k);
+        }
+        if !more {
+            break;
+        }
+        if block.is_full() {
+            if check.rows == 0 {
+                // size the columns for the rest of the file once
+                if let Some(size) = size_hint {
+                    let rows = (size as f64 / block.bytes_per_line()) as usize;
+                    for c in section.columns.iter_mut() {
+                        c.data.reserve(rows.saturating_sub(c.data.len()));
+                    }
+                }
+            }
+            flush(&mut block, section, &mut check)?;
+        }
+    }
+    flush(&mut block, section, &mut check)?;
+    if check.rows == 0 {
         return Err(IngestError::at_line(
             path,
             section.line,
@@ -585,20 +599,20 @@ fn read_rows<R: BufRead>(
             },
         ));
     }
-    let per_frame = per_frame.unwrap_or(in_frame);
-    if in_frame != per_frame {
+    let per_frame = check.per_frame.unwrap_or(check.in_frame);
+    if check.in_frame != per_frame {
         return Err(IngestError::at_line(
             path,
-            lines.line_no(),
+            last_line,
             ErrorKind::Other(format!(
-                "the last camera frame {cur_frame} of section `{}` has {in_frame} of {per_frame} sub frames (truncated file?)",
-                section.name
+                "the last camera frame {} of section `{}` has {} of {per_frame} sub frames (truncated file?)",
+                check.cur_frame, section.name, check.in_frame
             )),
         ));
     }
-    section.first_frame = frame0;
+    section.first_frame = check.frame0;
     section.per_frame = per_frame;
-    section.frames = rows / per_frame;
+    section.frames = check.rows / per_frame;
     Ok(())
 }
 

@@ -158,7 +158,7 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
             }
             refs.push(v);
         }
-        out = emg::normalise(&out, &refs).0;
+        out = emg::normalise(out, &refs).0;
     } else {
         // back to the input's unit
         for (c, orig) in out.channels.iter_mut().zip(&s.channels) {

@@ -107,7 +107,7 @@ pub fn process_trial(
         .as_ref()
         .ok_or(TrialError::Missing("marker trajectories"))?;
     let (filtered, env, raw_idx) = emg_envelopes(signal, p, &d.emg)?;
-    let (pct, above) = emg::normalise(&env, mvc);
+    let (pct, above) = emg::normalise(env.clone(), mvc);
     let kin = kinematics::process(markers, p, &d.markers)?;
     let mut metrics = Vec::new();
     let mut qc = Vec::new();

@@ -19,58 +19,84 @@ pub fn half_window(window_ms: f64, fs: f64) -> usize {
     (window_ms * fs / 2000.0 + 0.5).floor() as usize
 }
 
-/// A double-double accumulator.
-#[derive(Debug, Clone, Copy, Default)]
-struct Dd {
-    hi: f64,
-    lo: f64,
-}
-
-impl Dd {
-    #[inline(always)]
-    fn add(&mut self, v: f64) {
-        let s = self.hi + v;
-        let bb = s - self.hi;
-        let err = (self.hi - (s - bb)) + (v - bb);
-        self.hi = s;
-        self.lo += err;
-    }
-
-    #[inline(always)]
-    fn value(self) -> f64 {
-        self.hi + self.lo
-    }
+/// Error-free sum: a + b = s + e exactly (Knuth's TwoSum).
+#[inline(always)]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
 }
 
 /// Centred moving RMS of `x` with half window `h`.
 pub fn moving_rms(x: &[f64], h: usize) -> Vec<f64> {
-    let n = x.len();
-    let mut out = vec![0.0; n];
+    moving_rms_many(&[x], h).pop().expect("one channel")
+}
+
+/// Channels processed side by side by [`moving_rms_many`].
+const LANES: usize = 16;
+
+/// Centred moving RMS of several channels of equal length, `LANES` at a time.
+///
+/// Each window's sum of squares is a double-double `hi + lo`: each step forms
+/// the change `x_in² − x_out²` exactly as a pair, adds it to `hi` exactly, and
+/// keeps both rounding errors in `lo`; only one addition sits on `hi`'s
+/// dependency chain per sample, and the lanes are independent chains.
+pub fn moving_rms_many(xs: &[&[f64]], h: usize) -> Vec<Vec<f64>> {
+    let n = xs.first().map_or(0, |x| x.len());
+    assert!(xs.iter().all(|x| x.len() == n), "channels of equal length");
+    let mut outs: Vec<Vec<f64>> = xs.iter().map(|_| vec![0.0; n]).collect();
     if n == 0 {
-        return out;
+        return outs;
     }
-    let mut acc = Dd::default();
-    // window for sample 0 covers 0..=h
-    let first_end = h.min(n - 1);
-    for &v in &x[..=first_end] {
-        acc.add(v * v);
-    }
-    for i in 0..n {
-        let lo = i.saturating_sub(h);
-        let hi = (i + h).min(n - 1);
-        let count = (hi - lo + 1) as f64;
-        out[i] = (acc.value().max(0.0) / count).sqrt();
-        // slide: add sample i+h+1, drop sample i-h
-        if i + h + 1 < n {
-            let v = x[i + h + 1];
-            acc.add(v * v);
+    // missing lanes of the last group read zeros, so every group has LANES lanes
+    let zeros = vec![0.0; n];
+    for (group, out) in xs.chunks(LANES).zip(outs.chunks_mut(LANES)) {
+        let mut lanes: [&[f64]; LANES] = [&zeros; LANES];
+        lanes[..group.len()].copy_from_slice(group);
+        let mut res = vec![[0.0f64; LANES]; n];
+        let (mut hi, mut lo) = ([0.0f64; LANES], [0.0f64; LANES]);
+        let step = |add: &[f64; LANES],
+                    sub: &[f64; LANES],
+                    hi: &mut [f64; LANES],
+                    lo: &mut [f64; LANES]| {
+            for l in 0..LANES {
+                let (d, ed) = two_sum(add[l] * add[l], -(sub[l] * sub[l]));
+                let (s, e) = two_sum(hi[l], d);
+                hi[l] = s;
+                lo[l] += e + ed;
+            }
+        };
+        let gather = |i: usize| -> [f64; LANES] {
+            let mut v = [0.0; LANES];
+            for l in 0..LANES {
+                v[l] = lanes[l][i];
+            }
+            v
+        };
+        let zero = [0.0; LANES];
+        for k in 0..=h.min(n - 1) {
+            step(&gather(k), &zero, &mut hi, &mut lo);
         }
-        if i >= h {
-            let v = x[i - h];
-            acc.add(-(v * v));
+        for (i, r) in res.iter_mut().enumerate() {
+            let count = ((i + h).min(n - 1) - i.saturating_sub(h) + 1) as f64;
+            for l in 0..LANES {
+                r[l] = ((hi[l] + lo[l]).max(0.0) / count).sqrt();
+            }
+            let add = if i + h + 1 < n {
+                gather(i + h + 1)
+            } else {
+                zero
+            };
+            let sub = if i >= h { gather(i - h) } else { zero };
+            step(&add, &sub, &mut hi, &mut lo);
+        }
+        for (i, r) in res.iter().enumerate() {
+            for (l, o) in out.iter_mut().enumerate() {
+                o[i] = r[l];
+            }
         }
     }
-    out
+    outs
 }
 
 /// Direct per-window RMS (the oracle the running version is tested against).

@@ -19,7 +19,7 @@ use super::butterworth::Sos;
 use crate::pipeline::config::PadType;
 
 /// Channels filtered together by the kernel.
-pub const LANES: usize = 8;
+pub const LANES: usize = 16;
 
 /// A signal that cannot be filtered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -188,54 +188,69 @@ pub fn sosfiltfilt_many(
     Ok(())
 }
 
-/// Run the cascade over `len` samples of up to LANES interleaved inputs.
-/// `input(i)` yields sample i of every lane; outputs go to `out[lane][i]`.
-#[inline(always)]
-fn cascade<F: FnMut(usize) -> [f64; LANES]>(
-    sos: &Sos,
+/// One pass of the cascade over interleaved frames (`frames[i][lane]`), in
+/// place, forward or backward in time. Each lane's arithmetic is the scalar
+/// direct form II transposed sequence; the lanes only share instructions.
+fn cascade(
+    coef: &[[f64; 5]],
     state: &mut [[[f64; LANES]; 2]],
-    len: usize,
-    mut input: F,
-    out: &mut [Vec<f64>],
-    lanes: usize,
+    frames: &mut [[f64; LANES]],
+    backward: bool,
 ) {
-    let ns = sos.len();
-    let coef: Vec<[f64; 5]> = sos
-        .sections
-        .iter()
-        .map(|s| [s[0], s[1], s[2], s[4], s[5]])
-        .collect();
-    for i in 0..len {
-        let mut x = input(i);
-        for s in 0..ns {
-            let [b0, b1, b2, a1, a2] = coef[s];
-            let st = &mut state[s];
-            let mut y = [0.0; LANES];
+    let step = |x: &mut [f64; LANES], state: &mut [[[f64; LANES]; 2]]| {
+        let mut v = *x;
+        for (c, st) in coef.iter().zip(state.iter_mut()) {
+            let [b0, b1, b2, a1, a2] = *c;
+            let [s0, s1] = st;
             for l in 0..LANES {
-                y[l] = b0 * x[l] + st[0][l];
-                st[0][l] = b1 * x[l] - a1 * y[l] + st[1][l];
-                st[1][l] = b2 * x[l] - a2 * y[l];
+                let y = b0 * v[l] + s0[l];
+                s0[l] = b1 * v[l] - a1 * y + s1[l];
+                s1[l] = b2 * v[l] - a2 * y;
+                v[l] = y;
             }
-            x = y;
         }
-        for l in 0..lanes {
-            out[l][i] = x[l];
+        *x = v;
+    };
+    if backward {
+        for x in frames.iter_mut().rev() {
+            step(x, state);
+        }
+    } else {
+        for x in frames.iter_mut() {
+            step(x, state);
         }
     }
 }
 
-/// Initial state of every section and lane: `zi * x0(lane)`.
-fn set_state(
-    state: &mut [[[f64; LANES]; 2]],
-    zi: &[[f64; 2]],
-    x0: impl Fn(usize) -> f64,
-    lanes: usize,
-) {
-    for (s, st) in state.iter_mut().enumerate() {
-        for l in 0..lanes {
-            let x = x0(l);
-            st[0][l] = zi[s][0] * x;
-            st[1][l] = zi[s][1] * x;
+/// Initial state of every section and lane: `zi * x0[lane]`.
+fn set_state(state: &mut [[[f64; LANES]; 2]], zi: &[[f64; 2]], x0: &[f64; LANES]) {
+    for (st, z) in state.iter_mut().zip(zi) {
+        for l in 0..LANES {
+            st[0][l] = z[0] * x0[l];
+            st[1][l] = z[1] * x0[l];
+        }
+    }
+}
+
+/// The padded sample `i` (0-based in the extended signal) of `x`.
+#[inline(always)]
+fn extended(x: &[f64], i: usize, edge: usize, kind: PadType) -> f64 {
+    let n = x.len();
+    if i < edge {
+        let k = edge - i; // 1..=edge
+        match kind {
+            PadType::Odd => 2.0 * x[0] - x[k],
+            PadType::Even => x[k],
+            PadType::Constant | PadType::None => x[0],
+        }
+    } else if i < edge + n {
+        x[i - edge]
+    } else {
+        let k = i - edge - n + 1; // 1..=edge
+        match kind {
+            PadType::Odd => 2.0 * x[n - 1] - x[n - 1 - k],
+            PadType::Even => x[n - 1 - k],
+            PadType::Constant | PadType::None => x[n - 1],
         }
     }
 }
@@ -244,47 +259,37 @@ fn filtfilt_group(sos: &Sos, zi: &[[f64; 2]], group: &mut [Vec<f64>], edge: usiz
     let lanes = group.len();
     let n = group[0].len();
     let ext_len = n + 2 * edge;
-    let exts: Vec<Vec<f64>> = group.iter().map(|x| extend(x, edge, kind)).collect();
-    let ns = sos.len();
-    // forward pass over the extended signals
-    let mut state = vec![[[0.0; LANES]; 2]; ns];
-    set_state(&mut state, zi, |l| exts[l][0], lanes);
-    let mut fwd: Vec<Vec<f64>> = vec![vec![0.0; ext_len]; lanes];
-    cascade(
-        sos,
-        &mut state,
-        ext_len,
-        |i| {
-            let mut v = [0.0; LANES];
-            for l in 0..lanes {
-                v[l] = exts[l][i];
-            }
-            v
-        },
-        &mut fwd,
-        lanes,
-    );
-    // backward pass over the reversed forward output
-    set_state(&mut state, zi, |l| fwd[l][ext_len - 1], lanes);
-    let mut bwd: Vec<Vec<f64>> = vec![vec![0.0; ext_len]; lanes];
-    cascade(
-        sos,
-        &mut state,
-        ext_len,
-        |i| {
-            let mut v = [0.0; LANES];
-            for l in 0..lanes {
-                v[l] = fwd[l][ext_len - 1 - i];
-            }
-            v
-        },
-        &mut bwd,
-        lanes,
-    );
-    // reverse back and drop the padding
-    for (l, x) in group.iter_mut().enumerate() {
-        for (j, v) in x.iter_mut().enumerate() {
-            *v = bwd[l][ext_len - 1 - (edge + j)];
+    // interleave the extended signals: frames[i][lane]
+    // (row by row: the lanes' streams are read in step, the frames written in
+    // order — column by column would touch every cache line LANES times)
+    let mut frames = vec![[0.0; LANES]; ext_len];
+    for (l, x) in group.iter().enumerate() {
+        for i in 0..edge {
+            frames[i][l] = extended(x, i, edge, kind);
+            frames[edge + n + i][l] = extended(x, edge + n + i, edge, kind);
+        }
+    }
+    for (i, f) in frames[edge..edge + n].iter_mut().enumerate() {
+        for (l, x) in group.iter().enumerate() {
+            f[l] = x[i];
+        }
+    }
+    let coef: Vec<[f64; 5]> = sos
+        .sections
+        .iter()
+        .map(|s| [s[0], s[1], s[2], s[4], s[5]])
+        .collect();
+    let mut state = vec![[[0.0; LANES]; 2]; sos.len()];
+    // forward from zi * ext[0], backward from zi * y[-1]
+    let first = frames[0];
+    set_state(&mut state, zi, &first);
+    cascade(&coef, &mut state, &mut frames, false);
+    let last = frames[ext_len - 1];
+    set_state(&mut state, zi, &last);
+    cascade(&coef, &mut state, &mut frames, true);
+    for (i, f) in frames[edge..edge + n].iter().enumerate() {
+        for (l, x) in group.iter_mut().enumerate().take(lanes) {
+            x[i] = f[l];
         }
     }
 }
