@@ -53,7 +53,6 @@ pub fn moving_rms_many(xs: &[&[f64]], h: usize) -> Vec<Vec<f64>> {
     for (group, out) in xs.chunks(LANES).zip(outs.chunks_mut(LANES)) {
         let mut lanes: [&[f64]; LANES] = [&zeros; LANES];
         lanes[..group.len()].copy_from_slice(group);
-        let mut res = vec![[0.0f64; LANES]; n];
         let (mut hi, mut lo) = ([0.0f64; LANES], [0.0f64; LANES]);
         let step = |add: &[f64; LANES],
                     sub: &[f64; LANES],
@@ -77,10 +76,15 @@ pub fn moving_rms_many(xs: &[&[f64]], h: usize) -> Vec<Vec<f64>> {
         for k in 0..=h.min(n - 1) {
             step(&gather(k), &zero, &mut hi, &mut lo);
         }
-        for (i, r) in res.iter_mut().enumerate() {
+        let used = out.len();
+        for i in 0..n {
             let count = ((i + h).min(n - 1) - i.saturating_sub(h) + 1) as f64;
+            let mut r = [0.0; LANES];
             for l in 0..LANES {
                 r[l] = ((hi[l] + lo[l]).max(0.0) / count).sqrt();
+            }
+            for (o, v) in out.iter_mut().zip(&r[..used]) {
+                o[i] = *v;
             }
             let add = if i + h + 1 < n {
                 gather(i + h + 1)
@@ -89,11 +93,6 @@ pub fn moving_rms_many(xs: &[&[f64]], h: usize) -> Vec<Vec<f64>> {
             };
             let sub = if i >= h { gather(i - h) } else { zero };
             step(&add, &sub, &mut hi, &mut lo);
-        }
-        for (i, r) in res.iter().enumerate() {
-            for (l, o) in out.iter_mut().enumerate() {
-                o[i] = r[l];
-            }
         }
     }
     outs
