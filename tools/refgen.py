@@ -300,6 +300,36 @@ def signal_refs():
                          "input_len": 600, "filters": filters, "chain": chain, "welch": welch})
 
 
+# ------------------------------------------------------- hand-made study
+def handmade_refs():
+    """The statistics of the hand-made study fixtures/stats-handmade/ as scipy
+    and statsmodels compute them, from its trials.csv files."""
+    import pandas as pd
+    root = os.path.join(ROOT, "fixtures", "stats-handmade", "sessions")
+    df = pd.concat([pd.read_csv(os.path.join(root, s, "trials.csv")) for s in sorted(os.listdir(root))])
+    means = df.groupby(["subject", "exo", "load_kg", "variable"], sort=True)["value"].mean()
+    rows = []
+    for (variable, load), _ in df.groupby(["variable", "load_kg"], sort=True):
+        subs = sorted(df.subject.unique())
+        pairs = [(means.get((s, True, load, variable)), means.get((s, False, load, variable))) for s in subs]
+        pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
+        a = np.array([p[0] for p in pairs]); b = np.array([p[1] for p in pairs]); d = a - b
+        t = st.ttest_rel(a, b)
+        ci = t.confidence_interval(0.95)
+        z = lambda x: (x - x.mean()) / x.std(ddof=1)
+        ks = lambda x: st.kstest(z(x), "norm", method="exact").pvalue
+        rows.append({"variable": variable, "load_kg": float(load), "n": len(d),
+                     "mean_noexo": b.mean(), "sd_noexo": b.std(ddof=1), "mean_exo": a.mean(), "sd_exo": a.std(ddof=1),
+                     "change_pct": (a.mean() - b.mean()) / b.mean() * 100,
+                     "ks_p_noexo": ks(b), "ks_p_exo": ks(a), "ks_p_diff": ks(d),
+                     "lilliefors_p_diff": lilliefors(d)[1] if len(d) >= 4 else "nan",
+                     "shapiro_p_diff": st.shapiro(d).pvalue, "t": t.statistic, "df": float(t.df), "p": t.pvalue,
+                     "ci_low": ci.low, "ci_high": ci.high, "dz": d.mean() / d.std(ddof=1),
+                     "dav": d.mean() / ((a.std(ddof=1) + b.std(ddof=1)) / 2), "wilcoxon_p": st.wilcoxon(a, b).pvalue})
+    rows = [{k: (f(v) if not isinstance(v, str) or k != "variable" else v) if k not in ("variable", "n") else v for k, v in r.items()} for r in rows]
+    dump("handmade.json", {"versions": versions(), "rows": rows})
+
+
 # ------------------------------------------------------------- real EMG file
 def real_refs():
     """The EMG chain on the real Delsys recording of kineticstoolkit (read from
@@ -321,7 +351,9 @@ def real_refs():
 
 
 if __name__ == "__main__":
-    what = sys.argv[1:] or ["stats", "signal", "real"]
+    what = sys.argv[1:] or ["stats", "signal", "real", "handmade"]
+    if "handmade" in what:
+        handmade_refs()
     if "real" in what:
         real_refs()
     if "stats" in what:

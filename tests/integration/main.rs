@@ -8,6 +8,7 @@
 mod bad_input;
 mod common;
 mod dynamics;
+mod handmade_stats;
 mod kinematics;
 mod pipeline_e2e;
 mod properties;
