@@ -200,4 +200,7 @@ pub struct Session {
     pub trials: Vec<TrialMeta>,
     /// MVC trials.
     pub mvc: Vec<TrialMeta>,
+    /// A static (standing) trial: when given, the zero of the angles and the
+    /// sagittal frame come from it instead of each trial's first seconds.
+    pub static_trial: Option<PathBuf>,
 }

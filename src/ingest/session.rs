@@ -13,6 +13,8 @@
 //! file = "mvc_LES.csv"
 //! muscles = ["LES"]           # omitted = all muscles
 //! ```
+//! Optional: `static = "static.csv"`, a standing trial that gives the zero of the
+//! angles and the sagittal frame for every trial of the session.
 //! Where `[[trial]]` (or `[[mvc]]`) is omitted, the files of the folder are matched
 //! against the pipeline's `session.trial_pattern` instead.
 
@@ -35,6 +37,9 @@ struct SessionFile {
     trial: Vec<TrialEntry>,
     #[serde(default)]
     mvc: Vec<MvcEntry>,
+    /// A static standing trial, relative to the session folder.
+    #[serde(default, rename = "static")]
+    static_trial: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -204,7 +209,21 @@ fn parse_session(
             .partial_cmp(&(b.exo, b.load_kg, b.repetition))
             .expect("loads are finite")
     });
+    let static_trial = match &f.static_trial {
+        Some(file) => {
+            let p = checked_path(dir, path, "static", file)?;
+            if !dir.join(&p).is_file() {
+                return Err(invalid(
+                    "static".into(),
+                    format!("`{file}` not found in the session folder"),
+                ));
+            }
+            Some(p)
+        }
+        None => None,
+    };
     Ok(Session {
+        static_trial,
         subject: Subject {
             id: f.subject,
             mass_kg: f.mass_kg,

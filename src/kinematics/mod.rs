@@ -142,9 +142,16 @@ fn needed(p: &Pipeline) -> Vec<(String, String)> {
     out
 }
 
-/// Run the kinematics of one trial. `lowpass` is the marker low-pass designed at
-/// the marker rate.
-pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<KinematicsOut, KinError> {
+/// The trial's markers after name resolution, gap filling, virtual markers and
+/// the low-pass, with the gap bookkeeping.
+struct Prepared {
+    sub: Markers,
+    filled: Vec<(String, usize)>,
+    flags: Vec<String>,
+    bad: BTreeSet<String>,
+}
+
+fn prepare(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Prepared, KinError> {
     let needed = needed(p);
     // base markers (virtual ones are replaced by their parts)
     let mut base: BTreeSet<String> = BTreeSet::new();
@@ -269,9 +276,51 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
         }
     }
 
-    // the sagittal plane
-    let standing =
-        ((p.plane.standing_s * sub.rate_hz).round() as usize).clamp(1, sub.frames().max(1));
+    Ok(Prepared {
+        sub,
+        filled,
+        flags,
+        bad,
+    })
+}
+
+/// The standing reference from a static trial: the sagittal frame and each
+/// angle's mean over the whole trial (degrees), used instead of the first
+/// `standing_s` of every trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StandingRef {
+    /// The sagittal frame of the static trial.
+    pub frame: SagittalFrame,
+    /// Angle name -> its value standing, degrees.
+    pub offsets: Vec<(String, f64)>,
+}
+
+/// The standing reference of a static trial.
+pub fn static_reference(
+    markers: &Markers,
+    p: &Pipeline,
+    lowpass: &Sos,
+) -> Result<StandingRef, KinError> {
+    let pr = prepare(markers, p, lowpass)?;
+    let all = pr.sub.frames().max(1);
+    let frame = sagittal_frame(&pr.sub, &pr.bad, p, all)?;
+    let planar = plane::project(&pr.sub, &frame);
+    let mut offsets = Vec::new();
+    for (name, def) in &p.angles {
+        if let Some(a) = raw_angle(&planar, def, &pr.bad) {
+            offsets.push((name.clone(), a.iter().sum::<f64>() / a.len().max(1) as f64));
+        }
+    }
+    Ok(StandingRef { frame, offsets })
+}
+
+/// The sagittal frame: the pipeline's up axis and the anterior direction.
+fn sagittal_frame(
+    sub: &Markers,
+    bad: &BTreeSet<String>,
+    p: &Pipeline,
+    standing: usize,
+) -> Result<SagittalFrame, KinError> {
     let up = parse_axis(&p.plane.up).map_err(KinError::Plane)?;
     let anterior = if p.plane.anterior == "auto" {
         let [from, to] = &p.plane.pelvis;
@@ -285,43 +334,91 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
                 "pelvis markers `{from}`/`{to}` have unfillable gaps"
             )));
         }
-        plane::anterior_from(&sub, a, b, standing, up).ok_or_else(|| {
+        plane::anterior_from(sub, a, b, standing, up).ok_or_else(|| {
             KinError::Plane(format!(
-                "the horizontal direction {from} -> {to} over the first {} s is shorter than 1 cm or undefined",
-                p.plane.standing_s
+                "the horizontal direction {from} -> {to} over the standing phase ({standing} frames) is shorter than 1 cm or undefined"
             ))
         })?
     } else {
         parse_axis(&p.plane.anterior).map_err(KinError::Plane)?
     };
-    let frame = SagittalFrame { up, anterior };
+    Ok(SagittalFrame { up, anterior })
+}
+
+/// One angle in degrees (flexion positive), not yet zeroed; `None` when a marker
+/// it needs has unfillable gaps.
+fn raw_angle(
+    planar: &Planar,
+    def: &crate::pipeline::config::AngleDef,
+    bad: &BTreeSet<String>,
+) -> Option<Vec<f64>> {
+    let markers_of: Vec<&String> = def
+        .segment
+        .iter()
+        .chain(def.relative_to.iter().flatten())
+        .collect();
+    if markers_of.iter().any(|m| bad.contains(*m)) {
+        return None;
+    }
+    let idx = |m: &String| planar.index(m).expect("resolved by prepare");
+    let mut a = angles::inclination(planar, idx(&def.segment[0]), idx(&def.segment[1]));
+    if let Some(rel) = &def.relative_to {
+        let r = angles::inclination(planar, idx(&rel[0]), idx(&rel[1]));
+        for (v, w) in a.iter_mut().zip(&r) {
+            *v -= w;
+        }
+    }
+    for v in a.iter_mut() {
+        *v = v.to_degrees() * if def.flip { -1.0 } else { 1.0 };
+    }
+    Some(a)
+}
+
+/// Run the kinematics of one trial. `lowpass` is the marker low-pass designed at
+/// the marker rate. Angles are zeroed on the first `plane.standing_s` seconds.
+pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<KinematicsOut, KinError> {
+    process_with(markers, p, lowpass, None)
+}
+
+/// As [`process`], with the frame and the zero of the angles from a static
+/// trial when `zero` is given.
+pub fn process_with(
+    markers: &Markers,
+    p: &Pipeline,
+    lowpass: &Sos,
+    zero: Option<&StandingRef>,
+) -> Result<KinematicsOut, KinError> {
+    let Prepared {
+        sub,
+        filled,
+        flags,
+        bad,
+    } = prepare(markers, p, lowpass)?;
+    // the sagittal plane
+    let standing =
+        ((p.plane.standing_s * sub.rate_hz).round() as usize).clamp(1, sub.frames().max(1));
+    let frame = match zero {
+        Some(z) => z.frame,
+        None => sagittal_frame(&sub, &bad, p, standing)?,
+    };
     let planar = plane::project(&sub, &frame);
 
     // angles
     let mut out_angles = Vec::new();
     let mut excluded = Vec::new();
     for (name, def) in &p.angles {
-        let markers_of: Vec<&String> = def
-            .segment
-            .iter()
-            .chain(def.relative_to.iter().flatten())
-            .collect();
-        if markers_of.iter().any(|m| bad.contains(*m)) {
+        let Some(mut a) = raw_angle(&planar, def, &bad) else {
             excluded.push(name.clone());
             continue;
-        }
-        let idx = |m: &String| planar.index(m).expect("resolved above");
-        let mut a = angles::inclination(&planar, idx(&def.segment[0]), idx(&def.segment[1]));
-        if let Some(rel) = &def.relative_to {
-            let r = angles::inclination(&planar, idx(&rel[0]), idx(&rel[1]));
-            for (v, w) in a.iter_mut().zip(&r) {
-                *v -= w;
+        };
+        match zero.and_then(|z| z.offsets.iter().find(|(n, _)| n == name)) {
+            Some((_, offset)) => {
+                for v in a.iter_mut() {
+                    *v -= offset;
+                }
             }
+            None => angles::zero_on(&mut a, standing),
         }
-        for v in a.iter_mut() {
-            *v = v.to_degrees() * if def.flip { -1.0 } else { 1.0 };
-        }
-        angles::zero_on(&mut a, standing);
         out_angles.push(Curve {
             name: name.clone(),
             values: a,

@@ -173,11 +173,15 @@ pub fn process_session(
     }
     let mut designs: BTreeMap<u64, EmgDesign> = BTreeMap::new();
     let (refs, audit) = mvc_references(&session, p, &mut designs)?;
+    let zero = static_reference(&session, p)?;
+    if let Some(file) = &session.static_trial {
+        inputs.push((file.clone(), sha256_file(&dir.join(file))?));
+    }
     let results: Vec<(TrialMeta, Result<super::trial::TrialOutput, String>)> = session
         .trials
         .par_iter()
         .map(|meta| {
-            let r = run_one(&session, meta, p, &refs, opts.signals);
+            let r = run_one(&session, meta, p, &refs, zero.as_ref(), opts.signals);
             (meta.clone(), r)
         })
         .collect();
@@ -221,6 +225,7 @@ fn run_one(
     meta: &TrialMeta,
     p: &Pipeline,
     refs: &[f64],
+    zero: Option<&crate::kinematics::StandingRef>,
     signals: bool,
 ) -> Result<super::trial::TrialOutput, String> {
     let path = session.dir.join(&meta.file);
@@ -240,8 +245,44 @@ fn run_one(
         )
     })?;
     let d = Designs { emg, markers };
-    process_trial(&trial, &session.subject, p, &d, refs, signals)
+    process_trial(&trial, &session.subject, p, &d, refs, zero, signals)
         .map_err(|e: TrialError| format!("{}: {e}", path.display()))
+}
+
+/// The standing reference of the session's static trial, if it has one.
+fn static_reference(
+    session: &Session,
+    p: &Pipeline,
+) -> Result<Option<crate::kinematics::StandingRef>, RunError> {
+    let Some(file) = &session.static_trial else {
+        return Ok(None);
+    };
+    let path = session.dir.join(file);
+    let (_, markers) = ingest::read_parts(&path, &p.ingest)?;
+    let Some(markers) = markers else {
+        return Err(RunError::Ingest(IngestError::file(
+            &path,
+            ingest::ErrorKind::Other("the static trial has no marker trajectories".into()),
+        )));
+    };
+    let lowpass = butter(
+        p.markers.lowpass_order,
+        Band::Lowpass(p.markers.lowpass_hz),
+        markers.rate_hz,
+    )
+    .map_err(|source| RunError::MarkerFilter {
+        file: path.clone(),
+        rate_hz: markers.rate_hz,
+        source,
+    })?;
+    crate::kinematics::static_reference(&markers, p, &lowpass)
+        .map(Some)
+        .map_err(|e| {
+            RunError::Ingest(IngestError::file(
+                &path,
+                ingest::ErrorKind::Other(format!("static trial: {e}")),
+            ))
+        })
 }
 
 /// One reference per muscle from its MVC trials.

@@ -95,6 +95,7 @@ pub fn process_trial(
     p: &Pipeline,
     d: &Designs,
     mvc: &[f64],
+    zero: Option<&kinematics::StandingRef>,
     want_signals: bool,
 ) -> Result<TrialOutput, TrialError> {
     let meta = &trial.meta;
@@ -108,7 +109,7 @@ pub fn process_trial(
         .ok_or(TrialError::Missing("marker trajectories"))?;
     let (filtered, env, raw_idx) = emg_envelopes(signal, p, &d.emg)?;
     let (pct, above) = emg::normalise(env.clone(), mvc);
-    let kin = kinematics::process(markers, p, &d.markers)?;
+    let kin = kinematics::process_with(markers, p, &d.markers, zero)?;
     let mut metrics = Vec::new();
     let mut qc = Vec::new();
     let row = |cycle: Option<u32>, variable: String, unit: &str, value: f64| MetricRow {

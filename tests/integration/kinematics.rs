@@ -234,3 +234,56 @@ fn cycles_are_found_at_the_known_times() {
     assert!((c.t_max - 3.0).abs() <= 1.0 / RATE);
     assert!((c.t_end - end).abs() <= 1.0 / RATE);
 }
+
+#[test]
+fn a_static_trial_gives_the_zero() {
+    // a trial whose "standing" start is already 4 deg flexed in the lumbar spine (below the 5 deg cycle onset):
+    // zeroed on its own first 0.5 s the offset disappears, zeroed on a static
+    // upright trial it stays
+    let p = pipeline();
+    let lowpass = butter(2, Band::Lowpass(6.0), RATE).unwrap();
+    let still = |pelvis: f64, lumbar: f64, frames: usize| -> Markers {
+        let (pts, _) = planar(pelvis, lumbar, 0.0);
+        Markers {
+            rate_hz: RATE,
+            first_frame: 1,
+            start_s: 0.0,
+            names: pts.iter().map(|(n, _)| n.to_string()).collect(),
+            positions: pts
+                .iter()
+                .map(|(_, xy)| vec![[xy[0], 0.0, xy[1]]; frames])
+                .collect(),
+        }
+    };
+    let upright = kinematics::static_reference(&still(0.0, 0.0, 400), &p, &lowpass).unwrap();
+    let (mut m, truth) = lab(1200, 0.0);
+    // bend the lumbar spine 4 deg more in every frame
+    let extra = 4f64.to_radians();
+    for f in 0..1200 {
+        let (pe, l, k) = motion(f as f64 / RATE);
+        let (pts, _) = planar(pe, l + extra, k);
+        for (i, (_, xy)) in pts.iter().enumerate() {
+            let lat = if i >= 5 { 0.1 } else { 0.0 };
+            m.positions[i][f] = [xy[0], lat, xy[1]];
+        }
+    }
+    let own = kinematics::process(&m, &p, &lowpass).unwrap();
+    let with_static = kinematics::process_with(&m, &p, &lowpass, Some(&upright)).unwrap();
+    let lumbar =
+        |k: &spinelab::kinematics::KinematicsOut| k.angle("lumbar").unwrap().values.clone();
+    let (a, b) = (lumbar(&own), lumbar(&with_static));
+    for f in [0usize, 600, 1199] {
+        assert!(
+            (a[f] - truth[f][1]).abs() < 0.05,
+            "own zero: {} vs {}",
+            a[f],
+            truth[f][1]
+        );
+        assert!(
+            (b[f] - (truth[f][1] + 4.0)).abs() < 0.05,
+            "static zero: {} vs {}",
+            b[f],
+            truth[f][1] + 4.0
+        );
+    }
+}
