@@ -81,17 +81,24 @@ pub struct Torques {
     pub external: Vec<Vec<f64>>,
 }
 
-/// Inverse dynamics over all frames.
-pub fn inverse_dynamics(segs: &[Segment], m: &ChainMotion) -> Torques {
+/// S_i = Σ_{k>i} m_k and γ_i = l_i S_i + m_i ρ_i.
+fn distal_mass_and_gamma(segs: &[Segment]) -> (Vec<f64>, Vec<f64>) {
     let n = segs.len();
-    let frames = m.g_eff.len();
     let mut s = vec![0.0; n];
     for i in (0..n.saturating_sub(1)).rev() {
         s[i] = s[i + 1] + segs[i + 1].mass;
     }
-    let gamma: Vec<f64> = (0..n)
+    let gamma = (0..n)
         .map(|i| segs[i].length * s[i] + segs[i].mass * segs[i].com)
         .collect();
+    (s, gamma)
+}
+
+/// Inverse dynamics over all frames.
+pub fn inverse_dynamics(segs: &[Segment], m: &ChainMotion) -> Torques {
+    let n = segs.len();
+    let frames = m.g_eff.len();
+    let (s, gamma) = distal_mass_and_gamma(segs);
     let a = |i: usize, j: usize| segs[i.min(j)].length * gamma[i.max(j)];
     let diag: Vec<f64> = (0..n)
         .map(|i| {
@@ -173,26 +180,23 @@ pub fn inverse_dynamics(segs: &[Segment], m: &ChainMotion) -> Torques {
 /// simulation and energy checks.
 pub fn mass_matrix(segs: &[Segment], q: &[f64]) -> Vec<f64> {
     let n = segs.len();
-    let mut s = vec![0.0; n];
-    for i in (0..n.saturating_sub(1)).rev() {
-        s[i] = s[i + 1] + segs[i + 1].mass;
-    }
-    let gamma: Vec<f64> = (0..n)
-        .map(|i| segs[i].length * s[i] + segs[i].mass * segs[i].com)
-        .collect();
+    let (s, gamma) = distal_mass_and_gamma(segs);
     let mut mm = vec![0.0; n * n];
     for i in 0..n {
         for j in 0..n {
             mm[i * n + j] = if i == j {
-                segs[i].inertia
-                    + segs[i].mass * segs[i].com * segs[i].com
-                    + segs[i].length * segs[i].length * s[i]
+                mass_diagonal(&segs[i], s[i])
             } else {
                 segs[i.min(j)].length * gamma[i.max(j)] * (q[i] - q[j]).cos()
             };
         }
     }
     mm
+}
+
+/// M_ii = I_i + m_i ρ_i² + l_i² S_i.
+fn mass_diagonal(seg: &Segment, distal_mass: f64) -> f64 {
+    seg.inertia + seg.mass * seg.com * seg.com + seg.length * seg.length * distal_mass
 }
 
 #[cfg(test)]

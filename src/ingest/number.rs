@@ -24,95 +24,12 @@ pub fn parse_f64(cell: &[u8], decimal_comma: bool) -> Option<f64> {
 }
 
 fn fast_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
-    let mut i = 0;
-    let neg = match s.first() {
-        Some(b'-') => {
-            i = 1;
-            true
-        }
-        Some(b'+') => {
-            i = 1;
-            false
-        }
-        _ => false,
-    };
-    let mut mant: u64 = 0;
-    let mut digits = 0u32;
-    let mut frac_digits = 0i32;
-    let mut seen_digit = false;
-    let mut seen_point = false;
-    while i < s.len() {
-        let c = s[i];
-        match c {
-            b'0'..=b'9' => {
-                seen_digit = true;
-                if mant == 0 && c == b'0' {
-                    // leading zeros do not count as significant digits
-                } else {
-                    digits += 1;
-                    if digits > 19 {
-                        return None;
-                    }
-                    mant = mant * 10 + u64::from(c - b'0');
-                }
-                if seen_point {
-                    frac_digits += 1;
-                }
-            }
-            b'.' if !seen_point => seen_point = true,
-            b',' if decimal_comma && !seen_point => seen_point = true,
-            b'e' | b'E' => break,
-            _ => return None,
-        }
-        i += 1;
+    // a whole cell is a cell that ends at the end of the slice (no delimiter
+    // byte 0 occurs in text)
+    match scan_cell(s, 0, 0, decimal_comma) {
+        Some((v, end)) if end == s.len() && !s.is_empty() => Some(v),
+        _ => None,
     }
-    if !seen_digit {
-        return None;
-    }
-    let mut exp: i32 = 0;
-    if i < s.len() {
-        // exponent
-        i += 1;
-        let mut eneg = false;
-        match s.get(i) {
-            Some(b'-') => {
-                eneg = true;
-                i += 1;
-            }
-            Some(b'+') => i += 1,
-            _ => {}
-        }
-        let start = i;
-        while i < s.len() {
-            let c = s[i];
-            if !c.is_ascii_digit() || exp > 10_000 {
-                return None;
-            }
-            exp = exp * 10 + i32::from(c - b'0');
-            i += 1;
-        }
-        if i == start {
-            return None;
-        }
-        if eneg {
-            exp = -exp;
-        }
-    }
-    if mant > (1u64 << 53) {
-        return None;
-    }
-    let e = exp - frac_digits;
-    let m = mant as f64;
-    let v = if mant == 0 {
-        0.0
-    } else if (0..=22).contains(&e) {
-        m * POW10[e as usize]
-    } else if (-22..0).contains(&e) {
-        m / POW10[(-e) as usize]
-    } else {
-        return None;
-    };
-    Some(if neg { -v } else { v })
 }
 
 /// Parse the cell starting at `pos` of `line` in one pass, stopping at the
