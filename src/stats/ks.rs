@@ -45,21 +45,29 @@ pub fn ks_statistic(x: &[f64], cdf: impl Fn(f64) -> f64) -> f64 {
     d
 }
 
+/// The KS statistic of z-scored data (mean and sample SD, ddof = 1) against the
+/// standard normal; `None` for fewer than `min_n` values or zero variance. Shared
+/// by the exact KS test and the Lilliefors test, which differ only in the p-value.
+pub fn normal_statistic(x: &[f64], min_n: usize) -> Option<f64> {
+    let sd = super::describe::sd(x);
+    if x.len() < min_n.max(2) || !(sd > 0.0) {
+        return None;
+    }
+    Some(ks_statistic(&super::describe::zscore(x), norm_cdf))
+}
+
 /// KS normality test on z-scored data (mean and sample SD with ddof = 1), exact
 /// two-sided p-value. NaN for n < 2 or zero variance.
 pub fn ks_normal_exact(x: &[f64]) -> KsResult {
-    let sd = super::describe::sd(x);
-    if x.len() < 2 || !(sd > 0.0) {
-        return KsResult {
+    match normal_statistic(x, 2) {
+        Some(d) => KsResult {
+            statistic: d,
+            p_value: kolmogorov_sf(x.len(), d),
+        },
+        None => KsResult {
             statistic: f64::NAN,
             p_value: f64::NAN,
-        };
-    }
-    let z = super::describe::zscore(x);
-    let d = ks_statistic(&z, norm_cdf);
-    KsResult {
-        statistic: d,
-        p_value: kolmogorov_sf(x.len(), d),
+        },
     }
 }
 

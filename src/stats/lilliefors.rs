@@ -12,7 +12,7 @@ use std::sync::LazyLock;
 
 use serde::Deserialize;
 
-use super::ks::{ks_statistic, norm_cdf};
+use super::ks::normal_statistic;
 
 #[derive(Debug, Deserialize)]
 struct Table {
@@ -90,18 +90,15 @@ pub fn lilliefors_p(d: f64, n: usize) -> f64 {
 
 /// Lilliefors test of normality: NaN below n = 4 or for zero variance.
 pub fn lilliefors(x: &[f64]) -> LillieforsResult {
-    let sd = super::describe::sd(x);
-    if x.len() < 4 || !(sd > 0.0) {
-        return LillieforsResult {
+    match normal_statistic(x, 4) {
+        Some(d) => LillieforsResult {
+            statistic: d,
+            p_value: lilliefors_p(d, x.len()),
+        },
+        None => LillieforsResult {
             statistic: f64::NAN,
             p_value: f64::NAN,
-        };
-    }
-    let z = super::describe::zscore(x);
-    let d = ks_statistic(&z, norm_cdf);
-    LillieforsResult {
-        statistic: d,
-        p_value: lilliefors_p(d, x.len()),
+        },
     }
 }
 
