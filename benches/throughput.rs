@@ -21,6 +21,7 @@ use spinelab::ingest::vicon_csv::{self, ViconOptions};
 use spinelab::model::{Channel, Signal};
 use spinelab::pipeline::Pipeline;
 use spinelab::pipeline::runner::{self, RunOptions};
+use spinelab::signal::filtfilt;
 use spinelab::units::Unit;
 
 const CHANNELS: usize = 16;
@@ -85,11 +86,16 @@ fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
 }
 
 fn main() {
-    let dir = std::env::args()
+    // `-- DIR [csv] [emg] [study]`: all three when none is named
+    let args: Vec<String> = std::env::args()
         .skip(1)
-        .find(|a| !a.starts_with('-'))
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let dir = args
+        .first()
         .map(PathBuf::from)
         .unwrap_or_else(|| std::env::temp_dir().join("spinelab-bench"));
+    let want = |name: &str| args.len() <= 1 || args[1..].iter().any(|a| a == name);
     std::fs::create_dir_all(&dir).unwrap();
     let data = emg_data();
     let csv = dir.join("devices_16ch_600s.csv");
@@ -112,66 +118,95 @@ fn main() {
     }
 
     // 1. CSV reader
-    let t_csv = best(3, || {
-        let v = vicon_csv::read(&csv, &ViconOptions::default()).unwrap();
-        assert_eq!(v.sections[0].samples(), FS as usize * SECONDS);
-    });
-    println!("csv {t_csv:.4}");
+    if want("csv") {
+        let t_csv = best(3, || {
+            let v = vicon_csv::read(&csv, &ViconOptions::default()).unwrap();
+            assert_eq!(v.sections[0].samples(), FS as usize * SECONDS);
+        });
+        println!("csv {t_csv:.4}");
+    }
 
     // 2. EMG chain, one thread
-    let signal = Signal {
-        rate_hz: FS,
-        start_s: 0.0,
-        channels: data
-            .iter()
-            .enumerate()
-            .map(|(c, d)| Channel {
-                name: format!("EMG{}", c + 1),
-                component: format!("EMG{}", c + 1),
-                unit: Unit::volt(),
-                data: d.clone(),
-            })
-            .collect(),
-    };
-    let cfg = Pipeline::default().emg;
-    let d = EmgDesign::new(&cfg, FS).unwrap();
-    let idx: Vec<usize> = (0..CHANNELS).collect();
-    let names: Vec<String> = signal.channels.iter().map(|c| c.name.clone()).collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let t_emg = pool.install(|| {
-        best(3, || {
-            let f = emg::bandpass(&signal, &idx, &names, &d).unwrap();
-            let env = emg::envelope(f, &d, Stage::Envelope).unwrap();
-            let refs: Vec<f64> = env
-                .channels
+    if want("emg") {
+        let signal = Signal {
+            rate_hz: FS,
+            start_s: 0.0,
+            channels: data
                 .iter()
-                .map(|c| c.data.iter().fold(0.0f64, |m, v| m.max(*v)))
-                .collect();
-            let (pct, _) = emg::normalise(env, &refs);
-            assert_eq!(pct.len(), FS as usize * SECONDS);
-        })
-    });
-    println!("emg {t_emg:.4}");
-    println!(
-        "emg_msamples_per_s {:.1}",
-        (CHANNELS * FS as usize * SECONDS) as f64 / t_emg / 1e6
-    );
+                .enumerate()
+                .map(|(c, d)| Channel {
+                    name: format!("EMG{}", c + 1),
+                    component: format!("EMG{}", c + 1),
+                    unit: Unit::volt(),
+                    data: d.clone(),
+                })
+                .collect(),
+        };
+        let cfg = Pipeline::default().emg;
+        let d = EmgDesign::new(&cfg, FS).unwrap();
+        let idx: Vec<usize> = (0..CHANNELS).collect();
+        let names: Vec<String> = signal.channels.iter().map(|c| c.name.clone()).collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let t_emg = pool.install(|| {
+            best(3, || {
+                let f = emg::bandpass(&signal, &idx, &names, &d).unwrap();
+                let env = emg::envelope(f, &d, Stage::Envelope).unwrap();
+                let refs: Vec<f64> = env
+                    .channels
+                    .iter()
+                    .map(|c| c.data.iter().fold(0.0f64, |m, v| m.max(*v)))
+                    .collect();
+                let (pct, _) = emg::normalise(env, &refs);
+                assert_eq!(pct.len(), FS as usize * SECONDS);
+            })
+        });
+        println!("emg {t_emg:.4}");
+        // where the time goes (best of 3 per stage), on stderr
+        let f = emg::bandpass(&signal, &idx, &names, &d).unwrap();
+        let t_bp = best(3, || {
+            std::hint::black_box(emg::bandpass(&signal, &idx, &names, &d).unwrap());
+        });
+        let t_env = best(3, || {
+            std::hint::black_box(emg::envelope(f.clone(), &d, Stage::Envelope).unwrap());
+        });
+        let t_clone = best(3, || {
+            std::hint::black_box(f.clone());
+        });
+        let t_filter = (0..3)
+            .map(|_| {
+                let mut x = data.clone();
+                let t = Instant::now();
+                filtfilt::sosfiltfilt_many(&d.bandpass, &mut x, d.pad).unwrap();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "emg stages: filtfilt in place {t_filter:.4} s, band-pass {t_bp:.4} s, envelope {:.4} s (clone of its input subtracted)",
+            t_env - t_clone
+        );
+        println!(
+            "emg_msamples_per_s {:.1}",
+            (CHANNELS * FS as usize * SECONDS) as f64 / t_emg / 1e6
+        );
+    }
 
     // 3. the demo study, CSV to tables
-    let p = Pipeline::default();
-    let out = dir.join("out");
-    let t_study = best(3, || {
-        let opts = RunOptions {
-            out: out.clone(),
-            signals: false,
-            progress: false,
-            base: None,
-        };
-        let r = runner::run_study(&study, &p, &opts).unwrap();
-        assert!(r.failures.is_empty());
-    });
-    println!("study {t_study:.4}");
+    if want("study") {
+        let p = Pipeline::default();
+        let out = dir.join("out");
+        let t_study = best(3, || {
+            let opts = RunOptions {
+                out: out.clone(),
+                signals: false,
+                progress: false,
+                base: None,
+            };
+            let r = runner::run_study(&study, &p, &opts).unwrap();
+            assert!(r.failures.is_empty());
+        });
+        println!("study {t_study:.4}");
+    }
 }

@@ -16,7 +16,7 @@
 use crate::model::{Channel, Resolve, Signal};
 use crate::pipeline::config::{EmgCfg, EnvelopeKind, MvcMethod};
 use crate::signal::butterworth::{Band, DesignError, Sos, butter};
-use crate::signal::envelope::{half_window, moving_rms_many, rectify};
+use crate::signal::envelope::{half_window, moving_rms_in_place, rectify};
 use crate::signal::filtfilt::{self, FilterError, Padding, sosfilt, sosfiltfilt_many};
 use crate::signal::spectrum::{line_noise_ratio, mean_frequency, median_frequency, welch};
 use crate::units::{Quantity, Unit};
@@ -276,27 +276,34 @@ pub fn envelope(mut filtered: Signal, d: &EmgDesign, stage: Stage) -> Result<Sig
     if stage == Stage::Bandpass {
         return Ok(filtered);
     }
-    for c in filtered.channels.iter_mut() {
-        rectify(&mut c.data);
-    }
     if stage == Stage::Rectified {
+        for c in filtered.channels.iter_mut() {
+            rectify(&mut c.data);
+        }
         return Ok(filtered);
     }
     match &d.envelope {
         EnvelopeDesign::Rms { h } => {
-            let inputs: Vec<&[f64]> = filtered
+            // |x|² = x²: the RMS needs no rectified copy
+            let mut data: Vec<Vec<f64>> = filtered
                 .channels
-                .iter()
-                .map(|c| c.data.as_slice())
+                .iter_mut()
+                .map(|c| std::mem::take(&mut c.data))
                 .collect();
-            let env = moving_rms_many(&inputs, *h);
-            for (c, e) in filtered.channels.iter_mut().zip(env) {
+            moving_rms_in_place(&mut data, *h);
+            for (c, e) in filtered.channels.iter_mut().zip(data) {
                 c.data = e;
             }
         }
         EnvelopeDesign::Linear { sos } => {
-            let mut data: Vec<Vec<f64>> =
-                filtered.channels.iter().map(|c| c.data.clone()).collect();
+            let mut data: Vec<Vec<f64>> = filtered
+                .channels
+                .iter_mut()
+                .map(|c| {
+                    rectify(&mut c.data);
+                    std::mem::take(&mut c.data)
+                })
+                .collect();
             sosfiltfilt_many(sos, &mut data, d.pad).map_err(|(c, source)| EmgError::Filter {
                 channel: filtered.channels[c].name.clone(),
                 time_s: None,

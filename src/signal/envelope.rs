@@ -29,73 +29,133 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
 
 /// Centred moving RMS of `x` with half window `h`.
 pub fn moving_rms(x: &[f64], h: usize) -> Vec<f64> {
-    moving_rms_many(&[x], h).pop().expect("one channel")
+    let mut v = vec![x.to_vec()];
+    moving_rms_in_place(&mut v, h);
+    v.pop().expect("one channel")
 }
 
-/// Channels processed side by side by [`moving_rms_many`].
+/// Channels processed side by side by [`moving_rms_in_place`].
 const LANES: usize = 16;
 
-/// Centred moving RMS of several channels of equal length, `LANES` at a time.
+/// Centred moving RMS of several channels of equal length.
+pub fn moving_rms_many(xs: &[&[f64]], h: usize) -> Vec<Vec<f64>> {
+    let mut v: Vec<Vec<f64>> = xs.iter().map(|x| x.to_vec()).collect();
+    moving_rms_in_place(&mut v, h);
+    v
+}
+
+/// Centred moving RMS of several channels of equal length, in place, up to
+/// `LANES` channels side by side.
 ///
 /// Each window's sum of squares is a double-double `hi + lo`: each step forms
 /// the change `x_in² − x_out²` exactly as a pair, adds it to `hi` exactly, and
 /// keeps both rounding errors in `lo`; only one addition sits on `hi`'s
-/// dependency chain per sample, and the lanes are independent chains.
-pub fn moving_rms_many(xs: &[&[f64]], h: usize) -> Vec<Vec<f64>> {
+/// dependency chain per sample, and the lanes are independent chains. The
+/// squares of the samples still in a window are kept in a small ring, so the
+/// output can overwrite the input. Rectifying first is not needed: `|x|² = x²`
+/// exactly.
+pub fn moving_rms_in_place(xs: &mut [Vec<f64>], h: usize) {
     let n = xs.first().map_or(0, |x| x.len());
     assert!(xs.iter().all(|x| x.len() == n), "channels of equal length");
-    let mut outs: Vec<Vec<f64>> = xs.iter().map(|_| vec![0.0; n]).collect();
     if n == 0 {
-        return outs;
+        return;
     }
-    // missing lanes of the last group read zeros, so every group has LANES lanes
-    let zeros = vec![0.0; n];
-    for (group, out) in xs.chunks(LANES).zip(outs.chunks_mut(LANES)) {
-        let mut lanes: [&[f64]; LANES] = [&zeros; LANES];
-        lanes[..group.len()].copy_from_slice(group);
-        let (mut hi, mut lo) = ([0.0f64; LANES], [0.0f64; LANES]);
-        let step = |add: &[f64; LANES],
-                    sub: &[f64; LANES],
-                    hi: &mut [f64; LANES],
-                    lo: &mut [f64; LANES]| {
-            for l in 0..LANES {
-                let (d, ed) = two_sum(add[l] * add[l], -(sub[l] * sub[l]));
-                let (s, e) = two_sum(hi[l], d);
-                hi[l] = s;
-                lo[l] += e + ed;
-            }
-        };
-        let gather = |i: usize| -> [f64; LANES] {
-            let mut v = [0.0; LANES];
-            for l in 0..LANES {
-                v[l] = lanes[l][i];
-            }
-            v
-        };
-        let zero = [0.0; LANES];
-        for k in 0..=h.min(n - 1) {
-            step(&gather(k), &zero, &mut hi, &mut lo);
+    let arch = pulp::Arch::new();
+    for group in xs.chunks_mut(LANES) {
+        match group.len() {
+            1..=4 => arch.dispatch(Rms::<4> { group, h }),
+            5..=8 => arch.dispatch(Rms::<8> { group, h }),
+            _ => arch.dispatch(Rms::<LANES> { group, h }),
         }
-        let used = out.len();
-        for i in 0..n {
+    }
+}
+
+/// One group of channels for [`rms_group`], compiled for the widest vector
+/// instructions of this CPU (as the filter kernel; the arithmetic is the same
+/// on every path).
+struct Rms<'a, const N: usize> {
+    group: &'a mut [Vec<f64>],
+    h: usize,
+}
+
+impl<const N: usize> pulp::WithSimd for Rms<'_, N> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        rms_group::<N>(self.group, self.h);
+    }
+}
+
+/// Output samples per block of [`rms_group`].
+const RMS_BLOCK: usize = 64;
+
+/// Squares of samples `from..to` (zeros past the end) into the ring.
+#[inline(always)]
+fn load_squares<const N: usize>(group: &[Vec<f64>], ring: &mut [[f64; N]], from: usize, to: usize) {
+    let n = group[0].len();
+    let mask = ring.len() - 1;
+    for (l, x) in group.iter().enumerate() {
+        for j in from..to.min(n) {
+            ring[j & mask][l] = x[j] * x[j];
+        }
+        for j in to.min(n).max(from)..to {
+            ring[j & mask][l] = 0.0;
+        }
+    }
+}
+
+/// One step of the double-double running sum: `+ add − sub`.
+#[inline(always)]
+fn dd_step<const N: usize>(add: &[f64; N], sub: &[f64; N], hi: &mut [f64; N], lo: &mut [f64; N]) {
+    for l in 0..N {
+        let (d, ed) = two_sum(add[l], -sub[l]);
+        let (s, e) = two_sum(hi[l], d);
+        hi[l] = s;
+        lo[l] += e + ed;
+    }
+}
+
+#[inline(always)]
+fn rms_group<const N: usize>(group: &mut [Vec<f64>], h: usize) {
+    let n = group[0].len();
+    // live squares: [i0 - h, i1 + h + 1) for a block [i0, i1)
+    let size = (RMS_BLOCK + 2 * h + 2).next_power_of_two();
+    let mask = size - 1;
+    let mut ring = vec![[0.0; N]; size];
+    let mut out = [[0.0; N]; RMS_BLOCK];
+    let (mut hi, mut lo) = ([0.0f64; N], [0.0f64; N]);
+    let zero = [0.0; N];
+    let first = h.min(n - 1) + 1;
+    load_squares(group, &mut ring, 0, first);
+    for k in 0..first {
+        let add = ring[k & mask];
+        dd_step(&add, &zero, &mut hi, &mut lo);
+    }
+    let mut i0 = 0;
+    while i0 < n {
+        let i1 = (i0 + RMS_BLOCK).min(n);
+        load_squares(group, &mut ring, (i0 + h + 1).max(first), i1 + h + 1);
+        for i in i0..i1 {
             let count = ((i + h).min(n - 1) - i.saturating_sub(h) + 1) as f64;
-            let mut r = [0.0; LANES];
-            for l in 0..LANES {
-                r[l] = ((hi[l] + lo[l]).max(0.0) / count).sqrt();
-            }
-            for (o, v) in out.iter_mut().zip(&r[..used]) {
-                o[i] = *v;
+            let o = &mut out[i - i0];
+            for l in 0..N {
+                o[l] = ((hi[l] + lo[l]).max(0.0) / count).sqrt();
             }
             let add = if i + h + 1 < n {
-                gather(i + h + 1)
+                ring[(i + h + 1) & mask]
             } else {
                 zero
             };
-            let sub = if i >= h { gather(i - h) } else { zero };
-            step(&add, &sub, &mut hi, &mut lo);
+            let sub = if i >= h { ring[(i - h) & mask] } else { zero };
+            dd_step(&add, &sub, &mut hi, &mut lo);
         }
+        for (l, x) in group.iter_mut().enumerate() {
+            for (v, o) in x[i0..i1].iter_mut().zip(&out) {
+                *v = o[l];
+            }
+        }
+        i0 = i1;
     }
-    outs
 }
 
 /// Direct per-window RMS (the oracle the running version is tested against).
@@ -130,6 +190,27 @@ mod tests {
         let r = moving_rms(&x, 5);
         assert!((r[0] - (12.5f64).sqrt()).abs() < 1e-15);
         assert_eq!(moving_rms(&[1.0, -1.0, 1.0], 0), vec![1.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn grouping_and_windows_longer_than_a_block_do_not_change_results() {
+        // 1, 3, 5, 9 and 17 channels run as 4-, 8- and 16-lane groups; windows
+        // wider than the ring's block and wider than the signal
+        let base: Vec<f64> = (0..700).map(|i| ((i * 37 % 101) as f64).sin()).collect();
+        for h in [0, 1, 50, 63, 64, 200, 699, 800] {
+            let direct = moving_rms_direct(&base, h);
+            let single = moving_rms(&base, h);
+            for (a, b) in single.iter().zip(&direct) {
+                assert!((a - b).abs() <= 1e-14 * b.abs().max(1e-300), "h={h}");
+            }
+            for k in [3, 5, 9, 17] {
+                let mut many: Vec<Vec<f64>> = (0..k).map(|_| base.clone()).collect();
+                moving_rms_in_place(&mut many, h);
+                for ch in &many {
+                    assert_eq!(ch, &single, "h={h} k={k}");
+                }
+            }
+        }
     }
 
     #[test]

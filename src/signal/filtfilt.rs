@@ -182,8 +182,39 @@ pub fn sosfiltfilt_many(
         edge = check(x, sos, pad).map_err(|e| (c, e))?;
     }
     let zi = sosfilt_zi(sos);
+    let coef: Vec<[f64; 5]> = sos
+        .sections
+        .iter()
+        .map(|s| [s[0], s[1], s[2], s[4], s[5]])
+        .collect();
+    // as many lanes as there are channels, up to LANES (a 3-muscle trial
+    // runs 4 lanes, not 16)
+    let arch = pulp::Arch::new();
     for group in channels.chunks_mut(LANES) {
-        filtfilt_group(sos, &zi, group, edge, pad.kind);
+        let (coef, zi, kind) = (&coef[..], &zi[..], pad.kind);
+        match group.len() {
+            1..=4 => arch.dispatch(Group::<4> {
+                coef,
+                zi,
+                group,
+                edge,
+                kind,
+            }),
+            5..=8 => arch.dispatch(Group::<8> {
+                coef,
+                zi,
+                group,
+                edge,
+                kind,
+            }),
+            _ => arch.dispatch(Group::<LANES> {
+                coef,
+                zi,
+                group,
+                edge,
+                kind,
+            }),
+        }
     }
     Ok(())
 }
@@ -191,41 +222,46 @@ pub fn sosfiltfilt_many(
 /// One pass of the cascade over interleaved frames (`frames[i][lane]`), in
 /// place, forward or backward in time. Each lane's arithmetic is the scalar
 /// direct form II transposed sequence; the lanes only share instructions.
-fn cascade(
+#[inline(always)]
+fn cascade<const N: usize>(
     coef: &[[f64; 5]],
-    state: &mut [[[f64; LANES]; 2]],
-    frames: &mut [[f64; LANES]],
+    state: &mut [[[f64; N]; 2]],
+    frames: &mut [[f64; N]],
     backward: bool,
 ) {
-    let step = |x: &mut [f64; LANES], state: &mut [[[f64; LANES]; 2]]| {
-        let mut v = *x;
-        for (c, st) in coef.iter().zip(state.iter_mut()) {
-            let [b0, b1, b2, a1, a2] = *c;
-            let [s0, s1] = st;
-            for l in 0..LANES {
-                let y = b0 * v[l] + s0[l];
-                s0[l] = b1 * v[l] - a1 * y + s1[l];
-                s1[l] = b2 * v[l] - a2 * y;
-                v[l] = y;
-            }
-        }
-        *x = v;
-    };
     if backward {
         for x in frames.iter_mut().rev() {
-            step(x, state);
+            step(coef, x, state);
         }
     } else {
         for x in frames.iter_mut() {
-            step(x, state);
+            step(coef, x, state);
         }
     }
 }
 
+/// One frame through every section (a function, not a closure, so that it
+/// inlines into the vector-width variants of [`Group`]).
+#[inline(always)]
+fn step<const N: usize>(coef: &[[f64; 5]], x: &mut [f64; N], state: &mut [[[f64; N]; 2]]) {
+    let mut v = *x;
+    for (c, st) in coef.iter().zip(state.iter_mut()) {
+        let [b0, b1, b2, a1, a2] = *c;
+        let [s0, s1] = st;
+        for l in 0..N {
+            let y = b0 * v[l] + s0[l];
+            s0[l] = b1 * v[l] - a1 * y + s1[l];
+            s1[l] = b2 * v[l] - a2 * y;
+            v[l] = y;
+        }
+    }
+    *x = v;
+}
+
 /// Initial state of every section and lane: `zi * x0[lane]`.
-fn set_state(state: &mut [[[f64; LANES]; 2]], zi: &[[f64; 2]], x0: &[f64; LANES]) {
+fn set_state<const N: usize>(state: &mut [[[f64; N]; 2]], zi: &[[f64; 2]], x0: &[f64; N]) {
     for (st, z) in state.iter_mut().zip(zi) {
-        for l in 0..LANES {
+        for l in 0..N {
             st[0][l] = z[0] * x0[l];
             st[1][l] = z[1] * x0[l];
         }
@@ -255,43 +291,106 @@ fn extended(x: &[f64], i: usize, edge: usize, kind: PadType) -> f64 {
     }
 }
 
-fn filtfilt_group(sos: &Sos, zi: &[[f64; 2]], group: &mut [Vec<f64>], edge: usize, kind: PadType) {
-    let lanes = group.len();
+/// One group of channels, filtered by [`filtfilt_group`] compiled for the
+/// widest vector instructions this CPU has (`pulp` picks them at run time:
+/// AVX-512, AVX2 or the SSE2 baseline). Only the width changes: Rust never
+/// fuses a multiply and an add, so every lane does the same roundings on every
+/// machine and the results are bit-identical whichever path runs.
+struct Group<'a, const N: usize> {
+    coef: &'a [[f64; 5]],
+    zi: &'a [[f64; 2]],
+    group: &'a mut [Vec<f64>],
+    edge: usize,
+    kind: PadType,
+}
+
+impl<const N: usize> pulp::WithSimd for Group<'_, N> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        filtfilt_group::<N>(self.coef, self.zi, self.group, self.edge, self.kind);
+    }
+}
+
+/// The samples of `group` through the cascade block by block, in place.
+#[inline(always)]
+fn run_blocks<const N: usize>(
+    coef: &[[f64; 5]],
+    state: &mut [[[f64; N]; 2]],
+    group: &mut [Vec<f64>],
+    frames: &mut [[f64; N]],
+    backward: bool,
+) {
     let n = group[0].len();
-    let ext_len = n + 2 * edge;
-    // interleave the extended signals: frames[i][lane]
-    // (row by row: the lanes' streams are read in step, the frames written in
-    // order — column by column would touch every cache line LANES times)
-    let mut frames = vec![[0.0; LANES]; ext_len];
-    for (l, x) in group.iter().enumerate() {
-        for i in 0..edge {
-            frames[i][l] = extended(x, i, edge, kind);
-            frames[edge + n + i][l] = extended(x, edge + n + i, edge, kind);
+    let block = frames.len();
+    let blocks = n.div_ceil(block);
+    for k in 0..blocks {
+        let b = if backward { blocks - 1 - k } else { k };
+        let (start, end) = (b * block, ((b + 1) * block).min(n));
+        let fr = &mut frames[..end - start];
+        for (l, x) in group.iter().enumerate() {
+            for (f, v) in fr.iter_mut().zip(&x[start..end]) {
+                f[l] = *v;
+            }
+        }
+        cascade(coef, state, fr, backward);
+        for (l, x) in group.iter_mut().enumerate() {
+            for (f, v) in fr.iter().zip(&mut x[start..end]) {
+                *v = f[l];
+            }
         }
     }
-    for (i, f) in frames[edge..edge + n].iter_mut().enumerate() {
+}
+
+/// Bytes of the interleaved working block (L1-resident).
+const BLOCK_BYTES: usize = 16 * 1024;
+
+/// Both passes over the samples of `group` (≤ `N` channels of equal length),
+/// in place: blocks of samples are interleaved into a small frame buffer, run
+/// through the cascade and written back, so no second copy of the signal is
+/// made. The padding is run from its own small buffers; the backward pass's
+/// output over the leading padding is never used, so it is not computed.
+#[inline(always)]
+fn filtfilt_group<const N: usize>(
+    coef: &[[f64; 5]],
+    zi: &[[f64; 2]],
+    group: &mut [Vec<f64>],
+    edge: usize,
+    kind: PadType,
+) {
+    debug_assert!(!group.is_empty() && group.len() <= N);
+    let n = group[0].len();
+    let gather = |group: &[Vec<f64>], i: usize| {
+        let mut f = [0.0; N];
         for (l, x) in group.iter().enumerate() {
             f[l] = x[i];
         }
-    }
-    let coef: Vec<[f64; 5]> = sos
-        .sections
-        .iter()
-        .map(|s| [s[0], s[1], s[2], s[4], s[5]])
-        .collect();
-    let mut state = vec![[[0.0; LANES]; 2]; sos.len()];
-    // forward from zi * ext[0], backward from zi * y[-1]
-    let first = frames[0];
-    set_state(&mut state, zi, &first);
-    cascade(&coef, &mut state, &mut frames, false);
-    let last = frames[ext_len - 1];
-    set_state(&mut state, zi, &last);
-    cascade(&coef, &mut state, &mut frames, true);
-    for (i, f) in frames[edge..edge + n].iter().enumerate() {
-        for (l, x) in group.iter_mut().enumerate().take(lanes) {
-            x[i] = f[l];
+        f
+    };
+    let mut left = vec![[0.0; N]; edge];
+    let mut right = vec![[0.0; N]; edge];
+    for (l, x) in group.iter().enumerate() {
+        for i in 0..edge {
+            left[i][l] = extended(x, i, edge, kind);
+            right[i][l] = extended(x, edge + n + i, edge, kind);
         }
     }
+    let mut frames = vec![[0.0; N]; (BLOCK_BYTES / (8 * N)).max(1)];
+    let mut state = vec![[[0.0; N]; 2]; coef.len()];
+    // forward from zi * ext[0]
+    let first = left.first().copied().unwrap_or_else(|| gather(group, 0));
+    set_state(&mut state, zi, &first);
+    cascade(coef, &mut state, &mut left, false);
+    run_blocks(coef, &mut state, group, &mut frames, false);
+    cascade(coef, &mut state, &mut right, false);
+    // backward from zi * y[-1]
+    let last = right
+        .last()
+        .copied()
+        .unwrap_or_else(|| gather(group, n - 1));
+    set_state(&mut state, zi, &last);
+    cascade(coef, &mut state, &mut right, true);
+    run_blocks(coef, &mut state, group, &mut frames, true);
 }
 
 #[cfg(test)]
@@ -318,14 +417,26 @@ mod tests {
     }
 
     #[test]
-    fn grouping_does_not_change_results() {
+    fn grouping_blocks_and_padding_do_not_change_results() {
+        // 1..17 channels run as 4-, 8- and 16-lane groups over several blocks;
+        // every padding type, against the one-channel path
         let sos = butter(2, Band::Lowpass(6.0), 200.0).unwrap();
-        let base: Vec<f64> = (0..500).map(|i| ((i * 37 % 101) as f64).sin()).collect();
-        let single = sosfiltfilt(&sos, &base, Padding::default()).unwrap();
-        let mut many: Vec<Vec<f64>> = (0..11).map(|_| base.clone()).collect();
-        sosfiltfilt_many(&sos, &mut many, Padding::default()).unwrap();
-        for ch in &many {
-            assert_eq!(ch, &single);
+        let base: Vec<f64> = (0..1500).map(|i| ((i * 37 % 101) as f64).sin()).collect();
+        for kind in [
+            PadType::Odd,
+            PadType::Even,
+            PadType::Constant,
+            PadType::None,
+        ] {
+            let pad = Padding { kind, len: None };
+            let single = sosfiltfilt(&sos, &base, pad).unwrap();
+            for k in [1, 3, 5, 11, 17] {
+                let mut many: Vec<Vec<f64>> = (0..k).map(|_| base.clone()).collect();
+                sosfiltfilt_many(&sos, &mut many, pad).unwrap();
+                for ch in &many {
+                    assert_eq!(ch, &single, "{kind:?} k={k}");
+                }
+            }
         }
     }
 
