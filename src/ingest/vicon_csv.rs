@@ -105,7 +105,7 @@ pub fn read(path: &Path, opts: &ViconOptions) -> Result<ViconCsv, IngestError> {
 }
 
 /// Read an export from any buffered reader; `path` is used in messages.
-pub fn read_from<R: BufRead>(
+pub fn read_from<R: BufRead + Send>(
     reader: R,
     path: &Path,
     opts: &ViconOptions,
@@ -115,7 +115,7 @@ pub fn read_from<R: BufRead>(
 
 /// `size_hint`: the file's length, to size the columns once instead of growing
 /// them.
-fn read_impl<R: BufRead>(
+fn read_impl<R: BufRead + Send>(
     reader: R,
     path: &Path,
     opts: &ViconOptions,
@@ -146,7 +146,7 @@ fn read_impl<R: BufRead>(
     Ok(ViconCsv { sections })
 }
 
-fn read_section<R: BufRead>(
+fn read_section<R: BufRead + Send>(
     lines: &mut LineReader<R>,
     path: &Path,
     opts: &ViconOptions,
@@ -526,7 +526,7 @@ impl FrameCheck {
     }
 }
 
-fn read_rows<R: BufRead>(
+fn read_rows<R: BufRead + Send>(
     lines: &mut LineReader<R>,
     path: &Path,
     d: u8,
@@ -548,14 +548,24 @@ fn read_rows<R: BufRead>(
         names: &names,
     };
     let mut check = FrameCheck::new(section.kind);
-    let mut block = rows::Block::default();
     let mut last_line = section.line;
-    let flush = |block: &mut rows::Block,
-                 section: &mut Section,
-                 check: &mut FrameCheck|
+    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    // Fill a block with lines; false once the section or the file has ended.
+    let fill = |block: &mut rows::Block, lines: &mut LineReader<R>| -> std::io::Result<bool> {
+        while !block.is_full() {
+            if !block.read_line(lines, d)? {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    };
+    let append = |block: &rows::Block,
+                  parsed: Vec<rows::Parsed>,
+                  section: &mut Section,
+                  check: &mut FrameCheck|
      -> Result<(), IngestError> {
         let mut k = 0;
-        for parsed in block.parse(path, &layout)? {
+        for parsed in parsed {
             for (&frame, &sub) in parsed.frames.iter().zip(&parsed.subs) {
                 check.next(path, block.line_no(k), frame, sub)?;
                 k += 1;
@@ -564,32 +574,41 @@ fn read_rows<R: BufRead>(
                 col.data.extend_from_slice(&data);
             }
         }
-        block.clear();
         Ok(())
     };
-    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    // Reading the next block overlaps parsing this one (rayon::join: the
+    // parse's chunks go to whichever thread is free). A bad cell in this block
+    // is reported before anything met while reading on.
+    let mut block = rows::Block::default();
+    let mut next = rows::Block::default();
+    let mut more = fill(&mut block, lines).map_err(io)?;
     loop {
-        let more = block.read_line(lines, d).map_err(io)?;
         if let Some(k) = block.len().checked_sub(1) {
             last_line = block.line_no(k);
         }
-        if !more {
-            break;
-        }
-        if block.is_full() {
-            if check.rows == 0 {
-                // size the columns for the rest of the file once
-                if let Some(size) = size_hint {
-                    let rows = (size as f64 / block.bytes_per_line()) as usize;
-                    for c in section.columns.iter_mut() {
-                        c.data.reserve(rows.saturating_sub(c.data.len()));
-                    }
+        if check.rows == 0 && more {
+            // size the columns for the rest of the file once
+            if let Some(size) = size_hint {
+                let rows = (size as f64 / block.bytes_per_line()) as usize;
+                for c in section.columns.iter_mut() {
+                    c.data.reserve(rows.saturating_sub(c.data.len()));
                 }
             }
-            flush(&mut block, section, &mut check)?;
         }
+        let (parsed, read) = if more {
+            let (r, p) = rayon::join(|| fill(&mut next, lines), || block.parse(path, &layout));
+            (p, Some(r))
+        } else {
+            (block.parse(path, &layout), None)
+        };
+        append(&block, parsed?, section, &mut check)?;
+        match read {
+            None => break,
+            Some(r) => more = r.map_err(io)?,
+        }
+        std::mem::swap(&mut block, &mut next);
+        next.clear();
     }
-    flush(&mut block, section, &mut check)?;
     if check.rows == 0 {
         return Err(IngestError::at_line(
             path,

@@ -242,3 +242,42 @@ fn the_command_line_says_one_line_and_exits_2() {
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// A Devices section of `rows` rows (~25 bytes each), so that several read
+/// blocks (512 KB) are needed; rows are 1-based from line 6.
+fn long_devices(rows: usize) -> String {
+    let mut s =
+        String::from("Devices\n1000\n,,EMG - TES,EMG - LES\nFrame,Sub Frame,TES,LES\n,,V,V\n");
+    for i in 0..rows {
+        s.push_str(&format!("{},{},1.25E-04,-3.5E-05\n", i / 10 + 1, i % 10));
+    }
+    s
+}
+
+#[test]
+fn a_bad_cell_blocks_into_a_long_file_names_its_line() {
+    // the rows are read in blocks while the previous block is parsed; the
+    // error must still name the first bad cell in file order
+    let rows = 200_000;
+    let good = long_devices(rows);
+    let r = vicon_csv::read_from(
+        good.as_bytes(),
+        Path::new("bad.csv"),
+        &ViconOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(r.sections[0].samples(), rows);
+    for bad_row in [30_000, 150_000, rows - 20_001] {
+        let line = 6 + bad_row;
+        let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
+        lines[line - 1] = lines[line - 1].replacen("-3.5E-05", "-3.5E-0x", 1);
+        // a second bad cell further on must not be the one reported
+        let later = (line + 20_000).min(lines.len() - 1);
+        lines[later] = lines[later].replacen("1.25E-04", "oops", 1);
+        let e = vicon(&(lines.join("\n") + "\n"));
+        at(&e, line, Some(4), "-3.5E-0x");
+    }
+    // truncated in the middle of the last row, several blocks in
+    let e = vicon(&good[..good.len() - 10]);
+    at(&e, 5 + rows, Some(4), "truncated file?");
+}
