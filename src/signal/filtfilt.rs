@@ -187,20 +187,16 @@ pub fn sosfiltfilt_many(
         .iter()
         .map(|s| [s[0], s[1], s[2], s[4], s[5]])
         .collect();
-    // as many lanes as there are channels, up to LANES (a 3-muscle trial
-    // runs 4 lanes, not 16)
+    // 8 lanes for up to 8 channels (a 3-muscle trial runs 8 lanes, not 16),
+    // 16 beyond. Not 4: the AVX-512 code LLVM makes for 4 lanes ran ~30x
+    // slower per sample than the 8-lane code here (rustc 1.95; the profile
+    // shows 512-bit multiplies feeding 256-bit subtractions stalling, cause not
+    // pinned down), and 8 lanes cost the same instructions on AVX-512.
     let arch = pulp::Arch::new();
     for group in channels.chunks_mut(LANES) {
         let (coef, zi, kind) = (&coef[..], &zi[..], pad.kind);
         match group.len() {
-            1..=4 => arch.dispatch(Group::<4> {
-                coef,
-                zi,
-                group,
-                edge,
-                kind,
-            }),
-            5..=8 => arch.dispatch(Group::<8> {
+            1..=8 => arch.dispatch(Group::<8> {
                 coef,
                 zi,
                 group,
