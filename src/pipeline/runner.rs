@@ -150,10 +150,26 @@ pub struct SessionOutput {
 }
 
 fn sha256_file(path: &Path) -> Result<String, IngestError> {
-    let bytes =
-        std::fs::read(path).map_err(|e| IngestError::file(path, ingest::ErrorKind::Io(e)))?;
-    let digest = Sha256::digest(&bytes);
-    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+    // streamed through a small buffer: no fresh file-sized allocation
+    let io = |e| IngestError::file(path, ingest::ErrorKind::Io(e));
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let mut hasher = Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let n = match std::io::Read::read(&mut file, &mut buf) {
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            r => r.map_err(io)?,
+        };
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buf[..n]);
+    }
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 /// Read and process one session folder (nothing is written).
@@ -164,13 +180,22 @@ pub fn process_session(
 ) -> Result<SessionOutput, RunError> {
     let session = load_session(dir, p)?;
     let sid = session.subject.id.clone();
-    let mut inputs = vec![(
-        PathBuf::from("session.toml"),
-        sha256_file(&dir.join("session.toml"))?,
-    )];
-    for t in session.mvc.iter().chain(&session.trials) {
-        inputs.push((t.file.clone(), sha256_file(&dir.join(&t.file))?));
-    }
+    // the files are hashed in parallel (in the listed order)
+    let files: Vec<PathBuf> = std::iter::once(PathBuf::from("session.toml"))
+        .chain(
+            session
+                .mvc
+                .iter()
+                .chain(&session.trials)
+                .map(|t| t.file.clone()),
+        )
+        .collect();
+    let mut inputs = files
+        .into_par_iter()
+        .map(|f| sha256_file(&dir.join(&f)).map(|h| (f, h)))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?; // the first failure in order
     let mut designs: BTreeMap<u64, EmgDesign> = BTreeMap::new();
     let (refs, audit) = mvc_references(&session, p, &mut designs)?;
     let zero = static_reference(&session, p)?;
