@@ -32,10 +32,93 @@ fn fast_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
     }
 }
 
+/// Exactly representable powers of ten as integers, for joining digit runs.
+const POW10_U64: [u64; 9] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
+
+/// The leading ASCII digits of the 8 bytes `w` (first byte lowest): how many
+/// (0..=8) and their value. SWAR: all eight bytes are tested and combined with
+/// a few integer operations instead of a loop with a branch per byte.
+#[inline(always)]
+fn swar_digits(w: u64) -> (usize, u64) {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    // digit bytes become 0..=9 with a zero high nibble
+    let x = w ^ (0x30 * ONES);
+    let lo = x & (0x0F * ONES);
+    // a byte is not a digit if its high nibble is set or its low nibble > 9
+    let bad = (x & (0xF0 * ONES)) | ((lo + 0x06 * ONES) & (0x10 * ONES));
+    // the high bit of each byte that is not zero in `bad`
+    let flag = (((bad & (0x7F * ONES)) + 0x7F * ONES) | bad) & (0x80 * ONES);
+    let len = if flag == 0 {
+        8
+    } else {
+        (flag.trailing_zeros() / 8) as usize
+    };
+    if len == 0 {
+        return (0, 0);
+    }
+    // keep the `len` digits as the last ones of an 8-digit number
+    let mut v = lo << (8 * (8 - len));
+    v = (v.wrapping_mul(10) + (v >> 8)) & 0x00FF_00FF_00FF_00FF;
+    v = (v.wrapping_mul(100) + (v >> 16)) & 0x0000_FFFF_0000_FFFF;
+    v = (v.wrapping_mul(10_000) + (v >> 32)) & 0xFFFF_FFFF;
+    (len, v)
+}
+
+/// Append the run of digits at `line[i..]` to `mant`: returns the new
+/// mantissa, the number of digits read and the index after them, or `None`
+/// past 19 digits in all (`count` already read), which the caller leaves to the
+/// general parser.
+#[inline(always)]
+fn digit_run(
+    line: &[u8],
+    mut i: usize,
+    mut mant: u64,
+    mut count: usize,
+) -> Option<(u64, usize, usize)> {
+    let start = count;
+    loop {
+        if let Some(bytes) = line.get(i..i + 8) {
+            let w = u64::from_le_bytes(bytes.try_into().expect("8 bytes"));
+            let (len, v) = swar_digits(w);
+            if count + len > 19 {
+                return None;
+            }
+            mant = mant * POW10_U64[len] + v;
+            count += len;
+            i += len;
+            if len < 8 {
+                return Some((mant, count - start, i));
+            }
+        } else {
+            // fewer than 8 bytes left in the line
+            while i < line.len() && line[i].is_ascii_digit() {
+                if count == 19 {
+                    return None;
+                }
+                mant = mant * 10 + u64::from(line[i] - b'0');
+                count += 1;
+                i += 1;
+            }
+            return Some((mant, count - start, i));
+        }
+    }
+}
+
 /// Parse the cell starting at `pos` of `line` in one pass, stopping at the
 /// delimiter `d`: `Some((value, end))` with `end` the index of the delimiter (or
 /// the line's end); an empty cell is NaN. `None` when the cell is not a plain
-/// decimal of the fast path (the caller then takes the general route).
+/// decimal of the fast path (more than 19 digits, a power of ten beyond 22, or
+/// not a number at all; the caller then takes the general route).
 #[inline]
 pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<(f64, usize)> {
     let n = line.len();
@@ -47,33 +130,16 @@ pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
     if neg || line[i] == b'+' {
         i += 1;
     }
-    let mut mant: u64 = 0;
-    let mut digits = 0u32;
-    let mut frac: i32 = 0;
-    let mut any = false;
-    while i < n && line[i].is_ascii_digit() {
-        let v = u64::from(line[i] - b'0');
-        if mant != 0 || v != 0 {
-            digits += 1;
-        }
-        mant = mant.wrapping_mul(10).wrapping_add(v);
-        any = true;
-        i += 1;
-    }
+    let (mut mant, int_digits, j) = digit_run(line, i, 0, 0)?;
+    i = j;
+    let mut frac = 0usize;
     if i < n && (line[i] == b'.' || (decimal_comma && line[i] == b',')) {
-        i += 1;
-        while i < n && line[i].is_ascii_digit() {
-            let v = u64::from(line[i] - b'0');
-            if mant != 0 || v != 0 {
-                digits += 1;
-            }
-            mant = mant.wrapping_mul(10).wrapping_add(v);
-            frac += 1;
-            any = true;
-            i += 1;
-        }
+        let (m, k, j) = digit_run(line, i + 1, mant, int_digits)?;
+        mant = m;
+        frac = k;
+        i = j;
     }
-    if !any || digits > 19 {
+    if int_digits + frac == 0 {
         return None;
     }
     let mut exp: i32 = 0;
@@ -101,7 +167,7 @@ pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
     if mant > (1u64 << 53) {
         return None;
     }
-    let e = exp - frac;
+    let e = exp - frac as i32;
     let m = mant as f64;
     let v = if mant == 0 {
         0.0
@@ -181,7 +247,56 @@ mod tests {
         assert_eq!(scan_cell(b"1,5;2", 0, b';', true), Some((1.5, 3)));
     }
 
+    #[test]
+    fn swar_digit_runs() {
+        let w = |s: &[u8; 8]| u64::from_le_bytes(*s);
+        assert_eq!(swar_digits(w(b"12345678")), (8, 12_345_678));
+        assert_eq!(swar_digits(w(b"00000009")), (8, 9));
+        assert_eq!(swar_digits(w(b"1.234567")), (1, 1));
+        assert_eq!(swar_digits(w(b"234567E-")), (6, 234_567));
+        assert_eq!(swar_digits(w(b"E-05,1.2")), (0, 0));
+        // the bytes next to '0' and '9', and bytes with the high bit set
+        assert_eq!(swar_digits(w(b"9/:0\xff123")), (1, 9));
+        assert_eq!(swar_digits(w(b"09\x80\x001234")), (2, 9));
+        assert_eq!(swar_digits(w(b"99999999")), (8, 99_999_999));
+    }
+
     proptest! {
+        /// Cells of 1 to 22 digits, with leading zeros, a point anywhere, an
+        /// exponent, in the middle of a line: every value the fast path gives
+        /// equals `str::parse`, and it gives one whenever the digits fit.
+        #[test]
+        fn scan_cell_equals_std_parse_on_digit_strings(
+            digits in "[0-9]{1,22}",
+            point in 0usize..23,
+            exp in proptest::option::of(-25i32..25),
+            neg in any::<bool>(),
+            tail in "[0-9,]{0,12}",
+        ) {
+            let p = point.min(digits.len());
+            let mut cell = format!("{}{}", if neg { "-" } else { "" }, &digits[..p]);
+            if p < digits.len() || p == 0 {
+                cell.push('.');
+                cell.push_str(&digits[p..]);
+            }
+            if let Some(e) = exp {
+                cell.push_str(&format!("E{e}"));
+            }
+            let line = format!("7,{cell},{tail}");
+            let want: f64 = cell.parse().unwrap();
+            let got = scan_cell(line.as_bytes(), 2, b',', false);
+            if let Some((v, end)) = got {
+                prop_assert_eq!(v, want, "{}", cell);
+                prop_assert_eq!(end, 2 + cell.len());
+            }
+            let e = exp.unwrap_or(0) - (digits.len() - p) as i32;
+            let mant: u128 = digits.parse().unwrap();
+            if digits.len() <= 15 && (-22..=22).contains(&e) && mant <= 1 << 53 {
+                prop_assert!(got.is_some(), "fast path refused {}", cell);
+            }
+            prop_assert_eq!(parse_f64(cell.as_bytes(), false), Some(want));
+        }
+
         #[test]
         fn scan_cell_equals_parse(v in proptest::num::f64::NORMAL, prec in 1usize..12) {
             let text = format!("{v:.prec$e},x");
