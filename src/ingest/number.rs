@@ -134,9 +134,19 @@ pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
     i = j;
     let mut frac = 0usize;
     if i < n && (line[i] == b'.' || (decimal_comma && line[i] == b',')) {
-        let (m, k, j) = digit_run(line, i + 1, mant, int_digits)?;
+        i += 1;
+        // zeros after the point of `0.000123` are not significant digits
+        let mut zeros = 0;
+        if mant == 0 {
+            while i < n && line[i] == b'0' {
+                i += 1;
+                zeros += 1;
+            }
+        }
+        let significant = if mant == 0 { 0 } else { int_digits };
+        let (m, k, j) = digit_run(line, i, mant, significant)?;
         mant = m;
-        frac = k;
+        frac = zeros + k;
         i = j;
     }
     if int_digits + frac == 0 {
