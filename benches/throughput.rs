@@ -8,6 +8,10 @@
 //!    written to DIR/emg.f64 for the peer.
 //! 3. `study`: the 8-subject demo study (spinelab synth --seed 1, in DIR/study)
 //!    from the CSV files to the tables, all stages, two threads.
+//! 4. `mcap`: one 10-minute trial of 16 EMG channels (2000 Hz) and 40 markers
+//!    (100 Hz) read into the trial model from MCAP (JSON profile) and from the
+//!    same trial as Vicon CSV: time (best of 3, in this process) and peak
+//!    resident memory (each read once in a fresh child process, VmHWM).
 //!
 //! Each is timed as the best of a few repetitions; the result is printed as
 //! `name seconds` lines.
@@ -75,6 +79,65 @@ fn write_csv(path: &Path, data: &[Vec<f64>]) {
     }
 }
 
+/// A Vicon export of `emg` (2000 Hz) and `markers` (mm) at `rate`.
+fn write_trial_csv(path: &Path, emg: &[Vec<f64>], markers: &[Vec<[f64; 3]>], rate: f64) {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let per = (FS / rate) as usize;
+    write!(f, "Devices\r\n{FS}\r\n,,EMG Device").unwrap();
+    for _ in 1..emg.len() {
+        write!(f, ",").unwrap();
+    }
+    write!(f, "\r\nFrame,Sub Frame").unwrap();
+    for c in 0..emg.len() {
+        write!(f, ",EMG{}", c + 1).unwrap();
+    }
+    write!(f, "\r\n,").unwrap();
+    for _ in 0..emg.len() {
+        write!(f, ",V").unwrap();
+    }
+    write!(f, "\r\n").unwrap();
+    for i in 0..emg[0].len() {
+        write!(f, "{},{}", i / per + 1, i % per).unwrap();
+        for ch in emg {
+            write!(f, ",{:.5E}", ch[i]).unwrap();
+        }
+        write!(f, "\r\n").unwrap();
+    }
+    write!(f, "\r\nTrajectories\r\n{rate}\r\n,").unwrap();
+    for m in 0..markers.len() {
+        write!(f, ",Sub:M{m},,").unwrap();
+    }
+    write!(f, "\r\nFrame,Sub Frame").unwrap();
+    for _ in 0..markers.len() {
+        write!(f, ",X,Y,Z").unwrap();
+    }
+    write!(f, "\r\n,").unwrap();
+    for _ in 0..markers.len() {
+        write!(f, ",mm,mm,mm").unwrap();
+    }
+    write!(f, "\r\n").unwrap();
+    for fr in 0..markers[0].len() {
+        write!(f, "{},0", fr + 1).unwrap();
+        for m in markers {
+            let p = m[fr];
+            write!(f, ",{:.3},{:.3},{:.3}", p[0] * 1e3, p[1] * 1e3, p[2] * 1e3).unwrap();
+        }
+        write!(f, "\r\n").unwrap();
+    }
+}
+
+/// Peak resident memory (kB) of this process.
+fn peak_kb() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
+}
+
 fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
     (0..reps)
         .map(|_| {
@@ -86,6 +149,14 @@ fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
 }
 
 fn main() {
+    // child mode of the `mcap` benchmark: read one file, report the peak memory
+    if let Ok(path) = std::env::var("SPINELAB_BENCH_READ") {
+        let base = peak_kb();
+        let (s, m) = spinelab::ingest::read_parts(Path::new(&path), &Default::default()).unwrap();
+        std::hint::black_box((&s, &m));
+        println!("{base} {}", peak_kb());
+        return;
+    }
     // `-- DIR [csv] [emg] [study]`: all three when none is named
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -208,5 +279,58 @@ fn main() {
             assert!(r.failures.is_empty());
         });
         println!("study {t_study:.4}");
+    }
+
+    // 4. one long trial from MCAP and from CSV
+    if want("mcap") {
+        let rate = 100.0;
+        let frames = SECONDS * rate as usize;
+        let markers: Vec<Vec<[f64; 3]>> = (0..40)
+            .map(|m| {
+                (0..frames)
+                    .map(|f| {
+                        let t = f as f64 / rate;
+                        [
+                            0.1 * m as f64 + 0.05 * (t * 0.7).sin(),
+                            -0.8 + 0.001 * m as f64,
+                            1.0 + 0.3 * (t * 0.5).cos(),
+                        ]
+                    })
+                    .collect()
+            })
+            .collect();
+        let csv = dir.join("trial_16ch_40m_600s.csv");
+        if !csv.is_file() {
+            write_trial_csv(&csv, &data, &markers, rate);
+        }
+        let mcap = dir.join("trial_16ch_40m_600s.mcap");
+        if !mcap.is_file() {
+            spinelab::pipeline::convert::convert(&csv, &mcap, &Default::default()).unwrap();
+        }
+        let cfg = Default::default();
+        for (name, path) in [("mcap_read", &mcap), ("mcap_csv_read", &csv)] {
+            let t = best(3, || {
+                let (s, m) = spinelab::ingest::read_parts(path, &cfg).unwrap();
+                assert_eq!(s.unwrap().len(), FS as usize * SECONDS);
+                assert_eq!(m.unwrap().frames(), frames);
+            });
+            let bytes = std::fs::metadata(path).unwrap().len();
+            println!("{name} {t:.4}");
+            println!("{name}_mb_per_s {:.1}", bytes as f64 / t / 1e6);
+            let out = std::process::Command::new(std::env::current_exe().unwrap())
+                .env("SPINELAB_BENCH_READ", path)
+                .output()
+                .unwrap();
+            let text = String::from_utf8_lossy(&out.stdout);
+            let v: Vec<u64> = text
+                .split_whitespace()
+                .filter_map(|x| x.parse().ok())
+                .collect();
+            println!(
+                "{name}_peak_mb {:.1}",
+                v.get(1).copied().unwrap_or(0) as f64 / 1024.0
+            );
+            println!("{name}_file_mb {:.1}", bytes as f64 / 1e6);
+        }
     }
 }

@@ -92,8 +92,11 @@ enum Command {
         out: PathBuf,
     },
     /// Show what a file holds: format, sections, rates, frames, channels, gaps.
+    ///
+    /// For MCAP: profile, schemas, channels with their message counts, time
+    /// range, rates and time gaps; topics spinelab does not read are listed.
     Inspect {
-        /// A Vicon Nexus CSV export or a tidy CSV.
+        /// A Vicon Nexus CSV export, a tidy CSV or an MCAP file.
         file: PathBuf,
         /// Print one JSON object (see the README for its shape).
         #[arg(long)]
@@ -102,10 +105,24 @@ enum Command {
         #[arg(long)]
         keep_prefix: bool,
     },
+    /// Write a trial as MCAP (the spinelab JSON profile: chunked, zstd, with
+    /// summary and message indexes), from any file spinelab reads.
+    Convert {
+        /// A Vicon Nexus CSV export, a tidy CSV or an MCAP file.
+        input: PathBuf,
+        /// The MCAP file to write.
+        output: PathBuf,
+        /// Keep `Subject:` prefixes of marker names.
+        #[arg(long)]
+        keep_prefix: bool,
+    },
     /// Write a synthetic study with known truth (truth.json).
     Synth {
         /// Folder to write the study into.
         dir: PathBuf,
+        /// File format of the trials: Vicon Nexus CSV or MCAP (JSON profile).
+        #[arg(long, value_enum, default_value_t = TrialFormat::Csv)]
+        format: TrialFormat,
         /// Number of subjects.
         #[arg(long, default_value_t = 8)]
         subjects: usize,
@@ -139,6 +156,15 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+}
+
+/// Trial file format of `synth`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TrialFormat {
+    /// Vicon Nexus CSV exports.
+    Csv,
+    /// MCAP, the spinelab JSON profile.
+    Mcap,
 }
 
 fn main() -> ExitCode {
@@ -254,8 +280,35 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 print!("{}", info.to_text());
             }
         }
+        Command::Convert {
+            input,
+            output,
+            keep_prefix,
+        } => {
+            let cfg = spinelab::pipeline::config::IngestCfg {
+                keep_subject_prefix: keep_prefix,
+                ..Default::default()
+            };
+            let c = spinelab::pipeline::convert::convert(&input, &output, &cfg)?;
+            let part = |what: &str, p: Option<(usize, usize)>, unit: &str| {
+                p.map(|(n, k)| format!("{n} {what} x {k} {unit}"))
+            };
+            let parts: Vec<String> = [
+                part("EMG channels", c.emg, "samples"),
+                part("markers", c.markers, "frames"),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            eprintln!(
+                "spinelab: {} written ({})",
+                output.display(),
+                parts.join(", ")
+            );
+        }
         Command::Synth {
             dir,
+            format,
             subjects,
             seed,
             reps,
@@ -276,7 +329,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 single_mvc,
                 ..Default::default()
             };
-            let s = spinelab::synth::synthesize(&opts);
+            let mut s = spinelab::synth::synthesize(&opts);
+            if format == TrialFormat::Mcap {
+                s.files = spinelab::pipeline::convert::study_to_mcap(s.files)?;
+            }
             runner::write_files(&dir, &s.files)?;
             eprintln!(
                 "spinelab: {} files written to {} (truth in truth.json)",

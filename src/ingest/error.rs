@@ -135,6 +135,38 @@ impl std::error::Error for IngestError {
 /// What is wrong with an input file.
 #[derive(Debug, thiserror::Error)]
 pub enum ErrorKind {
+    /// An MCAP file that is truncated or corrupt.
+    #[error("MCAP data truncated or corrupt at byte {offset} of {size}: {message}")]
+    McapCorrupt {
+        /// Bytes read when the problem was met.
+        offset: u64,
+        /// File size.
+        size: u64,
+        /// What the reader found.
+        message: String,
+    },
+    /// A stream of an MCAP file that breaks the reading rules.
+    #[error("topic `{topic}` at t = {time_s:.6} s: {message}")]
+    McapStream {
+        /// Topic.
+        topic: String,
+        /// Time of the message, s from the trial's time origin.
+        time_s: f64,
+        /// What is wrong.
+        message: String,
+    },
+    /// A channel whose schema is not one spinelab reads.
+    #[error(
+        "topic `{topic}` has schema `{schema}` with message encoding `{encoding}`; spinelab reads `spinelab.Markers` / `spinelab.EmgBlock` (json) and `mocap4r2_msgs/msg/Markers` (cdr)"
+    )]
+    McapSchema {
+        /// Topic.
+        topic: String,
+        /// Schema name.
+        schema: String,
+        /// Message encoding.
+        encoding: String,
+    },
     /// The operating system refused to read it.
     #[error("cannot read the file: {0}")]
     Io(#[from] std::io::Error),

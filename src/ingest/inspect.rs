@@ -16,6 +16,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::error::{ErrorKind, IngestError};
+use super::mcap::McapInfo;
 use super::vicon_csv::{SectionKind, ViconOptions};
 use super::{Format, detect, tidy_csv};
 use crate::pipeline::config::IngestCfg;
@@ -61,8 +62,37 @@ pub struct FileInfo {
     pub sections: Vec<SectionInfo>,
 }
 
+/// What `inspect` reports: the sections of a CSV file, or the records of an
+/// MCAP file (see [`crate::ingest::mcap`] for its JSON shape).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum Inspection {
+    /// Vicon or tidy CSV.
+    Sections(FileInfo),
+    /// MCAP.
+    Mcap(McapInfo),
+}
+
+impl Inspection {
+    /// A human-readable report.
+    pub fn to_text(&self) -> String {
+        match self {
+            Inspection::Sections(f) => f.to_text(),
+            Inspection::Mcap(m) => m.to_text(),
+        }
+    }
+}
+
 /// Inspect a file.
-pub fn inspect(path: &Path, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
+pub fn inspect(path: &Path, cfg: &IngestCfg) -> Result<Inspection, IngestError> {
+    if detect(path)? == Format::Mcap {
+        return super::mcap::inspect(path).map(Inspection::Mcap);
+    }
+    inspect_sections(path, cfg).map(Inspection::Sections)
+}
+
+/// Inspect a CSV file.
+fn inspect_sections(path: &Path, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
     let format = detect(path)?;
     let sections = match format {
         Format::ViconCsv => {
@@ -158,7 +188,12 @@ pub fn inspect(path: &Path, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
             }
             out
         }
-        Format::Mcap => return Err(IngestError::file(path, ErrorKind::Unsupported("MCAP"))),
+        Format::Mcap => {
+            return Err(IngestError::file(
+                path,
+                ErrorKind::Other("an MCAP file, not a CSV file".into()),
+            ));
+        }
         Format::C3d => return Err(IngestError::file(path, ErrorKind::Unsupported("C3D"))),
     };
     Ok(FileInfo {

@@ -2,12 +2,14 @@
 //!
 //! Readers: [`vicon_csv`] (Vicon Nexus CSV exports), [`tidy_csv`] (one header
 //! row), and [`session`] (`session.toml`). The format of a file is told from its
-//! extension and first bytes by [`detect`]. MCAP and C3D are recognised and refused
-//! with a clear message until their readers land.
+//! extension and first bytes by [`detect`]. [`mcap`] reads MCAP trials (the
+//! spinelab JSON profile, ROS 2 Markers). C3D is recognised and refused with a
+//! clear message until its reader lands.
 
 pub mod error;
 pub mod inspect;
 pub mod lines;
+pub mod mcap;
 pub mod number;
 pub mod rows;
 pub mod session;
@@ -122,7 +124,10 @@ pub fn read_parts(
             let t = tidy_csv::read(path, &tidy_options(cfg, None))?;
             Ok((t.signal, t.markers))
         }
-        Format::Mcap => Err(IngestError::file(path, ErrorKind::Unsupported("MCAP"))),
+        Format::Mcap => {
+            let t = mcap::profile::read(path)?;
+            Ok((t.signal, t.markers))
+        }
         Format::C3d => Err(IngestError::file(path, ErrorKind::Unsupported("C3D"))),
     }
 }

@@ -2,6 +2,7 @@
 //! and the runner that wires the stages to the file system.
 
 pub mod config;
+pub mod convert;
 pub mod emg_tool;
 pub mod error;
 pub mod runner;

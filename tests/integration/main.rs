@@ -10,6 +10,7 @@ mod common;
 mod dynamics;
 mod handmade_stats;
 mod kinematics;
+mod mcap;
 mod pipeline_e2e;
 mod properties;
 mod real_files;

@@ -222,7 +222,7 @@ fn every_real_file_reads_or_fails_cleanly() {
                 refused += 1;
                 let msg = e.to_string();
                 assert!(msg.starts_with(&f.display().to_string()), "{msg}");
-                if ext != "csv" {
+                if ext == "c3d" {
                     assert!(matches!(e.kind, ErrorKind::Unsupported(_)), "{msg}");
                 }
             }

@@ -1,0 +1,684 @@
+//! The spinelab JSON profile: reading a trial (also from ROS 2 Markers) and
+//! writing one.
+//!
+//! The writer stores SI values (`unit` `m` for markers, `V` for EMG) with
+//! the shortest decimal that reads back to the same `f64`, so a trial written
+//! and read again has the same bits.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::io::{Seek, Write};
+use std::path::Path;
+
+use ::mcap::records::{MessageHeader, Metadata, Record};
+use serde::Deserialize;
+use serde::de::{MapAccess, Visitor};
+
+use super::{Role, SchemaDecl, role_of, ros2, scan};
+use crate::ingest::error::{ErrorKind, IngestError};
+use crate::model::{Channel, Markers, Signal};
+use crate::units::{Quantity, Unit, parse_unit};
+
+/// Schema name of the marker messages.
+pub const MARKERS_SCHEMA: &str = "spinelab.Markers";
+/// Schema name of the EMG blocks.
+pub const EMG_SCHEMA: &str = "spinelab.EmgBlock";
+/// Name of the trial metadata record.
+pub const TRIAL_METADATA: &str = "spinelab.trial";
+/// Time origin the writer uses (2023-11-14 22:13:20 UTC, in ns).
+pub const WRITER_ORIGIN_NS: u64 = 1_700_000_000_000_000_000;
+
+const MARKERS_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.Markers","type":"object","required":["frame","unit","markers"],"properties":{"frame":{"type":"integer"},"unit":{"type":"string"},"markers":{"type":"object","additionalProperties":{"oneOf":[{"type":"null"},{"type":"array","items":{"type":"number"},"minItems":3,"maxItems":3}]}}}}"#;
+const EMG_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.EmgBlock","type":"object","required":["t0_ns","rate_hz","unit","channels","samples"],"properties":{"t0_ns":{"type":"integer"},"rate_hz":{"type":"number"},"unit":{"type":"string"},"channels":{"type":"array","items":{"type":"string"}},"samples":{"type":"array","items":{"type":"array","items":{"type":"number"}}}}}"#;
+
+/// Marker frame interval jitter allowed, as a fraction of the frame period.
+pub const JITTER: f64 = 0.25;
+
+/// A trial read from an MCAP file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct McapTrial {
+    /// EMG, if the file has an EMG stream.
+    pub signal: Option<Signal>,
+    /// Markers, if the file has a marker stream.
+    pub markers: Option<Markers>,
+    /// The `spinelab.trial` metadata record, if any.
+    pub metadata: BTreeMap<String, String>,
+}
+
+/// Marker names with positions in file order (`null` = gap).
+#[derive(Debug, Default)]
+struct OrderedMarkers(Vec<(String, Option<[f64; 3]>)>);
+
+impl<'de> Deserialize<'de> for OrderedMarkers {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = OrderedMarkers;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("an object of marker names to [x, y, z] or null")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Self::Value, A::Error> {
+                let mut out = Vec::new();
+                while let Some((k, v)) = m.next_entry::<String, Option<[f64; 3]>>()? {
+                    out.push((k, v));
+                }
+                Ok(OrderedMarkers(out))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+#[derive(Deserialize)]
+struct MarkersMsg {
+    frame: i64,
+    unit: String,
+    markers: OrderedMarkers,
+}
+
+#[derive(Deserialize)]
+struct EmgBlockRaw<'a> {
+    t0_ns: u64,
+    rate_hz: f64,
+    unit: String,
+    channels: Vec<String>,
+    #[serde(borrow)]
+    samples: Vec<&'a serde_json::value::RawValue>,
+}
+
+/// A decoded EMG block.
+struct EmgBlock {
+    t0_ns: u64,
+    rate_hz: f64,
+    unit: String,
+    channels: Vec<String>,
+    samples: Vec<Vec<f64>>,
+}
+
+/// A JSON array of numbers, parsed with the CSV readers' exact number scanner
+/// (the same value as `str::parse`, several times faster than a generic JSON
+/// number parser on long arrays).
+fn number_array(raw: &str) -> Result<Vec<f64>, String> {
+    let t = raw.trim();
+    let inner = t
+        .strip_prefix('[')
+        .and_then(|t| t.strip_suffix(']'))
+        .ok_or_else(|| format!("expected an array of numbers, found `{}`", short(t)))?;
+    if inner.trim().is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut out = Vec::with_capacity(inner.bytes().filter(|&b| b == b',').count() + 1);
+    for cell in inner.split(',') {
+        let c = cell.trim().as_bytes();
+        match crate::ingest::number::parse_f64(c, false) {
+            Some(v) => out.push(v),
+            None => {
+                return Err(format!(
+                    "`{}` in a sample array is not a number",
+                    short(cell.trim())
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn short(s: &str) -> String {
+    s.chars().take(40).collect()
+}
+
+/// One marker frame before assembly.
+struct Frame {
+    time_ns: i128,
+    frame: i64,
+    /// (marker index, position in m)
+    points: Vec<(usize, [f64; 3])>,
+}
+
+/// Marker frames of one stream.
+struct MarkerStream {
+    topic: String,
+    rate_hz: Option<f64>,
+    names: Vec<String>,
+    frames: Vec<Frame>,
+}
+
+impl MarkerStream {
+    fn marker(&mut self, name: &str) -> usize {
+        match self.names.iter().position(|n| n == name) {
+            Some(i) => i,
+            None => {
+                self.names.push(name.to_string());
+                self.names.len() - 1
+            }
+        }
+    }
+}
+
+fn stream_err(path: &Path, topic: &str, time_s: f64, message: String) -> IngestError {
+    IngestError::file(
+        path,
+        ErrorKind::McapStream {
+            topic: topic.to_string(),
+            time_s,
+            message,
+        },
+    )
+}
+
+/// Read a trial: the spinelab JSON profile, or ROS 2 Markers. Other topics are
+/// skipped; a channel on `/markers` or `/emg`, or a `.../Markers` ROS 2
+/// schema, whose schema is not one of ours is an error quoting its name.
+pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
+    let mut schemas: BTreeMap<u16, SchemaDecl> = BTreeMap::new();
+    let mut roles: BTreeMap<u16, (Role, String, BTreeMap<String, String>)> = BTreeMap::new();
+    let mut markers: Option<MarkerStream> = None;
+    let mut emg: Vec<(u64, EmgBlock)> = Vec::new();
+    let mut emg_topic = String::new();
+    let mut metadata = BTreeMap::new();
+    let bad_msg = |topic: &str, t: u64, e: String| stream_err(path, topic, t as f64 * 1e-9, e);
+    scan::for_each_record(path, |r| {
+        match r {
+            Record::Schema { header, data } => {
+                schemas.entry(header.id).or_insert(SchemaDecl {
+                    name: header.name,
+                    encoding: header.encoding,
+                    data: data.into_owned(),
+                });
+            }
+            Record::Channel(c) => {
+                if roles.contains_key(&c.id) {
+                    return Ok(());
+                }
+                let schema = schemas.get(&c.schema_id);
+                let role = role_of(schema, &c.message_encoding);
+                let name = schema.map(|s| s.name.as_str()).unwrap_or("");
+                let ours_by_topic = c.topic == "/markers" || c.topic == "/emg";
+                let ros_markers = name.ends_with("/Markers");
+                if role == Role::Unknown && (ours_by_topic || ros_markers) {
+                    return Err(IngestError::file(
+                        path,
+                        ErrorKind::McapSchema {
+                            topic: c.topic.clone(),
+                            schema: name.to_string(),
+                            encoding: c.message_encoding.clone(),
+                        },
+                    ));
+                }
+                if matches!(role, Role::Markers | Role::Ros2Markers) {
+                    if let Some(m) = markers.as_ref().filter(|m| m.topic != c.topic) {
+                        return Err(IngestError::file(
+                            path,
+                            ErrorKind::Other(format!(
+                                "two marker streams, `{}` and `{}` (expected one per trial)",
+                                m.topic, c.topic
+                            )),
+                        ));
+                    }
+                    let rate_hz = match c.metadata.get("rate_hz") {
+                        Some(r) => Some(
+                            r.trim()
+                                .parse::<f64>()
+                                .ok()
+                                .filter(|r| *r > 0.0)
+                                .ok_or_else(|| {
+                                    IngestError::file(path, ErrorKind::BadRate { found: r.clone() })
+                                })?,
+                        ),
+                        None if role == Role::Markers => {
+                            return Err(IngestError::file(
+                                path,
+                                ErrorKind::Other(format!(
+                                    "channel `{}` has no `rate_hz` in its metadata (required for marker streams)",
+                                    c.topic
+                                )),
+                            ));
+                        }
+                        None => None,
+                    };
+                    markers = Some(MarkerStream {
+                        topic: c.topic.clone(),
+                        rate_hz,
+                        names: Vec::new(),
+                        frames: Vec::new(),
+                    });
+                }
+                if role == Role::Emg {
+                    if !emg_topic.is_empty() && emg_topic != c.topic {
+                        return Err(IngestError::file(
+                            path,
+                            ErrorKind::Other(format!(
+                                "two EMG streams, `{emg_topic}` and `{}` (expected one per trial)",
+                                c.topic
+                            )),
+                        ));
+                    }
+                    emg_topic = c.topic.clone();
+                }
+                roles.insert(c.id, (role, c.topic, c.metadata));
+            }
+            Record::Message { header, data } => {
+                let Some((role, topic, _)) = roles.get(&header.channel_id) else {
+                    return Ok(());
+                };
+                let t = header.log_time;
+                match role {
+                    Role::Markers => {
+                        let m: MarkersMsg = serde_json::from_slice(&data).map_err(|e| {
+                            bad_msg(topic, t, format!("not a spinelab.Markers message: {e}"))
+                        })?;
+                        let unit = parse_unit(&m.unit)
+                            .filter(|u| u.quantity == Quantity::Length)
+                            .ok_or_else(|| {
+                                bad_msg(
+                                    topic,
+                                    t,
+                                    format!("marker unit `{}` is not a length (m, cm, mm)", m.unit),
+                                )
+                            })?;
+                        let s = markers.as_mut().expect("marker stream declared");
+                        let mut points = Vec::with_capacity(m.markers.0.len());
+                        for (name, p) in m.markers.0 {
+                            let k = s.marker(&name);
+                            if let Some(p) = p {
+                                points.push((k, p.map(|v| v * unit.to_si)));
+                            }
+                        }
+                        s.frames.push(Frame {
+                            time_ns: i128::from(t),
+                            frame: m.frame,
+                            points,
+                        });
+                    }
+                    Role::Ros2Markers => {
+                        let m = ros2::decode(&data).map_err(|e| bad_msg(topic, t, e))?;
+                        let s = markers.as_mut().expect("marker stream declared");
+                        let mut points = Vec::with_capacity(m.markers.len());
+                        for (name, p) in m.markers {
+                            let k = s.marker(&name);
+                            points.push((k, p));
+                        }
+                        s.frames.push(Frame {
+                            time_ns: m.stamp_ns,
+                            frame: i64::from(m.frame_number),
+                            points,
+                        });
+                    }
+                    Role::Emg => {
+                        let raw: EmgBlockRaw<'_> = serde_json::from_slice(&data).map_err(|e| {
+                            bad_msg(topic, t, format!("not a spinelab.EmgBlock message: {e}"))
+                        })?;
+                        let samples = raw
+                            .samples
+                            .iter()
+                            .map(|r| number_array(r.get()))
+                            .collect::<Result<Vec<_>, _>>()
+                            .map_err(|e| bad_msg(topic, raw.t0_ns, e))?;
+                        let b = EmgBlock {
+                            t0_ns: raw.t0_ns,
+                            rate_hz: raw.rate_hz,
+                            unit: raw.unit,
+                            channels: raw.channels,
+                            samples,
+                        };
+                        if b.samples.len() != b.channels.len() {
+                            return Err(bad_msg(
+                                topic,
+                                b.t0_ns,
+                                format!(
+                                    "{} channels named, {} sample arrays",
+                                    b.channels.len(),
+                                    b.samples.len()
+                                ),
+                            ));
+                        }
+                        if b.samples.iter().any(|s| s.len() != b.samples[0].len()) {
+                            return Err(bad_msg(
+                                topic,
+                                b.t0_ns,
+                                "channels of one block differ in length".into(),
+                            ));
+                        }
+                        emg.push((b.t0_ns, b));
+                    }
+                    Role::Unknown => {}
+                }
+            }
+            Record::Metadata(m) if m.name == TRIAL_METADATA => metadata = m.metadata,
+            _ => {}
+        }
+        Ok(())
+    })?;
+    if markers.is_none() && emg.is_empty() {
+        let topics: Vec<&str> = roles.values().map(|(_, t, _)| t.as_str()).collect();
+        return Err(IngestError::file(
+            path,
+            ErrorKind::Other(format!(
+                "no marker or EMG stream of the spinelab profile or ROS 2 Markers (topics: {})",
+                if topics.is_empty() {
+                    "none".to_string()
+                } else {
+                    topics.join(", ")
+                }
+            )),
+        ));
+    }
+    let origin: i128 = match metadata.get("time_origin_ns") {
+        Some(v) => v.trim().parse::<i128>().map_err(|_| {
+            IngestError::file(
+                path,
+                ErrorKind::Other(format!(
+                    "`time_origin_ns` = `{v}` in `{TRIAL_METADATA}` is not an integer"
+                )),
+            )
+        })?,
+        None => {
+            let m = markers
+                .as_ref()
+                .and_then(|m| m.frames.iter().map(|f| f.time_ns).min());
+            let e = emg.iter().map(|(t, _)| i128::from(*t)).min();
+            m.into_iter().chain(e).min().unwrap_or(0)
+        }
+    };
+    let signal = if emg.is_empty() {
+        None
+    } else {
+        Some(assemble_emg(path, &emg_topic, emg, origin)?)
+    };
+    let markers = match markers {
+        Some(m) if !m.frames.is_empty() => Some(assemble_markers(path, m, origin)?),
+        _ => None,
+    };
+    Ok(McapTrial {
+        signal,
+        markers,
+        metadata,
+    })
+}
+
+fn assemble_emg(
+    path: &Path,
+    topic: &str,
+    mut blocks: Vec<(u64, EmgBlock)>,
+    origin: i128,
+) -> Result<Signal, IngestError> {
+    blocks.sort_by_key(|(t, _)| *t);
+    let first = &blocks[0].1;
+    let rate = first.rate_hz;
+    let at = |t: u64| (i128::from(t) - origin) as f64 * 1e-9;
+    if !(rate > 0.0) {
+        return Err(stream_err(
+            path,
+            topic,
+            at(first.t0_ns),
+            format!("rate_hz {rate} is not > 0"),
+        ));
+    }
+    let unit = parse_unit(&first.unit)
+        .filter(|u| u.quantity == Quantity::Voltage)
+        .ok_or_else(|| {
+            stream_err(
+                path,
+                topic,
+                at(first.t0_ns),
+                format!("EMG unit `{}` is not a voltage (V, mV, uV)", first.unit),
+            )
+        })?;
+    let names = first.channels.clone();
+    let total: usize = blocks.iter().map(|(_, b)| b.samples[0].len()).sum();
+    let period_ns = 1e9 / rate;
+    let start = blocks[0].0;
+    let mut done = 0usize;
+    for (t0, b) in &blocks {
+        if b.rate_hz != rate || b.channels != names || b.unit != first.unit {
+            return Err(stream_err(
+                path,
+                topic,
+                at(*t0),
+                "a block's rate, unit or channels differ from the first block's".into(),
+            ));
+        }
+        // where this block should start: right after the samples so far
+        let expected = start as f64 + done as f64 * period_ns;
+        let off = *t0 as f64 - expected;
+        if off.abs() > 0.5 * period_ns {
+            let what = if off < 0.0 {
+                "overlaps the block before"
+            } else {
+                "leaves a hole after the block before"
+            };
+            return Err(stream_err(
+                path,
+                topic,
+                at(*t0),
+                format!(
+                    "the EMG block {what} by {:.3} samples",
+                    off.abs() / period_ns
+                ),
+            ));
+        }
+        done += b.samples[0].len();
+    }
+    // channel by channel, freeing each block's samples as they are copied:
+    // the peak stays near one copy of the signal
+    let mut data: Vec<Vec<f64>> = Vec::with_capacity(names.len());
+    for c in 0..names.len() {
+        let mut d = Vec::with_capacity(total);
+        for (_, b) in blocks.iter_mut() {
+            let s = std::mem::take(&mut b.samples[c]);
+            if unit.to_si == 1.0 {
+                d.extend_from_slice(&s);
+            } else {
+                d.extend(s.iter().map(|v| v * unit.to_si));
+            }
+        }
+        data.push(d);
+    }
+    Ok(Signal {
+        rate_hz: rate,
+        start_s: at(start),
+        channels: names
+            .into_iter()
+            .zip(data)
+            .map(|(name, data)| Channel {
+                // `<device> - <component>` as in Vicon exports
+                component: name.rsplit(" - ").next().unwrap_or(&name).to_string(),
+                name,
+                unit: Unit::volt(),
+                data,
+            })
+            .collect(),
+    })
+}
+
+fn assemble_markers(
+    path: &Path,
+    mut s: MarkerStream,
+    origin: i128,
+) -> Result<Markers, IngestError> {
+    s.frames.sort_by_key(|f| (f.time_ns, f.frame));
+    let at = |t: i128| (t - origin) as f64 * 1e-9;
+    let rate = match s.rate_hz {
+        Some(r) => r,
+        None => {
+            // ROS 2: the median frame interval
+            if s.frames.len() < 2 {
+                return Err(stream_err(
+                    path,
+                    &s.topic,
+                    at(s.frames[0].time_ns),
+                    "one marker frame: no rate".into(),
+                ));
+            }
+            let mut d: Vec<i128> = s
+                .frames
+                .windows(2)
+                .map(|w| w[1].time_ns - w[0].time_ns)
+                .collect();
+            d.sort_unstable();
+            let med = d[d.len() / 2];
+            if med <= 0 {
+                return Err(stream_err(
+                    path,
+                    &s.topic,
+                    at(s.frames[0].time_ns),
+                    "frames share one time stamp".into(),
+                ));
+            }
+            1e9 / med as f64
+        }
+    };
+    let period = 1e9 / rate;
+    for w in s.frames.windows(2) {
+        if w[1].frame != w[0].frame + 1 {
+            return Err(stream_err(
+                path,
+                &s.topic,
+                at(w[1].time_ns),
+                format!(
+                    "frame {} follows frame {} (expected {})",
+                    w[1].frame,
+                    w[0].frame,
+                    w[0].frame + 1
+                ),
+            ));
+        }
+        let dt = (w[1].time_ns - w[0].time_ns) as f64;
+        if (dt - period).abs() > JITTER * period {
+            return Err(stream_err(
+                path,
+                &s.topic,
+                at(w[1].time_ns),
+                format!(
+                    "the frame interval is {:.3} ms, expected {:.3} ms at {rate} Hz (tolerance {:.0} %)",
+                    dt * 1e-6,
+                    period * 1e-6,
+                    JITTER * 100.0
+                ),
+            ));
+        }
+    }
+    let n = s.frames.len();
+    let mut positions = vec![vec![[f64::NAN; 3]; n]; s.names.len()];
+    for (f, frame) in s.frames.iter().enumerate() {
+        for &(k, p) in &frame.points {
+            positions[k][f] = p;
+        }
+    }
+    Ok(Markers {
+        rate_hz: rate,
+        first_frame: s.frames[0].frame,
+        start_s: at(s.frames[0].time_ns),
+        names: s.names,
+        positions,
+    })
+}
+
+/// What the writer needs besides the data.
+#[derive(Debug, Clone, Default)]
+pub struct WriteMeta {
+    /// The `spinelab.trial` record (`time_origin_ns` is added).
+    pub trial: BTreeMap<String, String>,
+    /// Samples per EMG block.
+    pub block: usize,
+}
+
+/// Write a trial in the JSON profile: chunked, zstd, with summary and message
+/// indexes. Times are `WRITER_ORIGIN_NS + t`.
+pub fn write<W: Write + Seek>(
+    w: W,
+    signal: Option<&Signal>,
+    markers: Option<&Markers>,
+    meta: &WriteMeta,
+) -> Result<(), ::mcap::McapError> {
+    let mut out = ::mcap::WriteOptions::new()
+        .compression(Some(::mcap::Compression::Zstd))
+        .profile("spinelab")
+        .library(concat!("spinelab ", env!("CARGO_PKG_VERSION")))
+        .create(w)?;
+    let ns = |t: f64| WRITER_ORIGIN_NS.wrapping_add_signed((t * 1e9).round() as i64);
+    let mut buf: Vec<u8> = Vec::new();
+    if let Some(m) = markers {
+        let schema =
+            out.add_schema(MARKERS_SCHEMA, "jsonschema", MARKERS_JSON_SCHEMA.as_bytes())?;
+        let mut md = BTreeMap::new();
+        md.insert("rate_hz".to_string(), format!("{:?}", m.rate_hz));
+        md.insert("up_axis".to_string(), "z".to_string());
+        let ch = out.add_channel(schema, "/markers", "json", &md)?;
+        for f in 0..m.frames() {
+            buf.clear();
+            // the markers object in the model's order
+            buf.extend_from_slice(
+                format!(
+                    "{{\"frame\":{},\"unit\":\"m\",\"markers\":{{",
+                    m.first_frame + f as i64
+                )
+                .as_bytes(),
+            );
+            for (k, name) in m.names.iter().enumerate() {
+                if k > 0 {
+                    buf.push(b',');
+                }
+                serde_json::to_writer(&mut buf, name).map_err(json_err)?;
+                buf.push(b':');
+                let p = m.positions[k][f];
+                if p.iter().any(|v| v.is_nan()) {
+                    buf.extend_from_slice(b"null");
+                } else {
+                    serde_json::to_writer(&mut buf, &p).map_err(json_err)?;
+                }
+            }
+            buf.extend_from_slice(b"}}");
+            let t = ns(m.time_of(f));
+            out.write_to_known_channel(
+                &MessageHeader {
+                    channel_id: ch,
+                    sequence: f as u32,
+                    log_time: t,
+                    publish_time: t,
+                },
+                &buf,
+            )?;
+        }
+    }
+    if let Some(s) = signal {
+        let schema = out.add_schema(EMG_SCHEMA, "jsonschema", EMG_JSON_SCHEMA.as_bytes())?;
+        let mut md = BTreeMap::new();
+        md.insert("rate_hz".to_string(), format!("{:?}", s.rate_hz));
+        let ch = out.add_channel(schema, "/emg", "json", &md)?;
+        let names: Vec<&str> = s.channels.iter().map(|c| c.name.as_str()).collect();
+        let block = meta.block.max(1);
+        for (k, start) in (0..s.len()).step_by(block).enumerate() {
+            let end = (start + block).min(s.len());
+            let t0 = ns(s.time_of(start));
+            let samples: Vec<&[f64]> = s.channels.iter().map(|c| &c.data[start..end]).collect();
+            buf.clear();
+            serde_json::to_writer(
+                &mut buf,
+                &serde_json::json!({"t0_ns": t0, "rate_hz": s.rate_hz, "unit": "V", "channels": names, "samples": samples}),
+            )
+            .map_err(json_err)?;
+            out.write_to_known_channel(
+                &MessageHeader {
+                    channel_id: ch,
+                    sequence: k as u32,
+                    log_time: t0,
+                    publish_time: t0,
+                },
+                &buf,
+            )?;
+        }
+    }
+    let mut trial = meta.trial.clone();
+    trial.insert("time_origin_ns".into(), WRITER_ORIGIN_NS.to_string());
+    out.write_metadata(&Metadata {
+        name: TRIAL_METADATA.into(),
+        metadata: trial,
+    })?;
+    out.finish()?;
+    Ok(())
+}
+
+fn json_err(e: serde_json::Error) -> ::mcap::McapError {
+    ::mcap::McapError::Io(std::io::Error::other(e))
+}

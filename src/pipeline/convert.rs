@@ -1,0 +1,122 @@
+//! `spinelab convert IN OUT.mcap`: any trial spinelab reads, written as the
+//! spinelab JSON profile of MCAP (`ingest::mcap::profile`), and the same
+//! conversion for a synthetic study's files (`synth --format mcap`).
+
+use std::collections::BTreeMap;
+use std::io::Cursor;
+use std::path::{Path, PathBuf};
+
+use super::runner::{RunError, write_atomic};
+use crate::ingest::mcap::profile::{self, WriteMeta};
+use crate::ingest::vicon_csv::{self, ViconOptions};
+use crate::ingest::{self, ErrorKind, IngestError};
+use crate::model::{Markers, Signal};
+use crate::pipeline::config::IngestCfg;
+
+/// Samples per EMG block written (0.5 s at 2000 Hz).
+pub const EMG_BLOCK: usize = 1000;
+
+/// What was converted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Converted {
+    /// EMG channels and samples per channel.
+    pub emg: Option<(usize, usize)>,
+    /// Markers and frames.
+    pub markers: Option<(usize, usize)>,
+}
+
+/// The bytes of an MCAP trial holding `signal` and `markers`.
+pub fn to_mcap(
+    signal: Option<&Signal>,
+    markers: Option<&Markers>,
+    trial: BTreeMap<String, String>,
+) -> Result<Vec<u8>, ::mcap::McapError> {
+    let mut out = Cursor::new(Vec::new());
+    let meta = WriteMeta {
+        trial,
+        block: EMG_BLOCK,
+    };
+    profile::write(&mut out, signal, markers, &meta)?;
+    Ok(out.into_inner())
+}
+
+/// Convert one file; the output is written atomically.
+pub fn convert(input: &Path, output: &Path, cfg: &IngestCfg) -> Result<Converted, RunError> {
+    let (signal, markers) = ingest::read_parts(input, cfg)?;
+    let source = input
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let bytes = to_mcap(
+        signal.as_ref(),
+        markers.as_ref(),
+        BTreeMap::from([("source".to_string(), source)]),
+    )
+    .map_err(|e| RunError::Io {
+        path: output.to_path_buf(),
+        source: std::io::Error::other(e),
+    })?;
+    write_atomic(output, &bytes)?;
+    Ok(Converted {
+        emg: signal.map(|s| (s.channels.len(), s.len())),
+        markers: markers.map(|m| (m.names.len(), m.frames())),
+    })
+}
+
+/// The trial metadata record of a synthetic trial, from its file name
+/// (`exo_8kg_2`, `mvc_LES`, `mvc_all`).
+fn synth_metadata(subject: &str, stem: &str) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::from([("subject".to_string(), subject.to_string())]);
+    if let Some(muscles) = stem.strip_prefix("mvc_") {
+        m.insert("kind".into(), "mvc".into());
+        let list = if muscles == "all" {
+            "TES,LES,RA".to_string()
+        } else {
+            muscles.replace('+', ",")
+        };
+        m.insert("muscles".into(), list);
+    } else {
+        let parts: Vec<&str> = stem.split('_').collect();
+        if let [exo, load, rep] = parts[..] {
+            m.insert("kind".into(), "trial".into());
+            m.insert("exo".into(), (exo == "exo").to_string());
+            m.insert("load_kg".into(), load.trim_end_matches("kg").to_string());
+            m.insert("repetition".into(), rep.to_string());
+        }
+    }
+    m
+}
+
+/// A synthetic study's files with every Vicon CSV trial turned into MCAP
+/// (same names, `.mcap`); `session.toml`, `study.toml` and `truth.json` stay.
+pub fn study_to_mcap(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec<u8>)>, RunError> {
+    files
+        .into_iter()
+        .map(|(path, bytes)| {
+            if path.extension().is_none_or(|e| e != "csv") {
+                return Ok((path, bytes));
+            }
+            let v = vicon_csv::read_from(&bytes[..], &path, &ViconOptions::default())?;
+            let (signal, markers) = v.into_parts(&path)?;
+            let subject = path
+                .parent()
+                .and_then(|p| p.file_name())
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let stem = path
+                .file_stem()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let out = path.with_extension("mcap");
+            let bytes = to_mcap(
+                signal.as_ref(),
+                markers.as_ref(),
+                synth_metadata(&subject, &stem),
+            )
+            .map_err(|e| {
+                RunError::Ingest(IngestError::file(&out, ErrorKind::Other(e.to_string())))
+            })?;
+            Ok((out, bytes))
+        })
+        .collect()
+}

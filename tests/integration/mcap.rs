@@ -1,0 +1,570 @@
+//! MCAP: the official conformance inputs and real ROS 2 bags through `inspect`,
+//! truncation and corruption, the JSON profile written and read back, and the
+//! reading rules' errors.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Cursor;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+use spinelab::ingest::ErrorKind;
+use spinelab::ingest::mcap::{self as smcap, Role, profile};
+use spinelab::model::{Channel, Markers, Signal};
+use spinelab::units::Unit;
+
+use crate::common::real_data;
+
+fn mcaps_under(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            mcaps_under(&p, out);
+        } else if p.extension().is_some_and(|x| x == "mcap") {
+            out.push(p);
+        }
+    }
+}
+
+/// (messages, distinct schema ids, distinct channel ids) of an expected listing.
+fn expected_counts(json: &Path) -> (u64, usize, usize) {
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    let (mut messages, mut schemas, mut channels) = (0, BTreeSet::new(), BTreeSet::new());
+    for r in v["records"].as_array().unwrap() {
+        let id = || {
+            r["fields"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|f| f[0] == "id")
+                .map(|f| f[1].as_str().unwrap().to_string())
+                .unwrap()
+        };
+        match r["type"].as_str().unwrap() {
+            "Message" => messages += 1,
+            "Schema" => {
+                schemas.insert(id());
+            }
+            "Channel" => {
+                channels.insert(id());
+            }
+            _ => {}
+        }
+    }
+    (messages, schemas.len(), channels.len())
+}
+
+#[test]
+fn conformance_files_inspect_with_the_expected_counts() {
+    let Some(real) = real_data() else { return };
+    let mut files = Vec::new();
+    mcaps_under(&real.join("mcap-conformance"), &mut files);
+    files.sort();
+    assert_eq!(files.len(), 416);
+    let (mut messages, mut schemas, mut channels) = (0, 0, 0);
+    for f in &files {
+        let info = smcap::inspect(f).unwrap_or_else(|e| panic!("{e}"));
+        let want = expected_counts(&f.with_extension("json"));
+        let got = (info.message_count, info.schema_count, info.channel_count);
+        assert_eq!(got, want, "{}", f.display());
+        let per_channel: u64 = info.channels.iter().map(|c| c.message_count).sum();
+        assert_eq!(per_channel, info.message_count, "{}", f.display());
+        messages += got.0;
+        schemas += got.1;
+        channels += got.2;
+    }
+    println!(
+        "conformance: {} files, {messages} messages, {schemas} schemas, {channels} channels, all as expected",
+        files.len()
+    );
+}
+
+#[test]
+fn truncated_conformance_files_always_fail_with_the_offset() {
+    let Some(real) = real_data() else { return };
+    let mut files = Vec::new();
+    mcaps_under(&real.join("mcap-conformance"), &mut files);
+    files.sort();
+    let mut cuts = 0;
+    for f in &files {
+        let bytes = std::fs::read(f).unwrap();
+        // every offset of every fourth file, every 7th offset of the others
+        let step = if cuts % 4 == 0 { 1 } else { 7 };
+        for n in (0..bytes.len()).step_by(step) {
+            let r = std::panic::catch_unwind(|| {
+                smcap::inspect_from(Cursor::new(&bytes[..n]), n as u64, f)
+            });
+            match r {
+                Ok(Err(e)) => {
+                    let msg = e.to_string();
+                    assert!(matches!(e.kind, ErrorKind::McapCorrupt { .. }), "{msg}");
+                    assert!(msg.contains(&format!("of {n}:")), "{msg}");
+                }
+                Ok(Ok(_)) => panic!(
+                    "{} cut at {n} of {} read as whole",
+                    f.display(),
+                    bytes.len()
+                ),
+                Err(_) => panic!("{} cut at {n}: panic", f.display()),
+            }
+            cuts += 1;
+        }
+    }
+    println!(
+        "truncation: {cuts} cuts of {} files, all errors",
+        files.len()
+    );
+}
+
+#[test]
+fn corrupted_conformance_files_never_panic() {
+    let Some(real) = real_data() else { return };
+    let mut files = Vec::new();
+    mcaps_under(&real.join("mcap-conformance"), &mut files);
+    files.sort();
+    let (mut runs, mut errors) = (0, 0);
+    let mut s: u64 = 7;
+    for f in &files {
+        let bytes = std::fs::read(f).unwrap();
+        for _ in 0..8 {
+            let mut b = bytes.clone();
+            for _ in 0..3 {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let i = (s >> 33) as usize % b.len();
+                b[i] ^= 1 << ((s >> 29) % 8);
+            }
+            let r = std::panic::catch_unwind(|| {
+                smcap::inspect_from(Cursor::new(&b), b.len() as u64, f)
+            });
+            match r {
+                Ok(Err(_)) => errors += 1,
+                Ok(Ok(_)) => {}
+                Err(_) => panic!("{}: panic on a corrupted copy", f.display()),
+            }
+            runs += 1;
+        }
+    }
+    println!("corruption: {runs} corrupted copies, {errors} errors, 0 panics");
+    assert!(errors > runs / 4);
+}
+
+/// Per-topic message counts of a rosbag2 `metadata.yaml` (its
+/// `topics_with_message_count` list), with each topic's serialization format.
+fn bag_topics(yaml: &str) -> BTreeMap<String, (u64, String)> {
+    let section = yaml.split("topics_with_message_count:").nth(1).unwrap();
+    let mut out = BTreeMap::new();
+    let mut item: Vec<&str> = Vec::new();
+    let mut flush = |item: &mut Vec<&str>| {
+        let get = |key: &str| {
+            item.iter()
+                .find_map(|l| l.trim().trim_start_matches("- ").strip_prefix(key))
+                .map(|v| v.trim().to_string())
+        };
+        if let (Some(name), Some(count)) = (get("name:"), get("message_count:")) {
+            let fmt = get("serialization_format:").unwrap_or_default();
+            out.insert(name, (count.parse().unwrap(), fmt));
+        }
+        item.clear();
+    };
+    for line in section.lines() {
+        let t = line.trim_start();
+        if t.starts_with("- message_count:") || t.starts_with("- topic_metadata:") {
+            flush(&mut item);
+        }
+        if !line.starts_with(' ') && !line.is_empty() && !t.starts_with('-') {
+            break;
+        }
+        item.push(line);
+    }
+    flush(&mut item);
+    out
+}
+
+#[test]
+fn ros2_bags_inspect_as_their_metadata_says() {
+    let Some(real) = real_data() else { return };
+    let bags = real.join("rosbag2");
+    let mut checked = 0;
+    for dir in [
+        "talker",
+        "cdr_test",
+        "wrong_rmw_test",
+        "convert_a",
+        "test_bag_for_seek",
+        "bag_with_topics_and_service_events",
+    ] {
+        let d = bags.join(dir);
+        let yaml = std::fs::read_to_string(d.join("metadata.yaml")).unwrap();
+        let want = bag_topics(&yaml);
+        let mut files = Vec::new();
+        mcaps_under(&d, &mut files);
+        let mut got: BTreeMap<String, (u64, String)> = BTreeMap::new();
+        for f in &files {
+            let info = smcap::inspect(f).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(info.profile, "ros2", "{}", f.display());
+            for c in info.channels {
+                let e = got
+                    .entry(c.topic.clone())
+                    .or_insert((0, c.message_encoding.clone()));
+                e.0 += c.message_count;
+                // none of these is a marker stream: all listed and skipped
+                assert_eq!(c.role, Role::Unknown);
+            }
+        }
+        for (topic, (n, fmt)) in &want {
+            let g = got
+                .get(topic)
+                .unwrap_or_else(|| panic!("{dir}: {topic} missing"));
+            assert_eq!(g.0, *n, "{dir} {topic}");
+            if !fmt.is_empty() {
+                assert_eq!(&g.1, fmt, "{dir} {topic}");
+            }
+            checked += 1;
+        }
+    }
+    // the split bag: three files, no metadata.yaml
+    let mut total = 0;
+    for k in 0..3 {
+        let f = bags.join(format!("multiple_files/multiple_files_{k}.mcap"));
+        total += smcap::inspect(&f).unwrap().message_count;
+    }
+    assert_eq!(total, 1324 + 1324 + 529);
+    // the Statistics record of only_topics.mcap undercounts; the records do not
+    let o = smcap::inspect(&bags.join("only_topics.mcap")).unwrap();
+    assert_eq!((o.schema_count, o.channel_count), (3, 3));
+    println!("rosbag2: {checked} topics' counts as metadata.yaml says; split bag {total} messages");
+}
+
+fn demo_trial() -> (Signal, Markers) {
+    let n = 4000;
+    let emg = Signal {
+        rate_hz: 2000.0,
+        start_s: 0.0,
+        channels: ["TES", "LES", "RA"]
+            .iter()
+            .enumerate()
+            .map(|(c, name)| Channel {
+                name: name.to_string(),
+                component: name.to_string(),
+                unit: Unit::volt(),
+                data: (0..n)
+                    .map(|i| ((i * (c + 3)) as f64 * 0.013).sin() * 1.234567e-4 + 1e-7 / 3.0)
+                    .collect(),
+            })
+            .collect(),
+    };
+    let frames = 400;
+    let mut positions: Vec<Vec<[f64; 3]>> = (0..2)
+        .map(|m| {
+            (0..frames)
+                .map(|f| {
+                    [
+                        0.1 * m as f64 + f as f64 * 1e-4 / 3.0,
+                        -0.80341,
+                        1.2209 + m as f64,
+                    ]
+                })
+                .collect()
+        })
+        .collect();
+    positions[1][17] = [f64::NAN; 3];
+    let markers = Markers {
+        rate_hz: 200.0,
+        first_frame: 1,
+        start_s: 0.0,
+        names: vec!["T12".into(), "S1".into()],
+        positions,
+    };
+    (emg, markers)
+}
+
+fn write_tmp(name: &str, s: Option<&Signal>, m: Option<&Markers>, block: usize) -> PathBuf {
+    let path =
+        std::env::temp_dir().join(format!("spinelab-mcap-{}-{name}.mcap", std::process::id()));
+    let f = std::fs::File::create(&path).unwrap();
+    let meta = profile::WriteMeta {
+        trial: BTreeMap::from([("subject".into(), "S01".into())]),
+        block,
+    };
+    profile::write(std::io::BufWriter::new(f), s, m, &meta).unwrap();
+    path
+}
+
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+#[test]
+fn the_json_profile_reads_back_bit_for_bit() {
+    let (emg, markers) = demo_trial();
+    let path = write_tmp("roundtrip", Some(&emg), Some(&markers), 333);
+    let t = profile::read(&path).unwrap();
+    let s = t.signal.unwrap();
+    assert_eq!((s.rate_hz, s.start_s), (2000.0, 0.0));
+    for (a, b) in s.channels.iter().zip(&emg.channels) {
+        assert_eq!(a.name, b.name);
+        assert!(same_bits(&a.data, &b.data), "{}", a.name);
+    }
+    let m = t.markers.unwrap();
+    assert_eq!((m.rate_hz, m.first_frame, m.start_s), (200.0, 1, 0.0));
+    assert_eq!(m.names, markers.names);
+    for (a, b) in m.positions.iter().zip(&markers.positions) {
+        let fa: Vec<f64> = a.iter().flatten().copied().collect();
+        let fb: Vec<f64> = b.iter().flatten().copied().collect();
+        assert!(
+            fa.iter()
+                .zip(&fb)
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+        );
+    }
+    assert_eq!(t.metadata["subject"], "S01");
+    // what inspect says of it
+    let info = smcap::inspect(&path).unwrap();
+    assert_eq!(info.profile, "spinelab");
+    let roles: Vec<Role> = info.channels.iter().map(|c| c.role).collect();
+    assert_eq!(roles, vec![Role::Markers, Role::Emg]);
+    assert_eq!(info.channels[0].message_count, 400);
+    assert_eq!(info.channels[1].message_count, 4000_u64.div_ceil(333));
+    std::fs::remove_file(path).unwrap();
+}
+
+#[test]
+fn emg_blocks_that_overlap_or_leave_a_hole_name_the_topic_and_time() {
+    let (emg, _) = demo_trial();
+    // two files whose blocks are shifted: write the halves as separate signals
+    // into one file by hand through the writer's own pieces is not possible, so
+    // shift the second half's start instead
+    for (shift, words) in [(-0.01, "overlaps"), (0.01, "leaves a hole")] {
+        let path = std::env::temp_dir().join(format!(
+            "spinelab-mcap-{}-hole{shift}.mcap",
+            std::process::id()
+        ));
+        let mut w = ::mcap::WriteOptions::new()
+            .create(std::io::BufWriter::new(
+                std::fs::File::create(&path).unwrap(),
+            ))
+            .unwrap();
+        let schema = w
+            .add_schema(profile::EMG_SCHEMA, "jsonschema", b"{}")
+            .unwrap();
+        let ch = w
+            .add_channel(schema, "/emg", "json", &BTreeMap::new())
+            .unwrap();
+        for (k, (start, t0)) in [(0usize, 0.0f64), (2000, 1.0 + shift)]
+            .into_iter()
+            .enumerate()
+        {
+            let samples: Vec<&[f64]> = emg
+                .channels
+                .iter()
+                .map(|c| &c.data[start..start + 2000])
+                .collect();
+            let t0_ns = (t0 * 1e9) as u64 + 5_000_000_000;
+            let body = serde_json::json!({"t0_ns": t0_ns, "rate_hz": 2000.0, "unit": "V", "channels": ["TES", "LES", "RA"], "samples": samples});
+            let h = ::mcap::records::MessageHeader {
+                channel_id: ch,
+                sequence: k as u32,
+                log_time: t0_ns,
+                publish_time: t0_ns,
+            };
+            w.write_to_known_channel(&h, &serde_json::to_vec(&body).unwrap())
+                .unwrap();
+        }
+        w.finish().unwrap();
+        drop(w);
+        let e = profile::read(&path).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("topic `/emg` at t = 1.01") || msg.contains("topic `/emg` at t = 0.99"),
+            "{msg}"
+        );
+        assert!(msg.contains(words), "{msg}");
+        std::fs::remove_file(path).unwrap();
+    }
+}
+
+#[test]
+fn jittering_frames_and_foreign_schemas_are_errors() {
+    let path =
+        std::env::temp_dir().join(format!("spinelab-mcap-{}-jitter.mcap", std::process::id()));
+    let mut w = ::mcap::WriteOptions::new()
+        .create(std::io::BufWriter::new(
+            std::fs::File::create(&path).unwrap(),
+        ))
+        .unwrap();
+    let schema = w
+        .add_schema(profile::MARKERS_SCHEMA, "jsonschema", b"{}")
+        .unwrap();
+    let ch = w
+        .add_channel(
+            schema,
+            "/markers",
+            "json",
+            &BTreeMap::from([("rate_hz".into(), "100".into())]),
+        )
+        .unwrap();
+    for f in 0..10u64 {
+        // frame 6 comes 4 ms late
+        let t = 1_000_000_000 + f * 10_000_000 + if f == 6 { 4_000_000 } else { 0 };
+        let body = format!(
+            "{{\"frame\": {}, \"unit\": \"mm\", \"markers\": {{\"T12\": [1, 2, 3]}}}}",
+            f + 1
+        );
+        let h = ::mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: f as u32,
+            log_time: t,
+            publish_time: t,
+        };
+        w.write_to_known_channel(&h, body.as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+    drop(w);
+    let msg = profile::read(&path).unwrap_err().to_string();
+    assert!(msg.contains("topic `/markers` at t = 0.064000 s"), "{msg}");
+    assert!(
+        msg.contains("frame interval is 14.000 ms, expected 10.000 ms"),
+        "{msg}"
+    );
+    std::fs::remove_file(&path).unwrap();
+
+    // a schema that is not ours on /markers
+    let mut w = ::mcap::WriteOptions::new()
+        .create(std::io::BufWriter::new(
+            std::fs::File::create(&path).unwrap(),
+        ))
+        .unwrap();
+    let schema = w
+        .add_schema("mocap_msgs/msg/Markers", "ros2msg", b"int32 x")
+        .unwrap();
+    let ch = w
+        .add_channel(schema, "/markers", "cdr", &BTreeMap::new())
+        .unwrap();
+    let h = ::mcap::records::MessageHeader {
+        channel_id: ch,
+        sequence: 0,
+        log_time: 0,
+        publish_time: 0,
+    };
+    w.write_to_known_channel(&h, &[0, 1, 0, 0]).unwrap();
+    w.finish().unwrap();
+    drop(w);
+    let e = profile::read(&path).unwrap_err();
+    assert!(matches!(e.kind, ErrorKind::McapSchema { .. }));
+    assert!(
+        e.to_string().contains("schema `mocap_msgs/msg/Markers`"),
+        "{e}"
+    );
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn a_ros2_markers_file_from_the_python_writer_reads_back_its_values() {
+    // fixtures/mcap/ros2_markers.mcap: written by tools/ros2_markers_fixture.py
+    // (Python mcap + mcap-ros2-support), values in ros2_markers.json
+    let dir = crate::common::root().join("fixtures/mcap");
+    let want: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("ros2_markers.json")).unwrap())
+            .unwrap();
+    let t = profile::read(&dir.join("ros2_markers.mcap")).unwrap();
+    assert!(t.signal.is_none());
+    let m = t.markers.unwrap();
+    assert_eq!(m.rate_hz, 100.0);
+    assert_eq!(m.first_frame, 301);
+    assert_eq!(m.start_s, 0.0);
+    assert_eq!(m.names, vec!["T12", "S1"]);
+    let frames = want["frames"].as_array().unwrap();
+    assert_eq!(m.frames(), frames.len());
+    let mut checked = 0;
+    for (f, fr) in frames.iter().enumerate() {
+        for (k, name) in m.names.iter().enumerate() {
+            match fr["markers"].get(name) {
+                Some(p) => {
+                    let p: Vec<f64> = p
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|v| v.as_f64().unwrap())
+                        .collect();
+                    assert_eq!(m.positions[k][f].to_vec(), p, "frame {f} {name}");
+                    checked += 1;
+                }
+                None => assert!(
+                    m.positions[k][f].iter().all(|v| v.is_nan()),
+                    "gap {f} {name}"
+                ),
+            }
+        }
+    }
+    assert_eq!(checked, 39);
+    let info = smcap::inspect(&dir.join("ros2_markers.mcap")).unwrap();
+    assert_eq!(info.skipped_topics, vec!["/chatter"]);
+    assert_eq!(info.channels[0].role, Role::Ros2Markers);
+}
+
+#[test]
+fn a_study_converted_to_mcap_gives_the_same_tables_to_the_byte() {
+    use spinelab::pipeline::Pipeline;
+    use spinelab::pipeline::runner::{RunOptions, run_study};
+    let fixture = crate::common::root().join("fixtures/study-small");
+    let mut files = Vec::new();
+    fn collect(dir: &Path, base: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                collect(&p, base, out);
+            } else {
+                out.push((
+                    p.strip_prefix(base).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                ));
+            }
+        }
+    }
+    collect(&fixture, &fixture, &mut files);
+    files.sort();
+    let n_csv = files
+        .iter()
+        .filter(|(p, _)| p.extension().is_some_and(|e| e == "csv"))
+        .count();
+    let mcap_files = spinelab::pipeline::convert::study_to_mcap(files).unwrap();
+    assert_eq!(
+        mcap_files
+            .iter()
+            .filter(|(p, _)| p.extension().is_some_and(|e| e == "mcap"))
+            .count(),
+        n_csv
+    );
+    let tmp = std::env::temp_dir().join(format!("spinelab-mcap-study-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let study = tmp.join("study");
+    spinelab::pipeline::runner::write_files(&study, &mcap_files).unwrap();
+    let run = |src: &Path, out: &Path| {
+        let opts = RunOptions {
+            out: out.to_path_buf(),
+            signals: false,
+            progress: false,
+            base: None,
+        };
+        let r = run_study(src, &Pipeline::default(), &opts).unwrap();
+        assert!(r.failures.is_empty());
+    };
+    run(&fixture, &tmp.join("out-csv"));
+    run(&study, &tmp.join("out-mcap"));
+    let mut compared = 0;
+    for e in std::fs::read_dir(tmp.join("out-csv/tables")).unwrap() {
+        let p = e.unwrap().path();
+        let other = tmp.join("out-mcap/tables").join(p.file_name().unwrap());
+        assert_eq!(
+            std::fs::read(&p).unwrap(),
+            std::fs::read(&other).unwrap(),
+            "{}",
+            p.display()
+        );
+        compared += 1;
+    }
+    assert!(compared >= 5);
+    println!("CSV and MCAP study: {compared} tables byte-identical");
+    std::fs::remove_dir_all(&tmp).unwrap();
+}
