@@ -176,7 +176,8 @@ pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
     let mut emg: Vec<(u64, EmgBlock)> = Vec::new();
     let mut emg_topic = String::new();
     let mut metadata = BTreeMap::new();
-    let bad_msg = |topic: &str, t: u64, e: String| stream_err(path, topic, t as f64 * 1e-9, e);
+    let mut pending: Vec<Pending> = Vec::new();
+    let mut pending_bytes = 0usize;
     scan::for_each_record(path, |r| {
         match r {
             Record::Schema { header, data } => {
@@ -261,87 +262,19 @@ pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
                 let Some((role, topic, _)) = roles.get(&header.channel_id) else {
                     return Ok(());
                 };
-                let t = header.log_time;
-                match role {
-                    Role::Markers => {
-                        let m: MarkersMsg = serde_json::from_slice(&data).map_err(|e| {
-                            bad_msg(topic, t, format!("not a spinelab.Markers message: {e}"))
-                        })?;
-                        let unit = parse_unit(&m.unit)
-                            .filter(|u| u.quantity == Quantity::Length)
-                            .ok_or_else(|| {
-                                bad_msg(
-                                    topic,
-                                    t,
-                                    format!("marker unit `{}` is not a length (m, cm, mm)", m.unit),
-                                )
-                            })?;
-                        let s = markers.as_mut().expect("marker stream declared");
-                        let mut points = Vec::with_capacity(m.markers.0.len());
-                        for (name, p) in m.markers.0 {
-                            let k = s.marker(&name);
-                            if let Some(p) = p {
-                                points.push((k, p.map(|v| v * unit.to_si)));
-                            }
-                        }
-                        s.frames.push(Frame {
-                            time_ns: i128::from(t),
-                            frame: m.frame,
-                            points,
-                        });
-                    }
-                    Role::Ros2Markers => {
-                        let m = ros2::decode(&data).map_err(|e| bad_msg(topic, t, e))?;
-                        let s = markers.as_mut().expect("marker stream declared");
-                        let mut points = Vec::with_capacity(m.markers.len());
-                        for (name, p) in m.markers {
-                            let k = s.marker(&name);
-                            points.push((k, p));
-                        }
-                        s.frames.push(Frame {
-                            time_ns: m.stamp_ns,
-                            frame: i64::from(m.frame_number),
-                            points,
-                        });
-                    }
-                    Role::Emg => {
-                        let raw: EmgBlockRaw<'_> = serde_json::from_slice(&data).map_err(|e| {
-                            bad_msg(topic, t, format!("not a spinelab.EmgBlock message: {e}"))
-                        })?;
-                        let samples = raw
-                            .samples
-                            .iter()
-                            .map(|r| number_array(r.get()))
-                            .collect::<Result<Vec<_>, _>>()
-                            .map_err(|e| bad_msg(topic, raw.t0_ns, e))?;
-                        let b = EmgBlock {
-                            t0_ns: raw.t0_ns,
-                            rate_hz: raw.rate_hz,
-                            unit: raw.unit,
-                            channels: raw.channels,
-                            samples,
-                        };
-                        if b.samples.len() != b.channels.len() {
-                            return Err(bad_msg(
-                                topic,
-                                b.t0_ns,
-                                format!(
-                                    "{} channels named, {} sample arrays",
-                                    b.channels.len(),
-                                    b.samples.len()
-                                ),
-                            ));
-                        }
-                        if b.samples.iter().any(|s| s.len() != b.samples[0].len()) {
-                            return Err(bad_msg(
-                                topic,
-                                b.t0_ns,
-                                "channels of one block differ in length".into(),
-                            ));
-                        }
-                        emg.push((b.t0_ns, b));
-                    }
-                    Role::Unknown => {}
+                if *role == Role::Unknown {
+                    return Ok(());
+                }
+                pending_bytes += data.len();
+                pending.push(Pending {
+                    role: *role,
+                    topic: topic.clone(),
+                    t: header.log_time,
+                    data: data.into_owned(),
+                });
+                if pending_bytes >= PENDING_BYTES {
+                    apply(path, std::mem::take(&mut pending), &mut markers, &mut emg)?;
+                    pending_bytes = 0;
                 }
             }
             Record::Metadata(m) if m.name == TRIAL_METADATA => metadata = m.metadata,
@@ -349,6 +282,7 @@ pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
         }
         Ok(())
     })?;
+    apply(path, pending, &mut markers, &mut emg)?;
     if markers.is_none() && emg.is_empty() {
         let topics: Vec<&str> = roles.values().map(|(_, t, _)| t.as_str()).collect();
         return Err(IngestError::file(
@@ -394,6 +328,130 @@ pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
         markers,
         metadata,
     })
+}
+
+/// Messages are decoded in parallel batches of about this many bytes (the
+/// memory held besides the decoded arrays and the current chunk).
+const PENDING_BYTES: usize = 16 << 20;
+
+/// A message waiting to be decoded.
+struct Pending {
+    role: Role,
+    topic: String,
+    t: u64,
+    data: Vec<u8>,
+}
+
+/// A decoded message.
+enum Decoded {
+    /// (frame, time, positions in m by marker name)
+    Markers(i64, i128, Vec<(String, Option<[f64; 3]>)>),
+    Emg(EmgBlock),
+}
+
+/// Decode one message (a pure function: run in parallel).
+fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
+    let (topic, t) = (p.topic.as_str(), p.t);
+    let bad_msg = |t: u64, e: String| stream_err(path, topic, t as f64 * 1e-9, e);
+    match p.role {
+        Role::Markers => {
+            let m: MarkersMsg = serde_json::from_slice(&p.data)
+                .map_err(|e| bad_msg(t, format!("not a spinelab.Markers message: {e}")))?;
+            let unit = parse_unit(&m.unit)
+                .filter(|u| u.quantity == Quantity::Length)
+                .ok_or_else(|| {
+                    bad_msg(
+                        t,
+                        format!("marker unit `{}` is not a length (m, cm, mm)", m.unit),
+                    )
+                })?;
+            let points = m
+                .markers
+                .0
+                .into_iter()
+                .map(|(name, p)| (name, p.map(|p| p.map(|v| v * unit.to_si))))
+                .collect();
+            Ok(Decoded::Markers(m.frame, i128::from(t), points))
+        }
+        Role::Ros2Markers => {
+            let m = ros2::decode(&p.data).map_err(|e| bad_msg(t, e))?;
+            let points = m.markers.into_iter().map(|(n, p)| (n, Some(p))).collect();
+            Ok(Decoded::Markers(
+                i64::from(m.frame_number),
+                m.stamp_ns,
+                points,
+            ))
+        }
+        Role::Emg => {
+            let raw: EmgBlockRaw<'_> = serde_json::from_slice(&p.data)
+                .map_err(|e| bad_msg(t, format!("not a spinelab.EmgBlock message: {e}")))?;
+            let samples = raw
+                .samples
+                .iter()
+                .map(|r| number_array(r.get()))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| bad_msg(raw.t0_ns, e))?;
+            if samples.len() != raw.channels.len() {
+                return Err(bad_msg(
+                    raw.t0_ns,
+                    format!(
+                        "{} channels named, {} sample arrays",
+                        raw.channels.len(),
+                        samples.len()
+                    ),
+                ));
+            }
+            if samples.iter().any(|s| s.len() != samples[0].len()) {
+                return Err(bad_msg(
+                    raw.t0_ns,
+                    "channels of one block differ in length".into(),
+                ));
+            }
+            Ok(Decoded::Emg(EmgBlock {
+                t0_ns: raw.t0_ns,
+                rate_hz: raw.rate_hz,
+                unit: raw.unit,
+                channels: raw.channels,
+                samples,
+            }))
+        }
+        Role::Unknown => unreachable!("unknown topics are not queued"),
+    }
+}
+
+/// Decode a batch in parallel and add it, in file order (the first bad
+/// message in file order is the error).
+fn apply(
+    path: &Path,
+    batch: Vec<Pending>,
+    markers: &mut Option<MarkerStream>,
+    emg: &mut Vec<(u64, EmgBlock)>,
+) -> Result<(), IngestError> {
+    use rayon::prelude::*;
+    let decoded: Vec<Result<Decoded, IngestError>> =
+        batch.par_iter().map(|p| decode(path, p)).collect();
+    drop(batch);
+    for d in decoded {
+        match d? {
+            Decoded::Markers(frame, time_ns, named) => {
+                let s = markers.as_mut().expect("marker stream declared");
+                let mut points = Vec::with_capacity(named.len());
+                for (name, p) in named {
+                    let k = s.marker(&name);
+                    if let Some(p) = p {
+                        points.push((k, p));
+                    }
+                }
+                s.frames.push(Frame {
+                    time_ns,
+                    frame,
+                    points,
+                });
+            }
+            Decoded::Emg(b) => emg.push((b.t0_ns, b)),
+        }
+    }
+    Ok(())
 }
 
 fn assemble_emg(
