@@ -20,4 +20,8 @@ for k, label in (("csv", "Vicon CSV reader vs pandas.read_csv"),
                  ("study", "demo study, CSV to tables, vs pandas+scipy")):
     print(f"  {label:45s} {p[k] / r[k]:6.1f}x   (spinelab {r[k]:.3f} s, peer {p[k]:.3f} s)")
 print(f"  spinelab EMG chain: {r['emg_msamples_per_s']:.0f} M samples/s; scipy: {p['emg_msamples_per_s']:.0f} M samples/s")
+if "mcap_read" in r:
+    print("\none trial read from MCAP and from CSV (spinelab only):")
+    for k in ("mcap_read", "mcap_csv_read"):
+        print(f"  {k:14s} {r[k]:.3f} s, {r[k + '_mb_per_s']:.0f} MB/s, peak {r[k + '_peak_mb']:.0f} MB, file {r[k + '_file_mb']:.0f} MB")
 PY
