@@ -16,7 +16,10 @@
 //! Optional: `static = "static.csv"`, a standing trial that gives the zero of the
 //! angles and the sagittal frame for every trial of the session.
 //! Where `[[trial]]` (or `[[mvc]]`) is omitted, the files of the folder are matched
-//! against the pipeline's `session.trial_pattern` instead.
+//! against the pipeline's `session.trial_pattern` instead; an `.mcap` file the
+//! pattern does not match is a trial when its `spinelab.trial` metadata record
+//! says so (`kind` = `trial` with `exo`, `load_kg`, `repetition`, or `mvc` with
+//! `muscles`; a `subject` other than the session's is an error).
 
 use std::collections::BTreeSet;
 use std::path::{Component, Path, PathBuf};
@@ -275,6 +278,97 @@ fn parse_exo(s: &str) -> Option<bool> {
 
 type Discovered = (Vec<TrialMeta>, Vec<TrialMeta>);
 
+/// The trial an MCAP file describes in its `spinelab.trial` metadata record
+/// (`kind` = `trial` with `exo`, `load_kg`, `repetition`; or `mvc` with
+/// `muscles`, comma-separated). `None` when it has no such record or the
+/// record has no `kind`.
+fn mcap_meta(
+    dir: &Path,
+    path: &Path,
+    subject: &str,
+    pipeline: &Pipeline,
+    name: &str,
+    file: PathBuf,
+) -> Result<Option<TrialMeta>, ConfigError> {
+    let what = format!("file `{name}`");
+    let bad = |msg: String| {
+        ConfigError::invalid(
+            path,
+            what.clone(),
+            format!("its `spinelab.trial` metadata record: {msg}"),
+        )
+    };
+    let md = crate::ingest::mcap::profile::trial_metadata(&dir.join(&file))
+        .map_err(|e| ConfigError::invalid(path, what.clone(), e.to_string()))?;
+    // no record, or one without `kind` (e.g. from `spinelab convert`): not a
+    // trial of the protocol
+    let Some(md) = md.filter(|m| m.contains_key("kind")) else {
+        return Ok(None);
+    };
+    let get = |k: &str| {
+        md.get(k)
+            .map(|v| v.trim().to_string())
+            .ok_or_else(|| bad(format!("no `{k}`")))
+    };
+    if let Some(s) = md.get("subject").filter(|s| s.as_str() != subject) {
+        return Err(bad(format!(
+            "subject `{s}`, but the session is `{subject}`"
+        )));
+    }
+    let kind = get("kind")?;
+    let meta = match kind.as_str() {
+        "mvc" => {
+            let muscles: Vec<String> = get("muscles")?
+                .split(',')
+                .map(|m| m.trim().to_string())
+                .filter(|m| !m.is_empty())
+                .collect();
+            if let Some(m) = muscles.iter().find(|m| !pipeline.emg.muscles.contains(m)) {
+                return Err(bad(format!(
+                    "unknown muscle `{m}` (the pipeline has {:?})",
+                    pipeline.emg.muscles
+                )));
+            }
+            TrialMeta {
+                subject: subject.to_string(),
+                id: trial_id(&file),
+                file,
+                kind: TrialKind::Mvc { muscles },
+                exo: false,
+                load_kg: 0.0,
+                repetition: 1,
+            }
+        }
+        "trial" => {
+            let e = get("exo")?;
+            let exo = parse_exo(&e).ok_or_else(|| bad(format!("exo `{e}` is not true/false")))?;
+            let l = get("load_kg")?;
+            let load_kg = l
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(format!("load_kg `{l}` is not a number")))?;
+            let r = get("repetition")?;
+            let repetition = r
+                .parse::<u32>()
+                .ok()
+                .filter(|r| *r > 0)
+                .ok_or_else(|| bad(format!("repetition `{r}` is not a number >= 1")))?;
+            TrialMeta {
+                subject: subject.to_string(),
+                id: trial_id(&file),
+                file,
+                kind: TrialKind::Task,
+                exo,
+                load_kg,
+                repetition,
+            }
+        }
+        other => return Err(bad(format!("kind `{other}` (expected trial or mvc)"))),
+    };
+    Ok(Some(meta))
+}
+
 /// Match the folder's files against the pipeline's trial pattern.
 fn discover(
     dir: &Path,
@@ -299,6 +393,16 @@ fn discover(
     let key = "session.trial_pattern";
     for name in names {
         let Some(caps) = re.captures(&name) else {
+            // an MCAP file the pattern does not name may say what it is
+            if name.to_ascii_lowercase().ends_with(".mcap") {
+                let file = checked_path(dir, path, &format!("file `{name}`"), &name)?;
+                if let Some(meta) = mcap_meta(dir, path, subject, pipeline, &name, file)? {
+                    match meta.kind {
+                        TrialKind::Mvc { .. } => mvc.push(meta),
+                        TrialKind::Task => trials.push(meta),
+                    }
+                }
+            }
             continue;
         };
         let file = checked_path(dir, path, &format!("file `{name}`"), &name)?;

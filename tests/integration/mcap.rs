@@ -568,3 +568,84 @@ fn a_study_converted_to_mcap_gives_the_same_tables_to_the_byte() {
     println!("CSV and MCAP study: {compared} tables byte-identical");
     std::fs::remove_dir_all(&tmp).unwrap();
 }
+
+#[test]
+fn mcap_trials_the_pattern_does_not_name_say_what_they_are() {
+    use spinelab::model::TrialKind;
+    use spinelab::pipeline::Pipeline;
+    use spinelab::pipeline::convert::to_mcap;
+    let dir = std::env::temp_dir().join(format!("spinelab-mcap-session-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("session.toml"),
+        "subject = \"S07\"\nmass_kg = 70\nheight_m = 1.75\n",
+    )
+    .unwrap();
+    let (emg, markers) = demo_trial();
+    let md = |pairs: &[(&str, &str)]| -> BTreeMap<String, String> {
+        pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect()
+    };
+    let write = |name: &str, m: BTreeMap<String, String>| {
+        std::fs::write(
+            dir.join(name),
+            to_mcap(Some(&emg), Some(&markers), m).unwrap(),
+        )
+        .unwrap();
+    };
+    write(
+        "max_effort.mcap",
+        md(&[
+            ("subject", "S07"),
+            ("kind", "mvc"),
+            ("muscles", "TES, LES,RA"),
+        ]),
+    );
+    write(
+        "lift_a.mcap",
+        md(&[
+            ("subject", "S07"),
+            ("kind", "trial"),
+            ("exo", "true"),
+            ("load_kg", "8"),
+            ("repetition", "2"),
+        ]),
+    );
+    // a record without `kind` (as `spinelab convert` writes): skipped
+    write("notes.mcap", BTreeMap::new());
+    let s = spinelab::ingest::session::load_session(&dir, &Pipeline::default()).unwrap();
+    assert_eq!(s.trials.len(), 1);
+    let t = &s.trials[0];
+    assert_eq!(
+        (t.id.as_str(), t.exo, t.load_kg, t.repetition),
+        ("lift_a", true, 8.0, 2)
+    );
+    assert_eq!(s.mvc.len(), 1);
+    assert_eq!(
+        s.mvc[0].kind,
+        TrialKind::Mvc {
+            muscles: vec!["TES".into(), "LES".into(), "RA".into()]
+        }
+    );
+    // a record for another subject is an error that says so
+    write(
+        "other.mcap",
+        md(&[
+            ("subject", "S08"),
+            ("kind", "trial"),
+            ("exo", "false"),
+            ("load_kg", "0"),
+            ("repetition", "1"),
+        ]),
+    );
+    let e = spinelab::ingest::session::load_session(&dir, &Pipeline::default()).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("other.mcap") && msg.contains("subject `S08`, but the session is `S07`"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

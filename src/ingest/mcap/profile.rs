@@ -330,6 +330,21 @@ pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
     })
 }
 
+/// The `spinelab.trial` metadata record of an MCAP file, if it has one
+/// (one streaming pass; messages are not decoded).
+pub fn trial_metadata(path: &Path) -> Result<Option<BTreeMap<String, String>>, IngestError> {
+    let mut found = None;
+    scan::for_each_record(path, |r| {
+        if let Record::Metadata(m) = r
+            && m.name == TRIAL_METADATA
+        {
+            found = Some(m.metadata);
+        }
+        Ok(())
+    })?;
+    Ok(found)
+}
+
 /// Messages are decoded in parallel batches of about this many bytes (the
 /// memory held besides the decoded arrays and the current chunk).
 const PENDING_BYTES: usize = 16 << 20;
