@@ -649,3 +649,74 @@ fn mcap_trials_the_pattern_does_not_name_say_what_they_are() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn uncompressed_lz4_and_zstd_chunks_with_or_without_a_summary_read_alike() {
+    let (emg, _) = demo_trial();
+    let mut seen = Vec::new();
+    for compression in [
+        None,
+        Some(::mcap::Compression::Lz4),
+        Some(::mcap::Compression::Zstd),
+    ] {
+        for summary in [true, false] {
+            let path = std::env::temp_dir().join(format!(
+                "spinelab-mcap-{}-{compression:?}-{summary}.mcap",
+                std::process::id()
+            ));
+            let opts = ::mcap::WriteOptions::new()
+                .compression(compression)
+                .chunk_size(Some(64 << 10))
+                .emit_summary_records(summary)
+                .emit_summary_offsets(summary)
+                .emit_statistics(summary)
+                .emit_message_indexes(summary)
+                .emit_chunk_indexes(summary)
+                .emit_metadata_indexes(summary);
+            let mut w = opts
+                .create(std::io::BufWriter::new(
+                    std::fs::File::create(&path).unwrap(),
+                ))
+                .unwrap();
+            let schema = w
+                .add_schema(profile::EMG_SCHEMA, "jsonschema", b"{}")
+                .unwrap();
+            let ch = w
+                .add_channel(schema, "/emg", "json", &BTreeMap::new())
+                .unwrap();
+            for (k, start) in (0..4000).step_by(500).enumerate() {
+                let samples: Vec<&[f64]> = emg
+                    .channels
+                    .iter()
+                    .map(|c| &c.data[start..start + 500])
+                    .collect();
+                let t0 = 2_000_000_000 + start as u64 * 500_000;
+                let body = serde_json::json!({"t0_ns": t0, "rate_hz": 2000.0, "unit": "mV", "channels": ["TES", "LES", "RA"], "samples": samples});
+                let h = ::mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: k as u32,
+                    log_time: t0,
+                    publish_time: t0,
+                };
+                w.write_to_known_channel(&h, &serde_json::to_vec(&body).unwrap())
+                    .unwrap();
+            }
+            w.finish().unwrap();
+            drop(w);
+            let t =
+                profile::read(&path).unwrap_or_else(|e| panic!("{compression:?} {summary}: {e}"));
+            let s = t.signal.unwrap();
+            assert!(t.markers.is_none());
+            assert_eq!(s.len(), 4000);
+            // mV in the file, V in the model: converted once, at ingest
+            for (a, b) in s.channels.iter().zip(&emg.channels) {
+                assert!(a.data.iter().zip(&b.data).all(|(x, y)| *x == y * 1e-3));
+            }
+            let info = smcap::inspect(&path).unwrap();
+            assert_eq!(info.message_count, 8);
+            seen.push((compression, summary));
+            std::fs::remove_file(&path).unwrap();
+        }
+    }
+    assert_eq!(seen.len(), 6);
+}
