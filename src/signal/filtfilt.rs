@@ -338,8 +338,10 @@ fn run_blocks<const N: usize>(
     }
 }
 
-/// Bytes of the interleaved working block (L1-resident).
-const BLOCK_BYTES: usize = 16 * 1024;
+/// Bytes of the interleaved working block. Measured on the 16-channel,
+/// 10-minute benchmark (AVX-512): 1 KB 0.10 s, 2-4 KB 0.09 s, 8 KB 0.11 s,
+/// 16 KB 0.12-0.16 s, 64 KB 0.18 s for the in-place filtfilt.
+const BLOCK_BYTES: usize = 4 * 1024;
 
 /// Both passes over the samples of `group` (≤ `N` channels of equal length),
 /// in place: blocks of samples are interleaved into a small frame buffer, run
