@@ -85,15 +85,15 @@ impl Inspection {
 
 /// Inspect a file.
 pub fn inspect(path: &Path, cfg: &IngestCfg) -> Result<Inspection, IngestError> {
-    if detect(path)? == Format::Mcap {
+    let format = detect(path)?;
+    if format == Format::Mcap {
         return super::mcap::inspect(path).map(Inspection::Mcap);
     }
-    inspect_sections(path, cfg).map(Inspection::Sections)
+    inspect_sections(path, format, cfg).map(Inspection::Sections)
 }
 
 /// Inspect a CSV file.
-fn inspect_sections(path: &Path, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
-    let format = detect(path)?;
+fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
     let sections = match format {
         Format::ViconCsv => {
             let v = super::vicon_csv::read(

@@ -124,15 +124,7 @@ fn parse_session(
                     "repetitions count from 1".into(),
                 ));
             }
-            trials.push(TrialMeta {
-                subject: f.subject.clone(),
-                id: trial_id(&file),
-                file,
-                kind: TrialKind::Task,
-                exo: t.exo,
-                load_kg: t.load_kg,
-                repetition: t.repetition,
-            });
+            trials.push(task_trial(&f.subject, file, t.exo, t.load_kg, t.repetition));
         }
     }
     if f.mvc.is_empty() {
@@ -141,29 +133,11 @@ fn parse_session(
         for (i, m) in f.mvc.iter().enumerate() {
             let key = format!("mvc[{i}]");
             let file = checked_path(dir, path, &format!("{key}.file"), &m.file)?;
-            let list = match &m.muscles {
-                None => muscles.clone(),
-                Some(list) => {
-                    for name in list {
-                        if !muscles.contains(name) {
-                            return Err(invalid(
-                                format!("{key}.muscles"),
-                                format!("unknown muscle `{name}` (the pipeline has {muscles:?})"),
-                            ));
-                        }
-                    }
-                    list.clone()
-                }
-            };
-            mvc.push(TrialMeta {
-                subject: f.subject.clone(),
-                id: trial_id(&file),
-                file,
-                kind: TrialKind::Mvc { muscles: list },
-                exo: false,
-                load_kg: 0.0,
-                repetition: 1,
-            });
+            let list = m.muscles.clone().unwrap_or_else(|| muscles.clone());
+            mvc.push(
+                mvc_trial(&f.subject, file, list, muscles)
+                    .map_err(|e| invalid(format!("{key}.muscles"), e))?,
+            );
         }
     }
     // duplicates: one file once, one condition x repetition once
@@ -278,6 +252,114 @@ fn parse_exo(s: &str) -> Option<bool> {
 
 type Discovered = (Vec<TrialMeta>, Vec<TrialMeta>);
 
+/// A task trial.
+fn task_trial(subject: &str, file: PathBuf, exo: bool, load_kg: f64, repetition: u32) -> TrialMeta {
+    TrialMeta {
+        subject: subject.to_string(),
+        id: trial_id(&file),
+        file,
+        kind: TrialKind::Task,
+        exo,
+        load_kg,
+        repetition,
+    }
+}
+
+/// An MVC trial of `muscles`, each of which must be one of `known` (the
+/// pipeline's); the message names the first that is not.
+fn mvc_trial(
+    subject: &str,
+    file: PathBuf,
+    muscles: Vec<String>,
+    known: &[String],
+) -> Result<TrialMeta, String> {
+    if let Some(m) = muscles.iter().find(|m| !known.contains(m)) {
+        return Err(format!("unknown muscle `{m}` (the pipeline has {known:?})"));
+    }
+    Ok(TrialMeta {
+        subject: subject.to_string(),
+        id: trial_id(&file),
+        file,
+        kind: TrialKind::Mvc { muscles },
+        exo: false,
+        load_kg: 0.0,
+        repetition: 1,
+    })
+}
+
+/// The trial a file name describes under the pipeline's `session.trial_pattern`
+/// (`None` when the name does not match), as session discovery reads it.
+pub fn trial_from_name(
+    name: &str,
+    subject: &str,
+    pipeline: &Pipeline,
+) -> Result<Option<TrialMeta>, ConfigError> {
+    let path = Path::new(name);
+    let re = regex::Regex::new(&pipeline.session.trial_pattern)
+        .map_err(|e| ConfigError::invalid(path, "session.trial_pattern", e.to_string()))?;
+    match re.captures(name) {
+        Some(caps) => from_name(&caps, path, subject, pipeline, name, PathBuf::from(name)),
+        None => Ok(None),
+    }
+}
+
+/// The trial of a file name matched by the trial pattern (`caps`); `path`
+/// names the session file in messages.
+fn from_name(
+    caps: &regex::Captures<'_>,
+    path: &Path,
+    subject: &str,
+    pipeline: &Pipeline,
+    name: &str,
+    file: PathBuf,
+) -> Result<Option<TrialMeta>, ConfigError> {
+    let key = "session.trial_pattern";
+    if let Some(m) = caps.name("mvc") {
+        let muscles = if m.as_str().eq_ignore_ascii_case("all") {
+            pipeline.emg.muscles.clone()
+        } else {
+            m.as_str().split('+').map(str::to_string).collect()
+        };
+        return mvc_trial(subject, file, muscles, &pipeline.emg.muscles)
+            .map(Some)
+            .map_err(|e| ConfigError::invalid(path, format!("file `{name}`"), e));
+    }
+    let field = |g: &str| {
+        caps.name(g).map(|m| m.as_str().to_string()).ok_or_else(|| {
+            ConfigError::invalid(
+                path,
+                key,
+                format!("file `{name}` matched but group `{g}` is missing"),
+            )
+        })
+    };
+    let exo_text = field("exo")?;
+    let exo = parse_exo(&exo_text).ok_or_else(|| {
+        ConfigError::invalid(
+            path,
+            key,
+            format!("file `{name}`: `{exo_text}` is not an exo value (exo/noexo)"),
+        )
+    })?;
+    let load_text = field("load")?;
+    let load_kg: f64 = load_text.parse().map_err(|_| {
+        ConfigError::invalid(
+            path,
+            key,
+            format!("file `{name}`: load `{load_text}` is not a number"),
+        )
+    })?;
+    let rep_text = field("rep")?;
+    let repetition: u32 = rep_text.parse().ok().filter(|r| *r > 0).ok_or_else(|| {
+        ConfigError::invalid(
+            path,
+            key,
+            format!("file `{name}`: repetition `{rep_text}` is not a number >= 1"),
+        )
+    })?;
+    Ok(Some(task_trial(subject, file, exo, load_kg, repetition)))
+}
+
 /// The trial an MCAP file describes in its `spinelab.trial` metadata record
 /// (`kind` = `trial` with `exo`, `load_kg`, `repetition`; or `mvc` with
 /// `muscles`, comma-separated). `None` when it has no such record or the
@@ -323,21 +405,7 @@ fn mcap_meta(
                 .map(|m| m.trim().to_string())
                 .filter(|m| !m.is_empty())
                 .collect();
-            if let Some(m) = muscles.iter().find(|m| !pipeline.emg.muscles.contains(m)) {
-                return Err(bad(format!(
-                    "unknown muscle `{m}` (the pipeline has {:?})",
-                    pipeline.emg.muscles
-                )));
-            }
-            TrialMeta {
-                subject: subject.to_string(),
-                id: trial_id(&file),
-                file,
-                kind: TrialKind::Mvc { muscles },
-                exo: false,
-                load_kg: 0.0,
-                repetition: 1,
-            }
+            mvc_trial(subject, file, muscles, &pipeline.emg.muscles).map_err(bad)?
         }
         "trial" => {
             let e = get("exo")?;
@@ -354,15 +422,7 @@ fn mcap_meta(
                 .ok()
                 .filter(|r| *r > 0)
                 .ok_or_else(|| bad(format!("repetition `{r}` is not a number >= 1")))?;
-            TrialMeta {
-                subject: subject.to_string(),
-                id: trial_id(&file),
-                file,
-                kind: TrialKind::Task,
-                exo,
-                load_kg,
-                repetition,
-            }
+            task_trial(subject, file, exo, load_kg, repetition)
         }
         other => return Err(bad(format!("kind `{other}` (expected trial or mvc)"))),
     };
@@ -390,94 +450,28 @@ fn discover(
     names.sort();
     let mut trials = Vec::new();
     let mut mvc = Vec::new();
-    let key = "session.trial_pattern";
     for name in names {
-        let Some(caps) = re.captures(&name) else {
-            // an MCAP file the pattern does not name may say what it is
-            if name.to_ascii_lowercase().ends_with(".mcap") {
-                let file = checked_path(dir, path, &format!("file `{name}`"), &name)?;
-                if let Some(meta) = mcap_meta(dir, path, subject, pipeline, &name, file)? {
-                    match meta.kind {
-                        TrialKind::Mvc { .. } => mvc.push(meta),
-                        TrialKind::Task => trials.push(meta),
-                    }
-                }
-            }
-            continue;
-        };
-        let file = checked_path(dir, path, &format!("file `{name}`"), &name)?;
-        if let Some(m) = caps.name("mvc") {
-            let muscles = if m.as_str().eq_ignore_ascii_case("all") {
-                pipeline.emg.muscles.clone()
-            } else {
-                let list: Vec<String> = m.as_str().split('+').map(str::to_string).collect();
-                for l in &list {
-                    if !pipeline.emg.muscles.contains(l) {
-                        return Err(ConfigError::invalid(
-                            path,
-                            format!("file `{name}`"),
-                            format!(
-                                "unknown muscle `{l}` (the pipeline has {:?})",
-                                pipeline.emg.muscles
-                            ),
-                        ));
-                    }
-                }
-                list
-            };
-            mvc.push(TrialMeta {
-                subject: subject.to_string(),
-                id: trial_id(&file),
-                file,
-                kind: TrialKind::Mvc { muscles },
-                exo: false,
-                load_kg: 0.0,
-                repetition: 1,
-            });
+        let caps = re.captures(&name);
+        // an MCAP file the pattern does not name may say what it is
+        let mcap = caps.is_none() && name.to_ascii_lowercase().ends_with(".mcap");
+        if caps.is_none() && !mcap {
             continue;
         }
-        let field = |g: &str| {
-            caps.name(g).map(|m| m.as_str().to_string()).ok_or_else(|| {
-                ConfigError::invalid(
-                    path,
-                    key,
-                    format!("file `{name}` matched but group `{g}` is missing"),
-                )
-            })
+        let file = checked_path(dir, path, &format!("file `{name}`"), &name)?;
+        let meta = match &caps {
+            Some(caps) => from_name(caps, path, subject, pipeline, &name, file)?,
+            None => mcap_meta(dir, path, subject, pipeline, &name, file)?,
         };
-        let exo_text = field("exo")?;
-        let exo = parse_exo(&exo_text).ok_or_else(|| {
-            ConfigError::invalid(
-                path,
-                key,
-                format!("file `{name}`: `{exo_text}` is not an exo value (exo/noexo)"),
-            )
-        })?;
-        let load_text = field("load")?;
-        let load_kg: f64 = load_text.parse().map_err(|_| {
-            ConfigError::invalid(
-                path,
-                key,
-                format!("file `{name}`: load `{load_text}` is not a number"),
-            )
-        })?;
-        let rep_text = field("rep")?;
-        let repetition: u32 = rep_text.parse().ok().filter(|r| *r > 0).ok_or_else(|| {
-            ConfigError::invalid(
-                path,
-                key,
-                format!("file `{name}`: repetition `{rep_text}` is not a number >= 1"),
-            )
-        })?;
-        trials.push(TrialMeta {
-            subject: subject.to_string(),
-            id: trial_id(&file),
-            file,
-            kind: TrialKind::Task,
-            exo,
-            load_kg,
-            repetition,
-        });
+        match meta {
+            Some(
+                m @ TrialMeta {
+                    kind: TrialKind::Mvc { .. },
+                    ..
+                },
+            ) => mvc.push(m),
+            Some(m) => trials.push(m),
+            None => {}
+        }
     }
     Ok((trials, mvc))
 }

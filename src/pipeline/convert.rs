@@ -8,9 +8,11 @@ use std::path::{Path, PathBuf};
 
 use super::runner::{RunError, write_atomic};
 use crate::ingest::mcap::profile::{self, WriteMeta};
+use crate::ingest::session;
 use crate::ingest::vicon_csv::{self, ViconOptions};
 use crate::ingest::{self, ErrorKind, IngestError};
 use crate::model::{Markers, Signal};
+use crate::pipeline::Pipeline;
 use crate::pipeline::config::IngestCfg;
 
 /// Samples per EMG block written (0.5 s at 2000 Hz).
@@ -63,30 +65,6 @@ pub fn convert(input: &Path, output: &Path, cfg: &IngestCfg) -> Result<Converted
     })
 }
 
-/// The trial metadata record of a synthetic trial, from its file name
-/// (`exo_8kg_2`, `mvc_LES`, `mvc_all`).
-fn synth_metadata(subject: &str, stem: &str) -> BTreeMap<String, String> {
-    let mut m = BTreeMap::from([("subject".to_string(), subject.to_string())]);
-    if let Some(muscles) = stem.strip_prefix("mvc_") {
-        m.insert("kind".into(), "mvc".into());
-        let list = if muscles == "all" {
-            "TES,LES,RA".to_string()
-        } else {
-            muscles.replace('+', ",")
-        };
-        m.insert("muscles".into(), list);
-    } else {
-        let parts: Vec<&str> = stem.split('_').collect();
-        if let [exo, load, rep] = parts[..] {
-            m.insert("kind".into(), "trial".into());
-            m.insert("exo".into(), (exo == "exo").to_string());
-            m.insert("load_kg".into(), load.trim_end_matches("kg").to_string());
-            m.insert("repetition".into(), rep.to_string());
-        }
-    }
-    m
-}
-
 /// A synthetic study's files with every Vicon CSV trial turned into MCAP
 /// (same names, `.mcap`); `session.toml`, `study.toml` and `truth.json` stay.
 pub fn study_to_mcap(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec<u8>)>, RunError> {
@@ -103,17 +81,17 @@ pub fn study_to_mcap(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec
                 .and_then(|p| p.file_name())
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            let stem = path
-                .file_stem()
+            let name = path
+                .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
+            // the trial the name stands for, read as session discovery reads it
+            let record = match session::trial_from_name(&name, &subject, &Pipeline::default())? {
+                Some(t) => profile::trial_record(&t),
+                None => BTreeMap::from([("subject".to_string(), subject.clone())]),
+            };
             let out = path.with_extension("mcap");
-            let bytes = to_mcap(
-                signal.as_ref(),
-                markers.as_ref(),
-                synth_metadata(&subject, &stem),
-            )
-            .map_err(|e| {
+            let bytes = to_mcap(signal.as_ref(), markers.as_ref(), record).map_err(|e| {
                 RunError::Ingest(IngestError::file(&out, ErrorKind::Other(e.to_string())))
             })?;
             Ok((out, bytes))

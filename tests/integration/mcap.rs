@@ -279,6 +279,45 @@ fn demo_trial() -> (Signal, Markers) {
     (emg, markers)
 }
 
+/// An MCAP file with EMG blocks of `emg` on `/emg`, each `(first sample,
+/// samples, t0_ns)`, values written as given but labelled `unit`.
+fn write_emg_blocks(
+    path: &Path,
+    opts: ::mcap::WriteOptions,
+    emg: &Signal,
+    blocks: &[(usize, usize, u64)],
+    unit: &str,
+) {
+    let mut w = opts
+        .create(std::io::BufWriter::new(
+            std::fs::File::create(path).unwrap(),
+        ))
+        .unwrap();
+    let schema = w
+        .add_schema(profile::EMG_SCHEMA, "jsonschema", b"{}")
+        .unwrap();
+    let ch = w
+        .add_channel(schema, "/emg", "json", &BTreeMap::new())
+        .unwrap();
+    for (k, &(start, len, t0)) in blocks.iter().enumerate() {
+        let samples: Vec<&[f64]> = emg
+            .channels
+            .iter()
+            .map(|c| &c.data[start..start + len])
+            .collect();
+        let body = serde_json::json!({"t0_ns": t0, "rate_hz": emg.rate_hz, "unit": unit, "channels": ["TES", "LES", "RA"], "samples": samples});
+        let h = ::mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: k as u32,
+            log_time: t0,
+            publish_time: t0,
+        };
+        w.write_to_known_channel(&h, &serde_json::to_vec(&body).unwrap())
+            .unwrap();
+    }
+    w.finish().unwrap();
+}
+
 fn write_tmp(name: &str, s: Option<&Signal>, m: Option<&Markers>, block: usize) -> PathBuf {
     let path =
         std::env::temp_dir().join(format!("spinelab-mcap-{}-{name}.mcap", std::process::id()));
@@ -332,47 +371,18 @@ fn the_json_profile_reads_back_bit_for_bit() {
 #[test]
 fn emg_blocks_that_overlap_or_leave_a_hole_name_the_topic_and_time() {
     let (emg, _) = demo_trial();
-    // two files whose blocks are shifted: write the halves as separate signals
-    // into one file by hand through the writer's own pieces is not possible, so
-    // shift the second half's start instead
+    // the second of two 1 s blocks starts 10 ms early, then 10 ms late
     for (shift, words) in [(-0.01, "overlaps"), (0.01, "leaves a hole")] {
         let path = std::env::temp_dir().join(format!(
             "spinelab-mcap-{}-hole{shift}.mcap",
             std::process::id()
         ));
-        let mut w = ::mcap::WriteOptions::new()
-            .create(std::io::BufWriter::new(
-                std::fs::File::create(&path).unwrap(),
-            ))
-            .unwrap();
-        let schema = w
-            .add_schema(profile::EMG_SCHEMA, "jsonschema", b"{}")
-            .unwrap();
-        let ch = w
-            .add_channel(schema, "/emg", "json", &BTreeMap::new())
-            .unwrap();
-        for (k, (start, t0)) in [(0usize, 0.0f64), (2000, 1.0 + shift)]
-            .into_iter()
-            .enumerate()
-        {
-            let samples: Vec<&[f64]> = emg
-                .channels
-                .iter()
-                .map(|c| &c.data[start..start + 2000])
-                .collect();
-            let t0_ns = (t0 * 1e9) as u64 + 5_000_000_000;
-            let body = serde_json::json!({"t0_ns": t0_ns, "rate_hz": 2000.0, "unit": "V", "channels": ["TES", "LES", "RA"], "samples": samples});
-            let h = ::mcap::records::MessageHeader {
-                channel_id: ch,
-                sequence: k as u32,
-                log_time: t0_ns,
-                publish_time: t0_ns,
-            };
-            w.write_to_known_channel(&h, &serde_json::to_vec(&body).unwrap())
-                .unwrap();
-        }
-        w.finish().unwrap();
-        drop(w);
+        let t1 = (1.0 + shift) * 1e9;
+        let blocks = [
+            (0, 2000, 5_000_000_000),
+            (2000, 2000, t1 as u64 + 5_000_000_000),
+        ];
+        write_emg_blocks(&path, ::mcap::WriteOptions::new(), &emg, &blocks, "V");
         let e = profile::read(&path).unwrap_err();
         let msg = e.to_string();
         assert!(
@@ -673,36 +683,11 @@ fn uncompressed_lz4_and_zstd_chunks_with_or_without_a_summary_read_alike() {
                 .emit_message_indexes(summary)
                 .emit_chunk_indexes(summary)
                 .emit_metadata_indexes(summary);
-            let mut w = opts
-                .create(std::io::BufWriter::new(
-                    std::fs::File::create(&path).unwrap(),
-                ))
-                .unwrap();
-            let schema = w
-                .add_schema(profile::EMG_SCHEMA, "jsonschema", b"{}")
-                .unwrap();
-            let ch = w
-                .add_channel(schema, "/emg", "json", &BTreeMap::new())
-                .unwrap();
-            for (k, start) in (0..4000).step_by(500).enumerate() {
-                let samples: Vec<&[f64]> = emg
-                    .channels
-                    .iter()
-                    .map(|c| &c.data[start..start + 500])
-                    .collect();
-                let t0 = 2_000_000_000 + start as u64 * 500_000;
-                let body = serde_json::json!({"t0_ns": t0, "rate_hz": 2000.0, "unit": "mV", "channels": ["TES", "LES", "RA"], "samples": samples});
-                let h = ::mcap::records::MessageHeader {
-                    channel_id: ch,
-                    sequence: k as u32,
-                    log_time: t0,
-                    publish_time: t0,
-                };
-                w.write_to_known_channel(&h, &serde_json::to_vec(&body).unwrap())
-                    .unwrap();
-            }
-            w.finish().unwrap();
-            drop(w);
+            let blocks: Vec<(usize, usize, u64)> = (0..4000)
+                .step_by(500)
+                .map(|start| (start, 500, 2_000_000_000 + start as u64 * 500_000))
+                .collect();
+            write_emg_blocks(&path, opts, &emg, &blocks, "mV");
             let t =
                 profile::read(&path).unwrap_or_else(|e| panic!("{compression:?} {summary}: {e}"));
             let s = t.signal.unwrap();

@@ -112,6 +112,20 @@ pub(crate) struct SchemaDecl {
     pub data: Vec<u8>,
 }
 
+/// Keep the first declaration of each schema id (a summary section may
+/// repeat them; a repeat is not copied).
+pub(crate) fn remember_schema(
+    schemas: &mut BTreeMap<u16, SchemaDecl>,
+    header: ::mcap::records::SchemaHeader,
+    data: std::borrow::Cow<'_, [u8]>,
+) {
+    schemas.entry(header.id).or_insert_with(|| SchemaDecl {
+        name: header.name,
+        encoding: header.encoding,
+        data: data.into_owned(),
+    });
+}
+
 /// The role of a channel from its schema and encodings.
 pub(crate) fn role_of(schema: Option<&SchemaDecl>, message_encoding: &str) -> Role {
     let Some(s) = schema else {
@@ -163,13 +177,7 @@ pub fn inspect_from<R: std::io::Read>(
                 info.profile = h.profile;
                 info.library = h.library;
             }
-            Record::Schema { header, data } => {
-                schemas.entry(header.id).or_insert(SchemaDecl {
-                    name: header.name,
-                    encoding: header.encoding,
-                    data: data.into_owned(),
-                });
-            }
+            Record::Schema { header, data } => remember_schema(&mut schemas, header, data),
             Record::Channel(c) => {
                 channels.entry(c.id).or_insert((c, Vec::new()));
             }

@@ -14,7 +14,7 @@ use ::mcap::records::{MessageHeader, Metadata, Record};
 use serde::Deserialize;
 use serde::de::{MapAccess, Visitor};
 
-use super::{Role, SchemaDecl, role_of, ros2, scan};
+use super::{Role, SchemaDecl, remember_schema, role_of, ros2, scan};
 use crate::ingest::error::{ErrorKind, IngestError};
 use crate::model::{Channel, Markers, Signal};
 use crate::units::{Quantity, Unit, parse_unit};
@@ -180,13 +180,7 @@ pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
     let mut pending_bytes = 0usize;
     scan::for_each_record(path, |r| {
         match r {
-            Record::Schema { header, data } => {
-                schemas.entry(header.id).or_insert(SchemaDecl {
-                    name: header.name,
-                    encoding: header.encoding,
-                    data: data.into_owned(),
-                });
-            }
+            Record::Schema { header, data } => remember_schema(&mut schemas, header, data),
             Record::Channel(c) => {
                 if roles.contains_key(&c.id) {
                     return Ok(());
@@ -645,6 +639,25 @@ fn assemble_markers(
         names: s.names,
         positions,
     })
+}
+
+/// The `spinelab.trial` record of a trial (what session discovery reads back
+/// from an MCAP file the trial pattern does not name).
+pub fn trial_record(t: &crate::model::TrialMeta) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::from([("subject".to_string(), t.subject.clone())]);
+    match &t.kind {
+        crate::model::TrialKind::Mvc { muscles } => {
+            m.insert("kind".into(), "mvc".into());
+            m.insert("muscles".into(), muscles.join(","));
+        }
+        crate::model::TrialKind::Task => {
+            m.insert("kind".into(), "trial".into());
+            m.insert("exo".into(), t.exo.to_string());
+            m.insert("load_kg".into(), t.load_kg.to_string());
+            m.insert("repetition".into(), t.repetition.to_string());
+        }
+    }
+    m
 }
 
 /// What the writer needs besides the data.
