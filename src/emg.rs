@@ -17,7 +17,9 @@ use crate::model::{Channel, Resolve, Signal};
 use crate::pipeline::config::{EmgCfg, EnvelopeKind, MvcMethod};
 use crate::signal::butterworth::{Band, DesignError, Sos, butter};
 use crate::signal::envelope::{half_window, moving_rms_in_place, rectify};
-use crate::signal::filtfilt::{self, FilterError, Padding, sosfilt, sosfiltfilt_many};
+use crate::signal::filtfilt::{
+    self, FilterError, Padding, sosfilt, sosfiltfilt_from, sosfiltfilt_many,
+};
 use crate::signal::spectrum::{line_noise_ratio, mean_frequency, median_frequency, welch};
 use crate::units::{Quantity, Unit};
 
@@ -233,10 +235,6 @@ pub fn bandpass(
     names: &[String],
     d: &EmgDesign,
 ) -> Result<Signal, EmgError> {
-    let mut data: Vec<Vec<f64>> = channels
-        .iter()
-        .map(|&i| signal.channels[i].data.clone())
-        .collect();
     let filter_err = |c: usize, source: FilterError| EmgError::Filter {
         channel: signal.channels[channels[c]].name.clone(),
         time_s: match source {
@@ -245,16 +243,22 @@ pub fn bandpass(
         },
         source,
     };
-    if d.zero_phase {
-        sosfiltfilt_many(&d.bandpass, &mut data, d.pad).map_err(|(c, e)| filter_err(c, e))?;
+    let raw: Vec<&[f64]> = channels
+        .iter()
+        .map(|&i| &signal.channels[i].data[..])
+        .collect();
+    let data = if d.zero_phase {
+        sosfiltfilt_from(&d.bandpass, &raw, d.pad).map_err(|(c, e)| filter_err(c, e))?
     } else {
-        for (c, x) in data.iter_mut().enumerate() {
+        let mut data = Vec::with_capacity(raw.len());
+        for (c, x) in raw.iter().enumerate() {
             if let Some(index) = x.iter().position(|v| !v.is_finite()) {
                 return Err(filter_err(c, FilterError::NotFinite { index }));
             }
-            *x = sosfilt(&d.bandpass, x);
+            data.push(sosfilt(&d.bandpass, x));
         }
-    }
+        data
+    };
     Ok(Signal {
         rate_hz: signal.rate_hz,
         start_s: signal.start_s,

@@ -181,6 +181,40 @@ pub fn sosfiltfilt_many(
     for (c, x) in channels.iter().enumerate() {
         edge = check(x, sos, pad).map_err(|e| (c, e))?;
     }
+    run_groups(sos, None, channels, edge, pad.kind);
+    Ok(())
+}
+
+/// Zero-phase filtering of several channels of equal length into new buffers
+/// (the forward pass reads the input, so it is not copied first). On error,
+/// returns the index of the offending channel with the error.
+pub fn sosfiltfilt_from(
+    sos: &Sos,
+    channels: &[&[f64]],
+    pad: Padding,
+) -> Result<Vec<Vec<f64>>, (usize, FilterError)> {
+    let mut edge = 0;
+    for (c, x) in channels.iter().enumerate() {
+        edge = check(x, sos, pad).map_err(|e| (c, e))?;
+    }
+    let n = channels.first().map_or(0, |x| x.len());
+    assert!(
+        channels.iter().all(|x| x.len() == n),
+        "channels of equal length"
+    );
+    let mut out: Vec<Vec<f64>> = channels.iter().map(|_| vec![0.0; n]).collect();
+    run_groups(sos, Some(channels), &mut out, edge, pad.kind);
+    Ok(out)
+}
+
+/// Both passes, [`LANES`] channels at a time (checked channels only).
+fn run_groups(
+    sos: &Sos,
+    src: Option<&[&[f64]]>,
+    channels: &mut [Vec<f64>],
+    edge: usize,
+    kind: PadType,
+) {
     let zi = sosfilt_zi(sos);
     let coef: Vec<[f64; 5]> = sos
         .sections
@@ -193,12 +227,14 @@ pub fn sosfiltfilt_many(
     // shows 512-bit multiplies feeding 256-bit subtractions stalling, cause not
     // pinned down), and 8 lanes cost the same instructions on AVX-512.
     let arch = pulp::Arch::new();
-    for group in channels.chunks_mut(LANES) {
-        let (coef, zi, kind) = (&coef[..], &zi[..], pad.kind);
+    for (g, group) in channels.chunks_mut(LANES).enumerate() {
+        let src = src.map(|s| &s[g * LANES..g * LANES + group.len()]);
+        let (coef, zi) = (&coef[..], &zi[..]);
         match group.len() {
             1..=8 => arch.dispatch(Group::<8> {
                 coef,
                 zi,
+                src,
                 group,
                 edge,
                 kind,
@@ -206,18 +242,24 @@ pub fn sosfiltfilt_many(
             _ => arch.dispatch(Group::<LANES> {
                 coef,
                 zi,
+                src,
                 group,
                 edge,
                 kind,
             }),
         }
     }
-    Ok(())
 }
 
 /// One pass of the cascade over interleaved frames (`frames[i][lane]`), in
 /// place, forward or backward in time. Each lane's arithmetic is the scalar
 /// direct form II transposed sequence; the lanes only share instructions.
+///
+/// Up to six sections (band-pass orders 1-6, low-pass orders 1-12) run with the
+/// section count known at compile time, so the state stays in registers over
+/// the block instead of going through memory at every section of every frame
+/// (in an L1-resident test, 16 lanes x 4 sections: ~35 instead of ~59 cycles
+/// per frame). The arithmetic is the same either way.
 #[inline(always)]
 fn cascade<const N: usize>(
     coef: &[[f64; 5]],
@@ -225,29 +267,65 @@ fn cascade<const N: usize>(
     frames: &mut [[f64; N]],
     backward: bool,
 ) {
-    if backward {
-        for x in frames.iter_mut().rev() {
-            step(coef, x, state);
-        }
-    } else {
-        for x in frames.iter_mut() {
-            step(coef, x, state);
+    match coef.len() {
+        1 => cascade_fixed::<N, 1>(coef, state, frames, backward),
+        2 => cascade_fixed::<N, 2>(coef, state, frames, backward),
+        3 => cascade_fixed::<N, 3>(coef, state, frames, backward),
+        4 => cascade_fixed::<N, 4>(coef, state, frames, backward),
+        5 => cascade_fixed::<N, 5>(coef, state, frames, backward),
+        6 => cascade_fixed::<N, 6>(coef, state, frames, backward),
+        _ => {
+            if backward {
+                for x in frames.iter_mut().rev() {
+                    step(coef, x, state);
+                }
+            } else {
+                for x in frames.iter_mut() {
+                    step(coef, x, state);
+                }
+            }
         }
     }
 }
 
+/// [`cascade`] for exactly `S` sections, the state held in locals.
+#[inline(always)]
+fn cascade_fixed<const N: usize, const S: usize>(
+    coef: &[[f64; 5]],
+    state: &mut [[[f64; N]; 2]],
+    frames: &mut [[f64; N]],
+    backward: bool,
+) {
+    let c: [[f64; 5]; S] = coef.try_into().expect("S sections");
+    let mut st: [[[f64; N]; 2]; S] = state.try_into().expect("S sections");
+    if backward {
+        for x in frames.iter_mut().rev() {
+            step(&c, x, &mut st);
+        }
+    } else {
+        for x in frames.iter_mut() {
+            step(&c, x, &mut st);
+        }
+    }
+    state.copy_from_slice(&st);
+}
+
 /// One frame through every section (a function, not a closure, so that it
-/// inlines into the vector-width variants of [`Group`]).
+/// inlines into the vector-width variants of [`Group`]). Each update is a
+/// fused multiply-add (one rounding), so a lane's result is the same on every
+/// path: `f64::mul_add` is exact IEEE fma, in hardware on AVX2/AVX-512 and in
+/// software on the SSE2 baseline.
 #[inline(always)]
 fn step<const N: usize>(coef: &[[f64; 5]], x: &mut [f64; N], state: &mut [[[f64; N]; 2]]) {
     let mut v = *x;
     for (c, st) in coef.iter().zip(state.iter_mut()) {
         let [b0, b1, b2, a1, a2] = *c;
         let [s0, s1] = st;
+        let (na1, na2) = (-a1, -a2);
         for l in 0..N {
-            let y = b0 * v[l] + s0[l];
-            s0[l] = b1 * v[l] - a1 * y + s1[l];
-            s1[l] = b2 * v[l] - a2 * y;
+            let y = b0.mul_add(v[l], s0[l]);
+            s0[l] = na1.mul_add(y, b1.mul_add(v[l], s1[l]));
+            s1[l] = na2.mul_add(y, b2 * v[l]);
             v[l] = y;
         }
     }
@@ -289,12 +367,14 @@ fn extended(x: &[f64], i: usize, edge: usize, kind: PadType) -> f64 {
 
 /// One group of channels, filtered by [`filtfilt_group`] compiled for the
 /// widest vector instructions this CPU has (`pulp` picks them at run time:
-/// AVX-512, AVX2 or the SSE2 baseline). Only the width changes: Rust never
-/// fuses a multiply and an add, so every lane does the same roundings on every
-/// machine and the results are bit-identical whichever path runs.
+/// AVX-512, AVX2 or the SSE2 baseline). Only the width changes: every update
+/// is the same fused multiply-add on every path, so the results are
+/// bit-identical whichever path runs.
 struct Group<'a, const N: usize> {
     coef: &'a [[f64; 5]],
     zi: &'a [[f64; 2]],
+    /// The input when it is not `group` itself.
+    src: Option<&'a [&'a [f64]]>,
     group: &'a mut [Vec<f64>],
     edge: usize,
     kind: PadType,
@@ -304,15 +384,19 @@ impl<const N: usize> pulp::WithSimd for Group<'_, N> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        filtfilt_group::<N>(self.coef, self.zi, self.group, self.edge, self.kind);
+        filtfilt_group::<N>(
+            self.coef, self.zi, self.src, self.group, self.edge, self.kind,
+        );
     }
 }
 
-/// The samples of `group` through the cascade block by block, in place.
+/// The samples of `src` (or of `group` itself) through the cascade block by
+/// block, written into `group`.
 #[inline(always)]
 fn run_blocks<const N: usize>(
     coef: &[[f64; 5]],
     state: &mut [[[f64; N]; 2]],
+    src: Option<&[&[f64]]>,
     group: &mut [Vec<f64>],
     frames: &mut [[f64; N]],
     backward: bool,
@@ -324,10 +408,9 @@ fn run_blocks<const N: usize>(
         let b = if backward { blocks - 1 - k } else { k };
         let (start, end) = (b * block, ((b + 1) * block).min(n));
         let fr = &mut frames[..end - start];
-        for (l, x) in group.iter().enumerate() {
-            for (f, v) in fr.iter_mut().zip(&x[start..end]) {
-                f[l] = *v;
-            }
+        match src {
+            Some(src) => interleave(src.iter().copied(), fr, start..end),
+            None => interleave(group.iter().map(|x| &x[..]), fr, start..end),
         }
         cascade(coef, state, fr, backward);
         for (l, x) in group.iter_mut().enumerate() {
@@ -338,36 +421,60 @@ fn run_blocks<const N: usize>(
     }
 }
 
+/// Samples `range` of each channel into lane `l` of `frames`.
+#[inline(always)]
+fn interleave<'x, const N: usize>(
+    channels: impl Iterator<Item = &'x [f64]>,
+    frames: &mut [[f64; N]],
+    range: std::ops::Range<usize>,
+) {
+    for (l, x) in channels.enumerate() {
+        for (f, v) in frames.iter_mut().zip(&x[range.clone()]) {
+            f[l] = *v;
+        }
+    }
+}
+
 /// Bytes of the interleaved working block. Measured on the 16-channel,
 /// 10-minute benchmark (AVX-512): 1 KB 0.10 s, 2-4 KB 0.09 s, 8 KB 0.11 s,
 /// 16 KB 0.12-0.16 s, 64 KB 0.18 s for the in-place filtfilt.
 const BLOCK_BYTES: usize = 4 * 1024;
 
 /// Both passes over the samples of `group` (≤ `N` channels of equal length),
-/// in place: blocks of samples are interleaved into a small frame buffer, run
-/// through the cascade and written back, so no second copy of the signal is
-/// made. The padding is run from its own small buffers; the backward pass's
-/// output over the leading padding is never used, so it is not computed.
+/// in place, or from `src` into `group` (the forward pass then reads `src`, so
+/// the input is never copied): blocks of samples are interleaved into a small
+/// frame buffer, run through the cascade and written back, so no second copy
+/// of the signal is made. The padding is run from its own small buffers; the
+/// backward pass's output over the leading padding is never used, so it is not
+/// computed.
 #[inline(always)]
 fn filtfilt_group<const N: usize>(
     coef: &[[f64; 5]],
     zi: &[[f64; 2]],
+    src: Option<&[&[f64]]>,
     group: &mut [Vec<f64>],
     edge: usize,
     kind: PadType,
 ) {
     debug_assert!(!group.is_empty() && group.len() <= N);
     let n = group[0].len();
-    let gather = |group: &[Vec<f64>], i: usize| {
+    let input = |l: usize| -> &[f64] {
+        match src {
+            Some(src) => src[l],
+            None => &group[l],
+        }
+    };
+    let gather = |i: usize| {
         let mut f = [0.0; N];
-        for (l, x) in group.iter().enumerate() {
-            f[l] = x[i];
+        for l in 0..group.len() {
+            f[l] = input(l)[i];
         }
         f
     };
     let mut left = vec![[0.0; N]; edge];
     let mut right = vec![[0.0; N]; edge];
-    for (l, x) in group.iter().enumerate() {
+    for l in 0..group.len() {
+        let x = input(l);
         for i in 0..edge {
             left[i][l] = extended(x, i, edge, kind);
             right[i][l] = extended(x, edge + n + i, edge, kind);
@@ -376,19 +483,25 @@ fn filtfilt_group<const N: usize>(
     let mut frames = vec![[0.0; N]; (BLOCK_BYTES / (8 * N)).max(1)];
     let mut state = vec![[[0.0; N]; 2]; coef.len()];
     // forward from zi * ext[0]
-    let first = left.first().copied().unwrap_or_else(|| gather(group, 0));
+    let first = left.first().copied().unwrap_or_else(|| gather(0));
     set_state(&mut state, zi, &first);
     cascade(coef, &mut state, &mut left, false);
-    run_blocks(coef, &mut state, group, &mut frames, false);
+    run_blocks(coef, &mut state, src, group, &mut frames, false);
     cascade(coef, &mut state, &mut right, false);
     // backward from zi * y[-1]
-    let last = right
-        .last()
-        .copied()
-        .unwrap_or_else(|| gather(group, n - 1));
+    let last = match right.last() {
+        Some(r) => *r,
+        None => {
+            let mut f = [0.0; N];
+            for (l, x) in group.iter().enumerate() {
+                f[l] = x[n - 1];
+            }
+            f
+        }
+    };
     set_state(&mut state, zi, &last);
     cascade(coef, &mut state, &mut right, true);
-    run_blocks(coef, &mut state, group, &mut frames, true);
+    run_blocks(coef, &mut state, None, group, &mut frames, true);
 }
 
 #[cfg(test)]
@@ -436,6 +549,61 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn filtering_into_new_buffers_equals_filtering_in_place() {
+        // every section count of the fixed kernels and one beyond (7)
+        let base: Vec<Vec<f64>> = (0..11)
+            .map(|c| {
+                (0..3000)
+                    .map(|i| ((i * (31 + c) % 97) as f64).cos())
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = base.iter().map(|x| &x[..]).collect();
+        for order in 1..=7 {
+            let sos = butter(order, Band::Bandpass(20.0, 450.0), 2000.0).unwrap();
+            let mut inplace = base.clone();
+            sosfiltfilt_many(&sos, &mut inplace, Padding::default()).unwrap();
+            let out = sosfiltfilt_from(&sos, &refs, Padding::default()).unwrap();
+            assert_eq!(out, inplace, "order {order}");
+        }
+    }
+
+    #[test]
+    fn the_baseline_path_gives_the_same_bits_as_the_widest() {
+        // the scalar (SSE2-class) code, with its software fused multiply-add,
+        // against whatever `pulp` picks on this machine (AVX-512 or AVX2 here)
+        use pulp::WithSimd;
+        let sos = butter(4, Band::Bandpass(20.0, 450.0), 2000.0).unwrap();
+        let x: Vec<Vec<f64>> = (0..3)
+            .map(|c| {
+                (0..2000)
+                    .map(|i| ((i * (7 + c)) as f64 * 0.01).sin())
+                    .collect()
+            })
+            .collect();
+        let coef: Vec<[f64; 5]> = sos
+            .sections
+            .iter()
+            .map(|s| [s[0], s[1], s[2], s[4], s[5]])
+            .collect();
+        let zi = sosfilt_zi(&sos);
+        let edge = default_padlen(&sos);
+        let mut scalar = x.clone();
+        Group::<8> {
+            coef: &coef,
+            zi: &zi,
+            src: None,
+            group: &mut scalar,
+            edge,
+            kind: PadType::Odd,
+        }
+        .with_simd(pulp::Scalar::new());
+        let mut widest = x.clone();
+        sosfiltfilt_many(&sos, &mut widest, Padding::default()).unwrap();
+        assert_eq!(scalar, widest);
     }
 
     #[test]
