@@ -121,6 +121,92 @@ fn digit_run(
 /// not a number at all; the caller then takes the general route).
 #[inline]
 pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<(f64, usize)> {
+    if let Some(r) = short_decimal(line, pos, d, decimal_comma) {
+        return Some(r);
+    }
+    scan_general(line, pos, d, decimal_comma)
+}
+
+/// The shape nearly every cell of an export has, `[-]D.DDDD[E[-]DD]` with 1-7
+/// digits before the point, at most 15 digits in all and at least 16 bytes of
+/// line left, parsed with two SWAR digit runs and few branches. `None` for
+/// anything else (the general scanner then reads the cell from the start), so
+/// this only ever saves time: the value is the same correctly rounded
+/// `m * 10^e` or `m / 10^-e` as the general scanner's.
+#[inline(always)]
+fn short_decimal(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<(f64, usize)> {
+    let word = |at: usize| -> Option<u64> {
+        let b = line.get(at..at + 8)?;
+        Some(u64::from_le_bytes(b.try_into().expect("8 bytes")))
+    };
+    let first = *line.get(pos)?;
+    let neg = first == b'-';
+    let i = pos + usize::from(neg);
+    let (len1, int) = swar_digits(word(i)?);
+    if len1 == 0 || len1 == 8 {
+        return None;
+    }
+    let point = line[i + len1];
+    if point != b'.' && !(decimal_comma && point == b',') {
+        return None;
+    }
+    let j = i + len1 + 1;
+    let (len2, frac) = swar_digits(word(j)?);
+    if len2 == 8 || len1 + len2 > 15 {
+        return None;
+    }
+    let mant = int * POW10_U64[len2] + frac;
+    let mut k = j + len2;
+    let mut exp = 0i32;
+    match line.get(k) {
+        None => {}
+        Some(&c) if c == d => {}
+        Some(b'e' | b'E') => {
+            k += 1;
+            let eneg = line.get(k) == Some(&b'-');
+            if eneg || line.get(k) == Some(&b'+') {
+                k += 1;
+            }
+            let start = k;
+            while let Some(c) = line.get(k).filter(|c| c.is_ascii_digit()) {
+                if k - start == 3 {
+                    return None;
+                }
+                exp = exp * 10 + i32::from(c - b'0');
+                k += 1;
+            }
+            if k == start || line.get(k).is_some_and(|&c| c != d) {
+                return None;
+            }
+            if eneg {
+                exp = -exp;
+            }
+        }
+        Some(_) => return None,
+    }
+    let e = exp - len2 as i32;
+    let m = mant as f64;
+    let v = if mant == 0 {
+        0.0
+    } else if (0..=22).contains(&e) {
+        m * POW10[e as usize]
+    } else if (-22..0).contains(&e) {
+        m / POW10[(-e) as usize]
+    } else {
+        return None;
+    };
+    Some((with_sign(v, neg), k))
+}
+
+/// `-v` when `neg`, for `v >= 0`, without a branch: the sign of a data cell is
+/// random, and a mispredicted branch per cell cost more than the parse.
+#[inline(always)]
+fn with_sign(v: f64, neg: bool) -> f64 {
+    f64::from_bits(v.to_bits() | (u64::from(neg) << 63))
+}
+
+/// The general scanner behind [`scan_cell`].
+fn scan_general(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<(f64, usize)> {
     let n = line.len();
     let mut i = pos;
     if i == n || line[i] == d {
@@ -188,7 +274,7 @@ pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
     } else {
         return None;
     };
-    Some((if neg { -v } else { v }, i))
+    Some((with_sign(v, neg), i))
 }
 
 fn slow_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
@@ -255,6 +341,47 @@ mod tests {
         assert_eq!(scan_cell(line, 15, b',', false), None);
         assert_eq!(scan_cell(line, 19, b',', false), Some((7.0, 20)));
         assert_eq!(scan_cell(b"1,5;2", 0, b';', true), Some((1.5, 3)));
+    }
+
+    #[test]
+    fn short_decimals_inside_a_long_line_equal_std_parse() {
+        // the cells the short path takes (16 bytes of line behind them) and
+        // the ones it must hand back to the general scanner
+        for cell in [
+            "5.10381E-4",
+            "-8.19100E-5",
+            "-650.562",
+            "1411.898",
+            "0.000",
+            "-0.0",
+            "1.5e+05",
+            "2.5E22",
+            "7.25E-300",
+            "9.9999999999999E-7",
+            "12345678.5",
+            "1.2345678901234567",
+            "1.5E1234",
+            "1.5E",
+            "1.5E-",
+            "1.5x",
+            "-.5",
+            "3.",
+        ] {
+            let line = format!("{cell},0.1,0.2,0.3,0.4,0.5");
+            let want = cell.parse::<f64>().ok().filter(|v| v.is_finite());
+            let got = scan_cell(line.as_bytes(), 0, b',', false);
+            match (got, want) {
+                (Some((v, end)), Some(w)) => {
+                    assert_eq!(v.to_bits(), w.to_bits(), "{cell}");
+                    assert_eq!(end, cell.len(), "{cell}");
+                }
+                (None, _) => assert!(
+                    want.is_none() || parse_f64(cell.as_bytes(), false) == want,
+                    "{cell}"
+                ),
+                (Some(v), None) => panic!("{cell} read as {v:?}"),
+            }
+        }
     }
 
     #[test]
