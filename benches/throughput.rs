@@ -225,11 +225,7 @@ fn main() {
             best(3, || {
                 let f = emg::bandpass(&signal, &idx, &names, &d).unwrap();
                 let env = emg::envelope(f, &d, Stage::Envelope).unwrap();
-                let refs: Vec<f64> = env
-                    .channels
-                    .iter()
-                    .map(|c| c.data.iter().fold(0.0f64, |m, v| m.max(*v)))
-                    .collect();
+                let refs: Vec<f64> = env.channels.iter().map(|c| emg::peak(&c.data).0).collect();
                 let (pct, _) = emg::normalise(env, &refs);
                 assert_eq!(pct.len(), FS as usize * SECONDS);
             })

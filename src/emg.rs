@@ -352,18 +352,31 @@ fn best_window(x: &[f64], w: usize) -> (f64, usize) {
     best
 }
 
+/// The largest sample of `x` (no NaN) and the index of its first occurrence;
+/// `(-inf, 0)` when empty. The maximum is taken over eight interleaved running
+/// maxima (one vector register), then its first index is searched for.
+pub fn peak(x: &[f64]) -> (f64, usize) {
+    let mut lanes = [f64::NEG_INFINITY; 8];
+    let mut chunks = x.chunks_exact(8);
+    for c in chunks.by_ref() {
+        for (m, v) in lanes.iter_mut().zip(c) {
+            *m = if *v > *m { *v } else { *m };
+        }
+    }
+    let m = chunks
+        .remainder()
+        .iter()
+        .chain(&lanes)
+        .fold(f64::NEG_INFINITY, |m, v| if *v > m { *v } else { m });
+    (m, x.iter().position(|v| *v == m).unwrap_or(0))
+}
+
 /// The MVC reference of one envelope channel: (value, time of the peak or of the
 /// window's centre).
 pub fn mvc_reference(env: &[f64], rate_hz: f64, start_s: f64, d: &EmgDesign) -> (f64, f64) {
     match d.mvc {
         MvcMethod::Peak => {
-            let (i, v) = env
-                .iter()
-                .enumerate()
-                .fold(
-                    (0, f64::NEG_INFINITY),
-                    |b, (i, v)| if *v > b.1 { (i, *v) } else { b },
-                );
+            let (v, i) = peak(env);
             (v, start_s + i as f64 / rate_hz)
         }
         MvcMethod::BestWindow => {
@@ -475,6 +488,32 @@ pub fn padding_samples(d: &EmgDesign) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn peak_is_the_first_largest_sample() {
+        // against the plain scan, with ties (the first wins) at every offset
+        // modulo the eight lanes and in the tail
+        assert_eq!(peak(&[]), (f64::NEG_INFINITY, 0));
+        for n in 1..40 {
+            for at in 0..n {
+                let mut x: Vec<f64> = (0..n).map(|i| ((i * 7 % 5) as f64) * 0.1).collect();
+                x[at] = 2.0;
+                if at + 9 < n {
+                    x[at + 9] = 2.0;
+                }
+                let naive = x
+                    .iter()
+                    .enumerate()
+                    .fold(
+                        (f64::NEG_INFINITY, 0),
+                        |b, (i, v)| {
+                            if *v > b.0 { (*v, i) } else { b }
+                        },
+                    );
+                assert_eq!(peak(&x), naive, "n={n} at={at}");
+            }
+        }
+    }
 
     #[test]
     fn best_window_finds_the_plateau() {
