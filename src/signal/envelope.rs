@@ -2,10 +2,11 @@
 //!
 //! Moving RMS: centred window of L = 2h + 1 samples, h = floor(W·fs/2000 + 0.5)
 //! (W in ms; 50 ms at 2000 Hz is 101 samples); near the ends the mean is over the
-//! samples that exist. The running sum of squares is kept in double-double
-//! arithmetic (error-free two-sum), so it does not drift: after ten minutes of
-//! signal every window equals a direct sum to ~1e-15 relative, even after a
-//! large burst.
+//! samples that exist. Each window's sum of squares is put together from sums
+//! of squares only (no running sum that subtracts the samples leaving the
+//! window), so nothing cancels and nothing drifts: after ten minutes of signal,
+//! even after a burst 10^6 times louder than the rest, every window equals a
+//! direct sum to ~1e-15 relative (bound: (2h + 1) · 2^-53).
 
 /// Full-wave rectification, in place.
 pub fn rectify(x: &mut [f64]) {
@@ -17,14 +18,6 @@ pub fn rectify(x: &mut [f64]) {
 /// Half window h in samples for a window of `window_ms` at `fs`.
 pub fn half_window(window_ms: f64, fs: f64) -> usize {
     (window_ms * fs / 2000.0 + 0.5).floor() as usize
-}
-
-/// Error-free sum: a + b = s + e exactly (Knuth's TwoSum).
-#[inline(always)]
-fn two_sum(a: f64, b: f64) -> (f64, f64) {
-    let s = a + b;
-    let bb = s - a;
-    (s, (a - (s - bb)) + (b - bb))
 }
 
 /// Centred moving RMS of `x` with half window `h`.
@@ -47,13 +40,13 @@ pub fn moving_rms_many(xs: &[&[f64]], h: usize) -> Vec<Vec<f64>> {
 /// Centred moving RMS of several channels of equal length, in place, up to
 /// `LANES` channels side by side.
 ///
-/// Each window's sum of squares is a double-double `hi + lo`: each step forms
-/// the change `x_in² − x_out²` exactly as a pair, adds it to `hi` exactly, and
-/// keeps both rounding errors in `lo`; only one addition sits on `hi`'s
-/// dependency chain per sample, and the lanes are independent chains. The
-/// squares of the samples still in a window are kept in a small ring, so the
-/// output can overwrite the input. Rectifying first is not needed: `|x|² = x²`
-/// exactly.
+/// Outputs are formed in blocks of B = min(64, 2h + 1) samples. All windows of
+/// a block share a core (the samples every one of them covers, summed once);
+/// each window adds to it the squares it has on the left of the core, summed
+/// outwards from the core, and those on the right, likewise. Every term is a
+/// square, so the sum has no cancellation. The squares of the samples still in
+/// a window are kept in a small ring, so the output can overwrite the input.
+/// Rectifying first is not needed: `|x|² = x²` exactly.
 pub fn moving_rms_in_place(xs: &mut [Vec<f64>], h: usize) {
     let n = xs.first().map_or(0, |x| x.len());
     assert!(xs.iter().all(|x| x.len() == n), "channels of equal length");
@@ -104,50 +97,57 @@ fn load_squares<const N: usize>(group: &[Vec<f64>], ring: &mut [[f64; N]], from:
     }
 }
 
-/// One step of the double-double running sum: `+ add − sub`.
-#[inline(always)]
-fn dd_step<const N: usize>(add: &[f64; N], sub: &[f64; N], hi: &mut [f64; N], lo: &mut [f64; N]) {
-    for l in 0..N {
-        let (d, ed) = two_sum(add[l], -sub[l]);
-        let (s, e) = two_sum(hi[l], d);
-        hi[l] = s;
-        lo[l] += e + ed;
-    }
-}
-
 #[inline(always)]
 fn rms_group<const N: usize>(group: &mut [Vec<f64>], h: usize) {
     let n = group[0].len();
-    // live squares: [i0 - h, i1 + h + 1) for a block [i0, i1)
-    let size = (RMS_BLOCK + 2 * h + 2).next_power_of_two();
+    let block = RMS_BLOCK.min(2 * h + 1);
+    // live squares: [i0 - h, i1 + h) for a block [i0, i1)
+    let size = (block + 2 * h + 2).next_power_of_two();
     let mask = size - 1;
     let mut ring = vec![[0.0; N]; size];
     let mut out = [[0.0; N]; RMS_BLOCK];
-    let (mut hi, mut lo) = ([0.0f64; N], [0.0f64; N]);
-    let zero = [0.0; N];
-    let first = h.min(n - 1) + 1;
-    load_squares(group, &mut ring, 0, first);
-    for k in 0..first {
-        let add = ring[k & mask];
-        dd_step(&add, &zero, &mut hi, &mut lo);
-    }
+    let lo = |i: usize| i.saturating_sub(h);
+    let hi = |i: usize| (i + h).min(n - 1);
+    let mut loaded = 0;
     let mut i0 = 0;
     while i0 < n {
-        let i1 = (i0 + RMS_BLOCK).min(n);
-        load_squares(group, &mut ring, (i0 + h + 1).max(first), i1 + h + 1);
+        let i1 = (i0 + block).min(n);
+        let need = hi(i1 - 1) + 1;
+        load_squares(group, &mut ring, loaded, need);
+        loaded = need;
+        // the core: [lo(i1 - 1), hi(i0)], covered by every window of the block
+        let mut core = [0.0; N];
+        for j in lo(i1 - 1)..=hi(i0) {
+            let sq = &ring[j & mask];
+            for l in 0..N {
+                core[l] += sq[l];
+            }
+        }
+        // right of the core, outwards: out[k] = squares (hi(i0), hi(i)]
+        let mut right = [0.0; N];
         for i in i0..i1 {
-            let count = ((i + h).min(n - 1) - i.saturating_sub(h) + 1) as f64;
+            if i > i0 && i + h < n {
+                let sq = &ring[(i + h) & mask];
+                for l in 0..N {
+                    right[l] += sq[l];
+                }
+            }
+            out[i - i0] = right;
+        }
+        // left of the core, outwards, and the window's mean square
+        let mut left = [0.0; N];
+        for i in (i0..i1).rev() {
+            if i + 1 < i1 && i >= h {
+                let sq = &ring[(i - h) & mask];
+                for l in 0..N {
+                    left[l] += sq[l];
+                }
+            }
+            let count = (hi(i) - lo(i) + 1) as f64;
             let o = &mut out[i - i0];
             for l in 0..N {
-                o[l] = ((hi[l] + lo[l]).max(0.0) / count).sqrt();
+                o[l] = (((left[l] + core[l]) + o[l]) / count).sqrt();
             }
-            let add = if i + h + 1 < n {
-                ring[(i + h + 1) & mask]
-            } else {
-                zero
-            };
-            let sub = if i >= h { ring[(i - h) & mask] } else { zero };
-            dd_step(&add, &sub, &mut hi, &mut lo);
         }
         for (l, x) in group.iter_mut().enumerate() {
             for (v, o) in x[i0..i1].iter_mut().zip(&out) {
@@ -208,6 +208,24 @@ mod tests {
                 moving_rms_in_place(&mut many, h);
                 for ch in &many {
                     assert_eq!(ch, &single, "h={h} k={k}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_length_and_window_against_the_direct_sum() {
+        // last blocks that start within h of the end, windows longer than the
+        // signal, blocks shorter than 64 (2h + 1 < 64), signals of one sample
+        for n in (1..200).chain([255, 256, 257, 1000]) {
+            let x: Vec<f64> = (0..n).map(|i| ((i * 29 % 17) as f64 - 8.0) * 0.1).collect();
+            for h in [0, 1, 2, 5, 31, 32, 50, 63, 64, 100, 300] {
+                let direct = moving_rms_direct(&x, h);
+                for (i, (a, b)) in moving_rms(&x, h).iter().zip(&direct).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 1e-14 * b.abs().max(1e-300),
+                        "n={n} h={h} i={i}: {a} vs {b}"
+                    );
                 }
             }
         }
