@@ -142,6 +142,31 @@ impl Block {
     }
 }
 
+impl Block {
+    /// Frame and sub frame of each row before line `stop`, with its line
+    /// number, parsed one by one (the error path: when a cell of this block is
+    /// bad, an earlier frame error in the same block must be reported first).
+    /// Stops at the first row that does not parse.
+    pub fn frames_before(&self, l: &Layout<'_>, stop: usize) -> Vec<(usize, i64, i64)> {
+        let mut out = Parsed {
+            frames: Vec::new(),
+            subs: Vec::new(),
+            columns: vec![Vec::new(); l.width - 2],
+        };
+        let mut rows = Vec::new();
+        for &(start, end, line_no, _) in self.lines.iter().take_while(|r| r.2 < stop) {
+            if parse_row(&self.bytes[start..end], l, &mut out).is_err() {
+                break;
+            }
+            rows.push(line_no);
+        }
+        rows.into_iter()
+            .zip(out.frames.into_iter().zip(out.subs))
+            .map(|(no, (f, s))| (no, f, s))
+            .collect()
+    }
+}
+
 fn located(
     path: &Path,
     line: usize,

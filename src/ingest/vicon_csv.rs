@@ -576,17 +576,23 @@ fn read_rows<R: BufRead + Send>(
         }
         Ok(())
     };
-    // Reading the next block overlaps parsing this one (rayon::join: the
-    // parse's chunks go to whichever thread is free). A bad cell in this block
-    // is reported before anything met while reading on.
+    // Three blocks in flight: while this block is parsed (its chunks go to
+    // whichever thread is free), the next one is read and the previous one's
+    // rows are checked and appended to the columns (the append writes the
+    // columns' fresh memory, about a fifth of the time, so it must not wait
+    // for the parse). Errors keep file order: the previous block's first,
+    // then this block's, then a read error further on.
+    let mut prev = rows::Block::default();
     let mut block = rows::Block::default();
     let mut next = rows::Block::default();
+    let mut pending: Option<Vec<rows::Parsed>> = None;
+    let mut reserved = false;
     let mut more = fill(&mut block, lines).map_err(io)?;
     loop {
         if let Some(k) = block.len().checked_sub(1) {
             last_line = block.line_no(k);
         }
-        if check.rows == 0 && more {
+        if !reserved && more {
             // size the columns for the rest of the file once
             if let Some(size) = size_hint {
                 let rows = (size as f64 / block.bytes_per_line()) as usize;
@@ -594,18 +600,41 @@ fn read_rows<R: BufRead + Send>(
                     c.data.reserve(rows.saturating_sub(c.data.len()));
                 }
             }
+            reserved = true;
         }
-        let (parsed, read) = if more {
-            let (r, p) = rayon::join(|| fill(&mut next, lines), || block.parse(path, &layout));
-            (p, Some(r))
-        } else {
-            (block.parse(path, &layout), None)
+        let ((read, appended), parsed) = rayon::join(
+            || {
+                rayon::join(
+                    || more.then(|| fill(&mut next, lines)),
+                    || match pending.take() {
+                        Some(p) => append(&prev, p, section, &mut check),
+                        None => Ok(()),
+                    },
+                )
+            },
+            || block.parse(path, &layout),
+        );
+        appended?;
+        let parsed = match parsed {
+            Ok(p) => p,
+            Err(e) => {
+                // a frame error earlier in this block comes first in the file
+                for (no, frame, sub) in block.frames_before(&layout, e.line.unwrap_or(usize::MAX)) {
+                    check.next(path, no, frame, sub)?;
+                }
+                return Err(e);
+            }
         };
-        append(&block, parsed?, section, &mut check)?;
         match read {
-            None => break,
+            None => {
+                append(&block, parsed, section, &mut check)?;
+                break;
+            }
             Some(r) => more = r.map_err(io)?,
         }
+        pending = Some(parsed);
+        // the parsed block waits for its append, the read one is parsed next
+        std::mem::swap(&mut prev, &mut block);
         std::mem::swap(&mut block, &mut next);
         next.clear();
     }

@@ -281,3 +281,22 @@ fn a_bad_cell_blocks_into_a_long_file_names_its_line() {
     let e = vicon(&good[..good.len() - 10]);
     at(&e, 5 + rows, Some(4), "truncated file?");
 }
+
+#[test]
+fn a_frame_error_is_reported_before_a_bad_cell_in_a_later_block() {
+    // a block's frame numbers are checked while the next block is parsed; the
+    // earlier error in the file still wins, blocks apart or in the same block
+    // (where the bad cell used to be reported first)
+    let rows = 200_000;
+    let good = long_devices(rows);
+    for (bad_row, gap) in [(40_000, 600), (40_000, 20_000), (40_000, 60_000)] {
+        let line = 6 + bad_row;
+        let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
+        let frame = bad_row / 10 + 1;
+        lines[line - 1] = lines[line - 1].replacen(&format!("{frame},"), "7,", 1);
+        lines[line - 1 + gap] = lines[line - 1 + gap].replacen("1.25E-04", "oops", 1);
+        let e = vicon(&(lines.join("\n") + "\n"));
+        let want = format!("frame 7 follows frame {} (expected {frame})", frame - 1);
+        at(&e, line, Some(1), &want);
+    }
+}
