@@ -8,10 +8,13 @@
 //! - initial state `sosfilt_zi(sos) * ext[0]` forward and `* y[-1]` backward;
 //! - a signal not longer than the padding is an error.
 //!
-//! Sections are direct form II transposed. The multi-channel kernel runs
-//! [`LANES`] channels side by side so that independent recurrences fill the
-//! pipeline; each channel's arithmetic is exactly the scalar sequence (no
-//! reassociation), so results do not depend on how channels are grouped.
+//! Sections are direct form II transposed, each update one fused multiply-add
+//! (`y = b0 x + s0`, `s0 = -a1 y + (b1 x + s1)`, `s1 = -a2 y + b2 x`). The
+//! multi-channel kernel runs [`LANES`] channels side by side so that
+//! independent recurrences fill the pipeline; each channel's arithmetic is
+//! exactly the scalar sequence (no reassociation), so results do not depend on
+//! how channels are grouped or which vector width runs. The one-pass
+//! [`sosfilt`] goes through the `biquad` crate (separate multiply and add).
 
 use biquad::{Biquad, Coefficients, DirectForm2Transposed};
 
