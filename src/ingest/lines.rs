@@ -62,8 +62,12 @@ impl<R: BufRead> LineReader<R> {
     }
 
     /// Append the next line (without its line end) to `dst`; returns its line
-    /// number and whether it had a line end, or `None` at the end of the file.
-    pub fn append_line(&mut self, dst: &mut Vec<u8>) -> std::io::Result<Option<(usize, bool)>> {
+    /// number, whether it had a line end and the bytes it took in the file
+    /// (line end included), or `None` at the end of the file.
+    pub fn append_line(
+        &mut self,
+        dst: &mut Vec<u8>,
+    ) -> std::io::Result<Option<(usize, bool, usize)>> {
         let start = dst.len();
         let n = self.inner.read_until(b'\n', dst)?;
         if n == 0 {
@@ -77,13 +81,71 @@ impl<R: BufRead> LineReader<R> {
         if dst.len() > start && dst.last() == Some(&b'\r') {
             dst.pop();
         }
-        Ok(Some((self.line_no, has_newline)))
+        Ok(Some((self.line_no, has_newline, n)))
+    }
+
+    /// Append whole lines from the reader's buffer to `dst` in one copy, as
+    /// long as `dst` is shorter than `limit` bytes: each line's `(start, end,
+    /// number)` in `dst` (line end excluded from the range, kept in `dst`) goes
+    /// to `rows`. Stops after a line of nothing but `delim` and white space,
+    /// which is consumed and not recorded. `Bulk::Partial` when the buffer
+    /// holds no whole line (a line across the buffer's end, or the file's last
+    /// line without a line end): read that one with [`Self::append_line`].
+    pub fn append_lines(
+        &mut self,
+        dst: &mut Vec<u8>,
+        delim: u8,
+        limit: usize,
+        rows: &mut Vec<(usize, usize, usize, bool)>,
+    ) -> std::io::Result<Bulk> {
+        let buf = self.inner.fill_buf()?;
+        if buf.is_empty() {
+            return Ok(Bulk::End);
+        }
+        let base = dst.len();
+        let (mut taken, mut kept) = (0, 0);
+        let mut result = Bulk::Partial;
+        for nl in memchr::memchr_iter(b'\n', buf) {
+            let start = taken;
+            let mut end = nl;
+            if end > start && buf[end - 1] == b'\r' {
+                end -= 1;
+            }
+            self.line_no += 1;
+            taken = nl + 1;
+            if is_blank(&buf[start..end], delim) {
+                result = Bulk::Blank;
+                break;
+            }
+            rows.push((base + start, base + end, self.line_no, true));
+            kept = taken;
+            result = Bulk::Lines;
+            if base + kept >= limit {
+                break;
+            }
+        }
+        dst.extend_from_slice(&buf[..kept]);
+        self.inner.consume(taken);
+        Ok(result)
     }
 
     /// 1-based number of the line last returned.
     pub fn line_no(&self) -> usize {
         self.line_no
     }
+}
+
+/// What [`LineReader::append_lines`] met.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bulk {
+    /// Whole lines were appended (maybe none: the limit was reached).
+    Lines,
+    /// A blank line, after the lines appended.
+    Blank,
+    /// No whole line in the buffer.
+    Partial,
+    /// The end of the file.
+    End,
 }
 
 /// Trim ASCII spaces and tabs.

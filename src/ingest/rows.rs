@@ -40,6 +40,8 @@ pub struct Block {
     bytes: Vec<u8>,
     /// (start, end, line number, ends with a line break)
     lines: Vec<(usize, usize, usize, bool)>,
+    /// Bytes of the file the lines took, line ends included.
+    taken: usize,
 }
 
 /// The parsed rows of a block.
@@ -76,20 +78,49 @@ impl Block {
         delim: u8,
     ) -> std::io::Result<bool> {
         let start = self.bytes.len();
-        let Some((no, has_newline)) = lines.append_line(&mut self.bytes)? else {
+        let Some((no, has_newline, taken)) = lines.append_line(&mut self.bytes)? else {
             return Ok(false);
         };
         if super::lines::is_blank(&self.bytes[start..], delim) {
             self.bytes.truncate(start);
             return Ok(false);
         }
+        self.taken += taken;
         self.lines.push((start, self.bytes.len(), no, has_newline));
         Ok(true)
     }
 
-    /// Mean bytes per line (line ends included).
+    /// Fill the block up to its size from `lines`, whole buffers of lines at a
+    /// time (one copy, line ends found by `memchr`), one line at a time only
+    /// where a line crosses the reader's buffer. Returns false once the file
+    /// or the section (a blank line) has ended.
+    pub fn fill<R: std::io::BufRead>(
+        &mut self,
+        lines: &mut super::lines::LineReader<R>,
+        delim: u8,
+    ) -> std::io::Result<bool> {
+        use super::lines::Bulk;
+        while !self.is_full() {
+            let before = self.bytes.len();
+            match lines.append_lines(&mut self.bytes, delim, BLOCK_BYTES, &mut self.lines)? {
+                Bulk::Lines => self.taken += self.bytes.len() - before,
+                Bulk::Blank | Bulk::End => {
+                    self.taken += self.bytes.len() - before;
+                    return Ok(false);
+                }
+                Bulk::Partial => {
+                    if !self.read_line(lines, delim)? {
+                        return Ok(false);
+                    }
+                }
+            }
+        }
+        Ok(true)
+    }
+
+    /// Mean bytes per line in the file (line ends included).
     pub fn bytes_per_line(&self) -> f64 {
-        (self.bytes.len() + 2 * self.lines.len()) as f64 / self.lines.len().max(1) as f64
+        self.taken as f64 / self.lines.len().max(1) as f64
     }
 
     /// Number of lines in the block.
@@ -111,6 +142,7 @@ impl Block {
     pub fn clear(&mut self) {
         self.bytes.clear();
         self.lines.clear();
+        self.taken = 0;
     }
 
     /// Line number of the block's row `k`.
@@ -294,4 +326,51 @@ fn parse_row(line: &[u8], l: &Layout<'_>, out: &mut Parsed) -> Result<(), CellEr
     out.frames.push(frame);
     out.subs.push(sub);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ingest::lines::LineReader;
+    use std::io::BufReader;
+
+    /// The lines of a block as (text, line number, has line end).
+    fn lines_of(b: &Block) -> Vec<(String, usize, bool)> {
+        b.lines
+            .iter()
+            .map(|&(s, e, no, nl)| (String::from_utf8_lossy(&b.bytes[s..e]).into_owned(), no, nl))
+            .collect()
+    }
+
+    #[test]
+    fn bulk_fill_equals_line_by_line_at_every_buffer_size() {
+        // CRLF and LF, lines across the reader's buffer, a blank line ending
+        // the section with the next section's first line still to be read, a
+        // last line without a line end
+        let text = "1,0,2.5\r\n1,1,-3\n2,0,4E-2\r\n,,\r\nTrajectories\n7,0,1\n8,0,2";
+        for cap in 1..=48 {
+            let mut slow_lines = LineReader::new(BufReader::with_capacity(cap, text.as_bytes()));
+            let mut slow = Block::default();
+            while slow.read_line(&mut slow_lines, b',').unwrap() {}
+            let mut bulk_lines = LineReader::new(BufReader::with_capacity(cap, text.as_bytes()));
+            let mut bulk = Block::default();
+            assert!(!bulk.fill(&mut bulk_lines, b',').unwrap(), "cap {cap}");
+            assert_eq!(lines_of(&bulk), lines_of(&slow), "cap {cap}");
+            assert_eq!(bulk.len(), 3);
+            let next = bulk_lines.next_line().unwrap().unwrap();
+            assert_eq!((next.text, next.no), (&b"Trajectories"[..], 5), "cap {cap}");
+            let mut rest = Block::default();
+            assert!(!rest.fill(&mut bulk_lines, b',').unwrap());
+            assert_eq!(
+                lines_of(&rest),
+                vec![("7,0,1".into(), 6, true), ("8,0,2".into(), 7, false)],
+                "cap {cap}"
+            );
+            // bytes per line counts the line ends: 26 bytes in 3 lines
+            assert!(
+                (bulk.bytes_per_line() - 26.0 / 3.0).abs() < 1e-12,
+                "cap {cap}"
+            );
+        }
+    }
 }

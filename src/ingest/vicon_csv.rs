@@ -551,14 +551,7 @@ fn read_rows<R: BufRead + Send>(
     let mut last_line = section.line;
     let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
     // Fill a block with lines; false once the section or the file has ended.
-    let fill = |block: &mut rows::Block, lines: &mut LineReader<R>| -> std::io::Result<bool> {
-        while !block.is_full() {
-            if !block.read_line(lines, d)? {
-                return Ok(false);
-            }
-        }
-        Ok(true)
-    };
+    let fill = |block: &mut rows::Block, lines: &mut LineReader<R>| block.fill(lines, d);
     let append = |block: &rows::Block,
                   parsed: Vec<rows::Parsed>,
                   section: &mut Section,
