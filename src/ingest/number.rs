@@ -184,7 +184,16 @@ fn short_decimal(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
         }
         Some(_) => return None,
     }
-    let e = exp - len2 as i32;
+    Some((clinger(mant, exp - len2 as i32, neg)?, k))
+}
+
+/// `±mant · 10^e` when that is one correctly rounded operation on exact
+/// operands (Clinger's fast path: `mant <= 2^53`, `|e| <= 22`), else `None`.
+#[inline(always)]
+fn clinger(mant: u64, e: i32, neg: bool) -> Option<f64> {
+    if mant > (1u64 << 53) {
+        return None;
+    }
     let m = mant as f64;
     let v = if mant == 0 {
         0.0
@@ -195,7 +204,7 @@ fn short_decimal(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
     } else {
         return None;
     };
-    Some((with_sign(v, neg), k))
+    Some(with_sign(v, neg))
 }
 
 /// `-v` when `neg`, for `v >= 0`, without a branch: the sign of a data cell is
@@ -260,21 +269,7 @@ fn scan_general(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<(
     if i < n && line[i] != d {
         return None;
     }
-    if mant > (1u64 << 53) {
-        return None;
-    }
-    let e = exp - frac as i32;
-    let m = mant as f64;
-    let v = if mant == 0 {
-        0.0
-    } else if (0..=22).contains(&e) {
-        m * POW10[e as usize]
-    } else if (-22..0).contains(&e) {
-        m / POW10[(-e) as usize]
-    } else {
-        return None;
-    };
-    Some((with_sign(v, neg), i))
+    Some((clinger(mant, exp - frac as i32, neg)?, i))
 }
 
 fn slow_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
