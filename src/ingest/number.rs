@@ -128,16 +128,23 @@ pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
 }
 
 /// The shape nearly every cell of an export has, `[-]D.DDDD[E[-]DD]` with 1-7
-/// digits before the point, at most 15 digits in all and at least 16 bytes of
-/// line left, parsed with two SWAR digit runs and few branches. `None` for
+/// digits before the point and at most 15 digits in all, parsed with two SWAR
+/// digit runs and few branches (the last cell of a line too: the words are
+/// padded with zeros past its end). `None` for
 /// anything else (the general scanner then reads the cell from the start), so
 /// this only ever saves time: the value is the same correctly rounded
 /// `m * 10^e` or `m / 10^-e` as the general scanner's.
 #[inline(always)]
 fn short_decimal(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<(f64, usize)> {
+    // eight bytes from `at`, zeros (not digits) past the end of the line
     let word = |at: usize| -> Option<u64> {
-        let b = line.get(at..at + 8)?;
-        Some(u64::from_le_bytes(b.try_into().expect("8 bytes")))
+        if let Some(b) = line.get(at..at + 8) {
+            return Some(u64::from_le_bytes(b.try_into().expect("8 bytes")));
+        }
+        let rest = line.get(at..)?;
+        let mut b = [0u8; 8];
+        b[..rest.len()].copy_from_slice(rest);
+        Some(u64::from_le_bytes(b))
     };
     let first = *line.get(pos)?;
     let neg = first == b'-';
@@ -146,7 +153,7 @@ fn short_decimal(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
     if len1 == 0 || len1 == 8 {
         return None;
     }
-    let point = line[i + len1];
+    let point = *line.get(i + len1)?;
     if point != b'.' && !(decimal_comma && point == b',') {
         return None;
     }
@@ -339,7 +346,7 @@ mod tests {
     }
 
     #[test]
-    fn short_decimals_inside_a_long_line_equal_std_parse() {
+    fn short_decimals_equal_std_parse_wherever_they_are_in_the_line() {
         // the cells the short path takes (16 bytes of line behind them) and
         // the ones it must hand back to the general scanner
         for cell in [
@@ -362,19 +369,25 @@ mod tests {
             "-.5",
             "3.",
         ] {
-            let line = format!("{cell},0.1,0.2,0.3,0.4,0.5");
             let want = cell.parse::<f64>().ok().filter(|v| v.is_finite());
-            let got = scan_cell(line.as_bytes(), 0, b',', false);
-            match (got, want) {
-                (Some((v, end)), Some(w)) => {
-                    assert_eq!(v.to_bits(), w.to_bits(), "{cell}");
-                    assert_eq!(end, cell.len(), "{cell}");
+            // first in a long line, and last in a line (fewer than 8 bytes left)
+            for (line, pos) in [
+                (format!("{cell},0.1,0.2,0.3,0.4,0.5"), 0),
+                (format!("0,{cell}"), 2),
+                (cell.to_string(), 0),
+            ] {
+                let got = scan_cell(line.as_bytes(), pos, b',', false);
+                match (got, want) {
+                    (Some((v, end)), Some(w)) => {
+                        assert_eq!(v.to_bits(), w.to_bits(), "{line}");
+                        assert_eq!(end, pos + cell.len(), "{line}");
+                    }
+                    (None, _) => assert!(
+                        want.is_none() || parse_f64(cell.as_bytes(), false) == want,
+                        "{line}"
+                    ),
+                    (Some(v), None) => panic!("{line} read as {v:?}"),
                 }
-                (None, _) => assert!(
-                    want.is_none() || parse_f64(cell.as_bytes(), false) == want,
-                    "{cell}"
-                ),
-                (Some(v), None) => panic!("{cell} read as {v:?}"),
             }
         }
     }
