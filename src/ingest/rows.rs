@@ -14,10 +14,14 @@ use super::error::{ErrorKind, IngestError};
 use super::lines::trim;
 use super::number::{parse_f64, scan_cell};
 
-/// Bytes gathered before a block is parsed.
-const BLOCK_BYTES: usize = 512 << 10;
+/// Bytes gathered before a block is parsed. 4 MB blocks of 1024-line chunks
+/// read the 230 MB benchmark file in 0.34-0.40 s against 0.38-0.48 s for
+/// 512 KB blocks of 512 lines (alternating runs; 2 and 8 MB in between): fewer
+/// hand-overs between the reading, parsing and appending tasks, and more
+/// chunks per block to share between the threads.
+const BLOCK_BYTES: usize = 4 << 20;
 /// Lines per parallel chunk.
-const CHUNK_LINES: usize = 512;
+const CHUNK_LINES: usize = 1024;
 
 /// How to read a row.
 #[derive(Debug, Clone, Copy)]

@@ -243,8 +243,8 @@ fn the_command_line_says_one_line_and_exits_2() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-/// A Devices section of `rows` rows (~25 bytes each), so that several read
-/// blocks (512 KB) are needed; rows are 1-based from line 6.
+/// A Devices section of `rows` rows (~27 bytes each), so that several read
+/// blocks (4 MB) are needed; rows are 1-based from line 6.
 fn long_devices(rows: usize) -> String {
     let mut s =
         String::from("Devices\n1000\n,,EMG - TES,EMG - LES\nFrame,Sub Frame,TES,LES\n,,V,V\n");
@@ -258,7 +258,7 @@ fn long_devices(rows: usize) -> String {
 fn a_bad_cell_blocks_into_a_long_file_names_its_line() {
     // the rows are read in blocks while the previous block is parsed; the
     // error must still name the first bad cell in file order
-    let rows = 200_000;
+    let rows = 700_000;
     let good = long_devices(rows);
     let r = vicon_csv::read_from(
         good.as_bytes(),
@@ -267,7 +267,7 @@ fn a_bad_cell_blocks_into_a_long_file_names_its_line() {
     )
     .unwrap();
     assert_eq!(r.sections[0].samples(), rows);
-    for bad_row in [30_000, 150_000, rows - 20_001] {
+    for bad_row in [30_000, 400_000, rows - 20_001] {
         let line = 6 + bad_row;
         let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
         lines[line - 1] = lines[line - 1].replacen("-3.5E-05", "-3.5E-0x", 1);
@@ -287,9 +287,9 @@ fn a_frame_error_is_reported_before_a_bad_cell_in_a_later_block() {
     // a block's frame numbers are checked while the next block is parsed; the
     // earlier error in the file still wins, blocks apart or in the same block
     // (where the bad cell used to be reported first)
-    let rows = 200_000;
+    let rows = 700_000;
     let good = long_devices(rows);
-    for (bad_row, gap) in [(40_000, 600), (40_000, 20_000), (40_000, 60_000)] {
+    for (bad_row, gap) in [(200_000, 600), (200_000, 20_000), (100_000, 300_000)] {
         let line = 6 + bad_row;
         let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
         let frame = bad_row / 10 + 1;
