@@ -106,12 +106,11 @@ impl Block {
         use super::lines::Bulk;
         while !self.is_full() {
             let before = self.bytes.len();
-            match lines.append_lines(&mut self.bytes, delim, BLOCK_BYTES, &mut self.lines)? {
-                Bulk::Lines => self.taken += self.bytes.len() - before,
-                Bulk::Blank | Bulk::End => {
-                    self.taken += self.bytes.len() - before;
-                    return Ok(false);
-                }
+            let bulk = lines.append_lines(&mut self.bytes, delim, BLOCK_BYTES, &mut self.lines)?;
+            self.taken += self.bytes.len() - before;
+            match bulk {
+                Bulk::Lines => {}
+                Bulk::Blank | Bulk::End => return Ok(false),
                 Bulk::Partial => {
                     if !self.read_line(lines, delim)? {
                         return Ok(false);

@@ -168,8 +168,7 @@ pub fn check(x: &[f64], sos: &Sos, pad: Padding) -> Result<usize, FilterError> {
 
 /// Zero-phase filtering of one channel, as `scipy.signal.sosfiltfilt`.
 pub fn sosfiltfilt(sos: &Sos, x: &[f64], pad: Padding) -> Result<Vec<f64>, FilterError> {
-    let mut out = vec![x.to_vec()];
-    sosfiltfilt_many(sos, &mut out, pad).map_err(|(_, e)| e)?;
+    let mut out = sosfiltfilt_from(sos, &[x], pad).map_err(|(_, e)| e)?;
     Ok(out.pop().expect("one channel"))
 }
 
