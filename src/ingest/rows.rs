@@ -283,8 +283,9 @@ fn parse_row(line: &[u8], l: &Layout<'_>, out: &mut Parsed) -> Result<(), CellEr
     let e1 = cell_end(line, e0 + 1, d);
     let sub = int_cell(&line[e0 + 1..e1], 2, "Sub Frame")?;
     let mut pos = e1 + 1;
-    let ncol = l.width - 2;
-    for c in 0..ncol {
+    debug_assert!(out.columns.len() == l.width - 2 && l.factors.len() == l.width - 2);
+    let cells = out.columns.iter_mut().zip(l.factors).enumerate();
+    for (c, (column, &factor)) in cells {
         if pos > n {
             return Err(CellError {
                 column: c + 3,
@@ -292,14 +293,15 @@ fn parse_row(line: &[u8], l: &Layout<'_>, out: &mut Parsed) -> Result<(), CellEr
             });
         }
         let (v, end) = match scan_cell(line, pos, d, l.decimal_comma) {
-            Some((v, end)) => (if v.is_nan() { v } else { v * l.factors[c] }, end),
+            // (a gap's NaN stays NaN when scaled)
+            Some((v, end)) => (v * factor, end),
             None => {
                 let end = cell_end(line, pos, d);
                 let t = trim(&line[pos..end]);
                 let v = if t.is_empty() {
                     f64::NAN
                 } else if let Some(v) = parse_f64(t, l.decimal_comma) {
-                    v * l.factors[c]
+                    v * factor
                 } else {
                     return Err(CellError {
                         column: c + 3,
@@ -309,7 +311,7 @@ fn parse_row(line: &[u8], l: &Layout<'_>, out: &mut Parsed) -> Result<(), CellEr
                 (v, end)
             }
         };
-        out.columns[c].push(v);
+        column.push(v);
         pos = end + 1;
     }
     // anything beyond the header must be padding
