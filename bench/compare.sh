@@ -20,6 +20,12 @@ for k, label in (("csv", "Vicon CSV reader vs pandas.read_csv"),
                  ("study", "demo study, CSV to tables, vs pandas+scipy")):
     print(f"  {label:45s} {p[k] / r[k]:6.1f}x   (spinelab {r[k]:.3f} s, peer {p[k]:.3f} s)")
 print(f"  spinelab EMG chain: {r['emg_msamples_per_s']:.0f} M samples/s; scipy: {p['emg_msamples_per_s']:.0f} M samples/s")
+if "emg_floor" in r:
+    print(f"  EMG memory floor (a copy into fresh memory + 2 read-write passes, no arithmetic): "
+          f"{r['emg_floor']:.3f} s, peer / floor {p['emg'] / r['emg_floor']:.1f}x")
+if "study_read" in r:
+    print(f"  study: reading its CSV files alone takes {r['study_read']:.3f} s of spinelab's "
+          f"{r['study']:.3f} s; peer / read time {p['study'] / r['study_read']:.1f}x")
 if "mcap_read" in r:
     print("\none trial read from MCAP and from CSV (spinelab only):")
     for k in ("mcap_read", "mcap_csv_read"):

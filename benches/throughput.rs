@@ -254,6 +254,24 @@ fn main() {
             "emg stages: filtfilt in place {t_filter:.4} s, band-pass {t_bp:.4} s, envelope {:.4} s (clone of its input subtracted)",
             t_env - t_clone
         );
+        // The memory traffic no exact chain can avoid, with no arithmetic: the
+        // forward pass must write all of its output (into fresh memory) before
+        // the backward pass can start, and %MVC needs the envelope's maximum,
+        // known only after its last sample, so at least a copy into fresh
+        // memory and two read-write passes over it. peer / floor is the best
+        // ratio any implementation could reach on this machine.
+        let t_floor = best(3, || {
+            let mut out: Vec<Vec<f64>> = data.iter().map(|c| c.to_vec()).collect();
+            for _ in 0..2 {
+                for c in out.iter_mut() {
+                    for v in c.iter_mut() {
+                        *v *= 0.5;
+                    }
+                }
+            }
+            std::hint::black_box(&out);
+        });
+        println!("emg_floor {t_floor:.4}");
         println!(
             "emg_msamples_per_s {:.1}",
             (CHANNELS * FS as usize * SECONDS) as f64 / t_emg / 1e6
@@ -275,6 +293,29 @@ fn main() {
             assert!(r.failures.is_empty());
         });
         println!("study {t_study:.4}");
+        // reading the study's CSV files alone (both threads, one file each at
+        // a time, as the runner does): the part of the study time that is the
+        // reader's, whatever the later stages cost
+        let mut files = Vec::new();
+        for s in std::fs::read_dir(&study).unwrap() {
+            let s = s.unwrap().path();
+            if s.is_dir() {
+                for f in std::fs::read_dir(&s).unwrap() {
+                    let f = f.unwrap().path();
+                    if f.extension().is_some_and(|e| e == "csv") {
+                        files.push(f);
+                    }
+                }
+            }
+        }
+        let cfg = Default::default();
+        let t_read = best(3, || {
+            use rayon::prelude::*;
+            files.par_iter().for_each(|f| {
+                std::hint::black_box(spinelab::ingest::read_parts(f, &cfg).unwrap());
+            });
+        });
+        println!("study_read {t_read:.4}");
     }
 
     // 4. one long trial from MCAP and from CSV
