@@ -300,3 +300,82 @@ fn a_frame_error_is_reported_before_a_bad_cell_in_a_later_block() {
         at(&e, line, Some(1), &want);
     }
 }
+
+/// Every way of damaging a real export that the tests above do not spell out:
+/// one trial of the fixture study (Devices and Trajectories sections) cut at
+/// every third byte of its two header regions and at 150 places in its rows,
+/// and with 400 single bytes replaced by delimiters, line ends, signs, points,
+/// letters or bytes that are not text, and 100 bytes deleted. Each copy must
+/// read, or fail with one line that names the file — never panic; what reads
+/// must also convert to the trial model without panicking.
+#[test]
+fn damaged_exports_fail_with_one_line_and_never_panic() {
+    let path = crate::common::root().join("fixtures/study-small/S01/exo_8kg_1.csv");
+    let text = std::fs::read(&path).unwrap();
+    let name = Path::new("damaged/exo_8kg_1.csv");
+    let traj = text
+        .windows(12)
+        .position(|w| w == b"Trajectories")
+        .expect("a Trajectories section");
+    let mut copies: Vec<Vec<u8>> = Vec::new();
+    for region in [0, traj] {
+        for cut in (region..(region + 1500).min(text.len())).step_by(3) {
+            copies.push(text[..cut].to_vec());
+        }
+    }
+    for k in 0..150 {
+        copies.push(text[..k * text.len() / 150].to_vec());
+    }
+    let mut s = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = |n: usize| {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 33) as usize) % n
+    };
+    let bytes = b",;\n\r-+.Ee9 x\0\xff\"";
+    for _ in 0..400 {
+        let mut t = text.clone();
+        // half of them in the header regions, where a byte matters most
+        let at = if next(2) == 0 {
+            [0, traj][next(2)] + next(600)
+        } else {
+            next(t.len())
+        };
+        t[at] = bytes[next(bytes.len())];
+        copies.push(t);
+    }
+    for _ in 0..100 {
+        let mut t = text.clone();
+        t.remove(next(t.len()));
+        copies.push(t);
+    }
+    let (mut read, mut refused) = (0, 0);
+    for (i, t) in copies.iter().enumerate() {
+        let outcome = std::panic::catch_unwind(|| {
+            match vicon_csv::read_from(&t[..], name, &ViconOptions::default()) {
+                Ok(v) => {
+                    // the conversions may refuse (e.g. a damaged unit), never panic
+                    let markers = v.markers(name).map(|m| m.map(|m| m.frames()));
+                    let samples = v.signal().map(|s| s.len());
+                    Ok((markers.is_ok(), samples))
+                }
+                Err(e) => Err(e.to_string()),
+            }
+        });
+        match outcome {
+            Ok(Ok(_)) => read += 1,
+            Ok(Err(msg)) => {
+                assert!(msg.starts_with("damaged/exo_8kg_1.csv"), "copy {i}: {msg}");
+                assert!(!msg.contains('\n'), "copy {i}: one line: {msg}");
+                refused += 1;
+            }
+            Err(_) => panic!("copy {i} made the reader panic"),
+        }
+    }
+    println!(
+        "damaged exports: {} copies, {read} read, {refused} refused with one line, 0 panics",
+        copies.len()
+    );
+    assert!(refused > copies.len() / 2, "most damage must be refused");
+}
