@@ -301,24 +301,14 @@ fn a_frame_error_is_reported_before_a_bad_cell_in_a_later_block() {
     }
 }
 
-/// Every way of damaging a real export that the tests above do not spell out:
-/// one trial of the fixture study (Devices and Trajectories sections) cut at
-/// every third byte of its two header regions and at 150 places in its rows,
-/// and with 400 single bytes replaced by delimiters, line ends, signs, points,
-/// letters or bytes that are not text, and 100 bytes deleted. Each copy must
-/// read, or fail with one line that names the file — never panic; what reads
-/// must also convert to the trial model without panicking.
-#[test]
-fn damaged_exports_fail_with_one_line_and_never_panic() {
-    let path = crate::common::root().join("fixtures/study-small/S01/exo_8kg_1.csv");
-    let text = std::fs::read(&path).unwrap();
-    let name = Path::new("damaged/exo_8kg_1.csv");
-    let traj = text
-        .windows(12)
-        .position(|w| w == b"Trajectories")
-        .expect("a Trajectories section");
+/// Copies of `text` damaged in every way the tests above do not spell out:
+/// cut at every third byte of the first 1500 bytes after each of `regions`
+/// (the header rows) and at 150 places in all, 400 single bytes replaced by
+/// delimiters, line ends, signs, points, letters or bytes that are not text
+/// (half of them in the header regions), and 100 single bytes deleted.
+fn damaged(text: &[u8], regions: &[usize]) -> Vec<Vec<u8>> {
     let mut copies: Vec<Vec<u8>> = Vec::new();
-    for region in [0, traj] {
+    for &region in regions {
         for cut in (region..(region + 1500).min(text.len())).step_by(3) {
             copies.push(text[..cut].to_vec());
         }
@@ -335,10 +325,9 @@ fn damaged_exports_fail_with_one_line_and_never_panic() {
     };
     let bytes = b",;\n\r-+.Ee9 x\0\xff\"";
     for _ in 0..400 {
-        let mut t = text.clone();
-        // half of them in the header regions, where a byte matters most
+        let mut t = text.to_vec();
         let at = if next(2) == 0 {
-            [0, traj][next(2)] + next(600)
+            (regions[next(regions.len())] + next(600)).min(t.len() - 1)
         } else {
             next(t.len())
         };
@@ -346,36 +335,89 @@ fn damaged_exports_fail_with_one_line_and_never_panic() {
         copies.push(t);
     }
     for _ in 0..100 {
-        let mut t = text.clone();
+        let mut t = text.to_vec();
         t.remove(next(t.len()));
         copies.push(t);
     }
-    let (mut read, mut refused) = (0, 0);
+    copies
+}
+
+/// Read every copy with `read` (Ok: it read, and converted to the model, or
+/// refused to; Err: the message), and assert that nothing panicked and every
+/// refusal is one line naming `name`. Returns (read, refused).
+fn read_all<F>(copies: &[Vec<u8>], name: &str, read: F) -> (usize, usize)
+where
+    F: Fn(&[u8]) -> Result<(), String> + std::panic::RefUnwindSafe,
+{
+    let (mut ok, mut refused) = (0, 0);
     for (i, t) in copies.iter().enumerate() {
-        let outcome = std::panic::catch_unwind(|| {
-            match vicon_csv::read_from(&t[..], name, &ViconOptions::default()) {
-                Ok(v) => {
-                    // the conversions may refuse (e.g. a damaged unit), never panic
-                    let markers = v.markers(name).map(|m| m.map(|m| m.frames()));
-                    let samples = v.signal().map(|s| s.len());
-                    Ok((markers.is_ok(), samples))
-                }
-                Err(e) => Err(e.to_string()),
-            }
-        });
-        match outcome {
-            Ok(Ok(_)) => read += 1,
+        match std::panic::catch_unwind(|| read(t)) {
+            Ok(Ok(())) => ok += 1,
             Ok(Err(msg)) => {
-                assert!(msg.starts_with("damaged/exo_8kg_1.csv"), "copy {i}: {msg}");
+                assert!(msg.starts_with(name), "copy {i}: {msg}");
                 assert!(!msg.contains('\n'), "copy {i}: one line: {msg}");
                 refused += 1;
             }
-            Err(_) => panic!("copy {i} made the reader panic"),
+            Err(_) => panic!("copy {i} of {name} made the reader panic"),
         }
     }
+    (ok, refused)
+}
+
+/// A trial of the fixture study (Devices and Trajectories sections), damaged:
+/// every copy reads, or fails with one line that names the file, never
+/// panics; what reads also converts to the trial model without panicking.
+#[test]
+fn damaged_vicon_exports_fail_with_one_line_and_never_panic() {
+    let path = crate::common::root().join("fixtures/study-small/S01/exo_8kg_1.csv");
+    let text = std::fs::read(&path).unwrap();
+    let traj = text
+        .windows(12)
+        .position(|w| w == b"Trajectories")
+        .expect("a Trajectories section");
+    let copies = damaged(&text, &[0, traj]);
+    let name = "damaged/exo_8kg_1.csv";
+    let (read, refused) = read_all(&copies, name, |t| {
+        let v = vicon_csv::read_from(t, Path::new(name), &ViconOptions::default())
+            .map_err(|e| e.to_string())?;
+        // the conversions may refuse (a damaged unit, say), never panic
+        let _ = v.markers(Path::new(name));
+        let _ = v.signal();
+        Ok(())
+    });
     println!(
-        "damaged exports: {} copies, {read} read, {refused} refused with one line, 0 panics",
+        "damaged Vicon exports: {} copies, {read} read, {refused} refused with one line, 0 panics",
         copies.len()
     );
     assert!(refused > copies.len() / 2, "most damage must be refused");
+}
+
+/// The same for a tidy CSV file with channels and markers, units in the
+/// headers.
+#[test]
+fn damaged_tidy_files_fail_with_one_line_and_never_panic() {
+    let mut text = String::from("time,TES [mV],LES [mV],T12_x [mm],T12_y [mm],T12_z [mm]\n");
+    for i in 0..400 {
+        let t = i as f64 / 200.0;
+        text.push_str(&format!(
+            "{t:.3},{:.4},{:.4},{:.2},{:.2},{:.2}\n",
+            (t * 40.0).sin() * 0.3,
+            (t * 55.0).cos() * 0.2,
+            -643.374 + t,
+            22.274,
+            1273.677 - t
+        ));
+    }
+    let copies = damaged(text.as_bytes(), &[0]);
+    let name = "damaged/tidy.csv";
+    let (read, refused) = read_all(&copies, name, |t| {
+        tidy_csv::read_from(t, Path::new(name), &TidyOptions::default())
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    });
+    println!(
+        "damaged tidy files: {} copies, {read} read, {refused} refused with one line, 0 panics",
+        copies.len()
+    );
+    assert!(refused > copies.len() / 5, "damage must be refused");
 }
