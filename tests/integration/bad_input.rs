@@ -316,13 +316,8 @@ fn damaged(text: &[u8], regions: &[usize]) -> Vec<Vec<u8>> {
     for k in 0..150 {
         copies.push(text[..k * text.len() / 150].to_vec());
     }
-    let mut s = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = |n: usize| {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((s >> 33) as usize) % n
-    };
+    let mut rng = crate::common::Lcg(0x9E37_79B9_7F4A_7C15);
+    let mut next = |n: usize| rng.below(n);
     let bytes = b",;\n\r-+.Ee9 x\0\xff\"";
     for _ in 0..400 {
         let mut t = text.to_vec();

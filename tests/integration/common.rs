@@ -86,17 +86,44 @@ pub fn real_data() -> Option<PathBuf> {
     None
 }
 
+/// A deterministic pseudo-random generator for test inputs and damage
+/// positions: the 64-bit LCG of `tools/refgen.py` (Knuth's MMIX constants).
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    /// The next state.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        self.0
+    }
+
+    /// Uniform in [0, 1), from the top 53 bits.
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / 2f64.powi(53)
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// An index below `n`, from the top 31 bits.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() >> 33) as usize % n
+    }
+}
+
 /// The deterministic test input of `tools/refgen.py` (`lcg_signal`): a 64-bit
 /// LCG mapped to [-0.5, 0.5), amplitude-modulated by a triangle of 400 samples,
 /// offset by 0.25 — the same doubles as numpy computes.
 pub fn lcg_signal(n: usize, seed: u64) -> Vec<f64> {
-    let mut state = seed;
+    let mut rng = Lcg(seed);
     (0..n)
         .map(|i| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (state >> 11) as f64 / 2f64.powi(53) - 0.5;
+            let u = rng.unit() - 0.5;
             let tri = (i % 400) as f64 / 400.0;
             u * (1.0 + 3.0 * tri) + 0.25
         })

@@ -11,7 +11,7 @@ use spinelab::model::{Markers, Subject};
 use spinelab::pipeline::Pipeline;
 use spinelab::signal::butterworth::{Band, butter};
 
-use crate::common::root;
+use crate::common::{Lcg, root};
 
 /// The seed 002 Table 2 chain with the Table 2 lengths, uniform segments.
 fn seed002() -> Vec<Segment> {
@@ -108,22 +108,6 @@ fn newton_euler(
     tau
 }
 
-/// A deterministic pseudo-random generator for the states.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / 2f64.powi(53)
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
-
 fn one_frame(
     q: &[f64],
     qd: &[f64],
@@ -152,7 +136,7 @@ fn one_frame(
 
 #[test]
 fn c_newton_euler_agrees_on_random_states() {
-    let mut rng = Rng(7);
+    let mut rng = Lcg(7);
     let mut worst: f64 = 0.0;
     for trial in 0..200 {
         let n = 1 + trial % 12;
@@ -175,7 +159,7 @@ fn c_newton_euler_agrees_on_random_states() {
         let pf: Vec<(usize, f64, f64, [f64; 2])> = (0..2)
             .map(|_| {
                 (
-                    ((rng.next() * n as f64) as usize).min(n - 1),
+                    ((rng.unit() * n as f64) as usize).min(n - 1),
                     rng.range(0.0, 0.4),
                     rng.range(-0.1, 0.1),
                     [rng.range(-80.0, 80.0), rng.range(-80.0, 80.0)],

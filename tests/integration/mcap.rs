@@ -12,7 +12,7 @@ use spinelab::ingest::mcap::{self as smcap, Role, profile};
 use spinelab::model::{Channel, Markers, Signal};
 use spinelab::units::Unit;
 
-use crate::common::real_data;
+use crate::common::{Lcg, real_data};
 
 fn mcaps_under(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {
@@ -122,15 +122,13 @@ fn corrupted_conformance_files_never_panic() {
     mcaps_under(&real.join("mcap-conformance"), &mut files);
     files.sort();
     let (mut runs, mut errors) = (0, 0);
-    let mut s: u64 = 7;
+    let mut rng = Lcg(7);
     for f in &files {
         let bytes = std::fs::read(f).unwrap();
         for _ in 0..8 {
             let mut b = bytes.clone();
             for _ in 0..3 {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
+                let s = rng.next_u64();
                 let i = (s >> 33) as usize % b.len();
                 b[i] ^= 1 << ((s >> 29) % 8);
             }
