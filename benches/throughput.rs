@@ -254,12 +254,14 @@ fn main() {
             "emg stages: filtfilt in place {t_filter:.4} s, band-pass {t_bp:.4} s, envelope {:.4} s (clone of its input subtracted)",
             t_env - t_clone
         );
-        // The memory traffic no exact chain can avoid, with no arithmetic: the
-        // forward pass must write all of its output (into fresh memory) before
-        // the backward pass can start, and %MVC needs the envelope's maximum,
-        // known only after its last sample, so at least a copy into fresh
-        // memory and two read-write passes over it. peer / floor is the best
-        // ratio any implementation could reach on this machine.
+        // The memory traffic no exact chain that keeps its input (as scipy's
+        // does) can avoid, with no arithmetic: the forward pass must write all
+        // of its output (into fresh memory) before the backward pass can
+        // start, and %MVC needs the envelope's maximum, known only after its
+        // last sample, so at least a copy into fresh memory and two read-write
+        // passes over it. peer / floor bounds the ratio of such a chain on
+        // this machine (one that overwrote its input could skip the fresh
+        // memory).
         let t_floor = best(3, || {
             let mut out: Vec<Vec<f64>> = data.iter().map(|c| c.to_vec()).collect();
             for _ in 0..2 {
