@@ -25,7 +25,6 @@ use spinelab::ingest::vicon_csv::{self, ViconOptions};
 use spinelab::model::{Channel, Signal};
 use spinelab::pipeline::Pipeline;
 use spinelab::pipeline::runner::{self, RunOptions};
-use spinelab::signal::filtfilt;
 use spinelab::units::Unit;
 
 const CHANNELS: usize = 16;
@@ -223,36 +222,35 @@ fn main() {
             .unwrap();
         let t_emg = pool.install(|| {
             best(3, || {
-                let f = emg::bandpass(&signal, &idx, &names, &d).unwrap();
-                let env = emg::envelope(f, &d, Stage::Envelope).unwrap();
-                let refs: Vec<f64> = env.channels.iter().map(|c| emg::peak(&c.data).0).collect();
-                let (pct, _) = emg::normalise(env, &refs);
+                let e = emg::envelopes(&signal, &idx, &names, &d, false).unwrap();
+                let refs: Vec<f64> = e.peaks.iter().map(|p| p.0).collect();
+                let (pct, _) = emg::normalise(e.envelope, &refs);
                 assert_eq!(pct.len(), FS as usize * SECONDS);
             })
         });
         println!("emg {t_emg:.4}");
-        // where the time goes (best of 3 per stage), on stderr
-        let f = emg::bandpass(&signal, &idx, &names, &d).unwrap();
-        let t_bp = best(3, || {
-            std::hint::black_box(emg::bandpass(&signal, &idx, &names, &d).unwrap());
+        // where the time goes (best of 3 per stage), on stderr: the one
+        // kernel (band-pass, RMS, peaks), the %MVC pass, and the same numbers
+        // the two-pass way (band-pass, then the envelope over its output)
+        let t_kernel = best(3, || {
+            std::hint::black_box(emg::envelopes(&signal, &idx, &names, &d, false).unwrap());
         });
-        let t_env = best(3, || {
-            std::hint::black_box(emg::envelope(f.clone(), &d, Stage::Envelope).unwrap());
-        });
-        let t_clone = best(3, || {
-            std::hint::black_box(f.clone());
-        });
-        let t_filter = (0..3)
+        let e = emg::envelopes(&signal, &idx, &names, &d, false).unwrap();
+        let refs: Vec<f64> = e.peaks.iter().map(|p| p.0).collect();
+        let t_norm = (0..3)
             .map(|_| {
-                let mut x = data.clone();
+                let env = e.envelope.clone();
                 let t = Instant::now();
-                filtfilt::sosfiltfilt_many(&d.bandpass, &mut x, d.pad).unwrap();
+                std::hint::black_box(emg::normalise(env, &refs));
                 t.elapsed().as_secs_f64()
             })
             .fold(f64::INFINITY, f64::min);
+        let t_two = best(3, || {
+            let f = emg::bandpass(&signal, &idx, &names, &d).unwrap();
+            std::hint::black_box(emg::envelope(f, &d, Stage::Envelope).unwrap());
+        });
         eprintln!(
-            "emg stages: filtfilt in place {t_filter:.4} s, band-pass {t_bp:.4} s, envelope {:.4} s (clone of its input subtracted)",
-            t_env - t_clone
+            "emg stages: band-pass + RMS + peaks in one kernel {t_kernel:.4} s, %MVC {t_norm:.4} s; band-pass then RMS in two passes {t_two:.4} s"
         );
         // The memory traffic no exact chain that keeps its input (as scipy's
         // does) can avoid, with no arithmetic: the forward pass must write all

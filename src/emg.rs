@@ -16,6 +16,7 @@
 use crate::model::{Channel, Resolve, Signal};
 use crate::pipeline::config::{EmgCfg, EnvelopeKind, MvcMethod};
 use crate::signal::butterworth::{Band, DesignError, Sos, butter};
+use crate::signal::chain::sosfiltfilt_rms_from;
 use crate::signal::envelope::{half_window, moving_rms_in_place, rectify};
 use crate::signal::filtfilt::{
     self, FilterError, Padding, sosfilt, sosfiltfilt_from, sosfiltfilt_many,
@@ -228,40 +229,23 @@ pub fn resolve_muscles(signal: &Signal, cfg: &EmgCfg) -> Result<Vec<usize>, EmgE
         .collect()
 }
 
-/// Band-pass the selected channels (named `names` in the result).
-pub fn bandpass(
-    signal: &Signal,
-    channels: &[usize],
-    names: &[String],
-    d: &EmgDesign,
-) -> Result<Signal, EmgError> {
-    let filter_err = |c: usize, source: FilterError| EmgError::Filter {
+/// The error of channel `c` of `channels` (indices into `signal`).
+fn filter_error(signal: &Signal, channels: &[usize], c: usize, source: FilterError) -> EmgError {
+    EmgError::Filter {
         channel: signal.channels[channels[c]].name.clone(),
         time_s: match source {
             FilterError::NotFinite { index } => Some(signal.time_of(index)),
             FilterError::TooShort { .. } => None,
         },
         source,
-    };
-    let raw: Vec<&[f64]> = channels
-        .iter()
-        .map(|&i| &signal.channels[i].data[..])
-        .collect();
-    let data = if d.zero_phase {
-        sosfiltfilt_from(&d.bandpass, &raw, d.pad).map_err(|(c, e)| filter_err(c, e))?
-    } else {
-        let mut data = Vec::with_capacity(raw.len());
-        for (c, x) in raw.iter().enumerate() {
-            if let Some(index) = x.iter().position(|v| !v.is_finite()) {
-                return Err(filter_err(c, FilterError::NotFinite { index }));
-            }
-            data.push(sosfilt(&d.bandpass, x));
-        }
-        data
-    };
-    Ok(Signal {
-        rate_hz: signal.rate_hz,
-        start_s: signal.start_s,
+    }
+}
+
+/// Volt channels named `names` at the rate and start of `like`.
+fn volt_signal(like: &Signal, names: &[String], data: Vec<Vec<f64>>) -> Signal {
+    Signal {
+        rate_hz: like.rate_hz,
+        start_s: like.start_s,
         channels: names
             .iter()
             .zip(data)
@@ -272,6 +256,91 @@ pub fn bandpass(
                 data,
             })
             .collect(),
+    }
+}
+
+/// Band-pass the selected channels (named `names` in the result).
+pub fn bandpass(
+    signal: &Signal,
+    channels: &[usize],
+    names: &[String],
+    d: &EmgDesign,
+) -> Result<Signal, EmgError> {
+    let raw: Vec<&[f64]> = channels
+        .iter()
+        .map(|&i| &signal.channels[i].data[..])
+        .collect();
+    let data = if d.zero_phase {
+        sosfiltfilt_from(&d.bandpass, &raw, d.pad)
+            .map_err(|(c, e)| filter_error(signal, channels, c, e))?
+    } else {
+        let mut data = Vec::with_capacity(raw.len());
+        for (c, x) in raw.iter().enumerate() {
+            if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+                return Err(filter_error(
+                    signal,
+                    channels,
+                    c,
+                    FilterError::NotFinite { index },
+                ));
+            }
+            data.push(sosfilt(&d.bandpass, x));
+        }
+        data
+    };
+    Ok(volt_signal(signal, names, data))
+}
+
+/// The envelopes of the selected channels, each one's largest sample (value
+/// and first index, as [`peak`]), and the band-passed signal when
+/// `keep_filtered` (for the spectra and quality flags).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Envelopes {
+    /// Band-passed channels, when asked for.
+    pub filtered: Option<Signal>,
+    /// The envelope of each channel (RMS or linear).
+    pub envelope: Signal,
+    /// Per channel: the largest envelope sample and its first index.
+    pub peaks: Vec<(f64, usize)>,
+}
+
+/// Band-pass, rectify and form the envelope of the selected channels (named
+/// `names` in the result). The same numbers as [`bandpass`] then [`envelope`];
+/// with the zero-phase RMS envelope both run as one kernel
+/// ([`crate::signal::chain`]), which reads and writes the signal fewer times.
+pub fn envelopes(
+    signal: &Signal,
+    channels: &[usize],
+    names: &[String],
+    d: &EmgDesign,
+    keep_filtered: bool,
+) -> Result<Envelopes, EmgError> {
+    if let (true, EnvelopeDesign::Rms { h }) = (d.zero_phase, &d.envelope) {
+        let raw: Vec<&[f64]> = channels
+            .iter()
+            .map(|&i| &signal.channels[i].data[..])
+            .collect();
+        let r = sosfiltfilt_rms_from(&d.bandpass, &raw, d.pad, *h, keep_filtered)
+            .map_err(|(c, e)| filter_error(signal, channels, c, e))?;
+        return Ok(Envelopes {
+            filtered: r.filtered.map(|f| volt_signal(signal, names, f)),
+            envelope: volt_signal(signal, names, r.envelope),
+            peaks: r.peaks,
+        });
+    }
+    let filtered = bandpass(signal, channels, names, d)?;
+    let (filtered, env) = if keep_filtered {
+        (
+            Some(filtered.clone()),
+            envelope(filtered, d, Stage::Envelope)?,
+        )
+    } else {
+        (None, envelope(filtered, d, Stage::Envelope)?)
+    };
+    Ok(Envelopes {
+        filtered,
+        peaks: env.channels.iter().map(|c| peak(&c.data)).collect(),
+        envelope: env,
     })
 }
 
@@ -371,12 +440,18 @@ pub fn peak(x: &[f64]) -> (f64, usize) {
     (m, x.iter().position(|v| *v == m).unwrap_or(0))
 }
 
-/// The MVC reference of one envelope channel: (value, time of the peak or of the
-/// window's centre).
-pub fn mvc_reference(env: &[f64], rate_hz: f64, start_s: f64, d: &EmgDesign) -> (f64, f64) {
+/// The MVC reference of one envelope channel, whose [`peak`] is `peak`:
+/// (value, time of the peak or of the window's centre).
+pub fn mvc_reference(
+    env: &[f64],
+    peak: (f64, usize),
+    rate_hz: f64,
+    start_s: f64,
+    d: &EmgDesign,
+) -> (f64, f64) {
     match d.mvc {
         MvcMethod::Peak => {
-            let (v, i) = peak(env);
+            let (v, i) = peak;
             (v, start_s + i as f64 / rate_hz)
         }
         MvcMethod::BestWindow => {

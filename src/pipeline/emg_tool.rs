@@ -64,27 +64,31 @@ fn read(path: &Path, fs: Option<f64>) -> Result<(tidy_csv::Tidy, Signal), RunErr
     Ok((t, s))
 }
 
+/// Per channel: the largest envelope sample and its first index.
+type Peaks = Vec<(f64, usize)>;
+
+/// Every channel of `s` to `stage`, with the envelope's peaks when the stage is
+/// the envelope (empty otherwise).
 fn envelope_of(
     path: &Path,
     s: &Signal,
     cfg: &EmgCfg,
     stage: Stage,
-) -> Result<(Signal, EmgDesign), RunError> {
-    let d = EmgDesign::new(cfg, s.rate_hz).map_err(|source| RunError::Emg {
+) -> Result<(Signal, Peaks, EmgDesign), RunError> {
+    let err = |source| RunError::Emg {
         file: path.to_path_buf(),
         source,
-    })?;
+    };
+    let d = EmgDesign::new(cfg, s.rate_hz).map_err(err)?;
     let idx: Vec<usize> = (0..s.channels.len()).collect();
     let names: Vec<String> = s.channels.iter().map(|c| c.name.clone()).collect();
-    let f = emg::bandpass(s, &idx, &names, &d).map_err(|source| RunError::Emg {
-        file: path.to_path_buf(),
-        source,
-    })?;
-    let e = emg::envelope(f, &d, stage).map_err(|source| RunError::Emg {
-        file: path.to_path_buf(),
-        source,
-    })?;
-    Ok((e, d))
+    if stage == Stage::Envelope {
+        let e = emg::envelopes(s, &idx, &names, &d, false).map_err(err)?;
+        return Ok((e.envelope, e.peaks, d));
+    }
+    let f = emg::bandpass(s, &idx, &names, &d).map_err(err)?;
+    let e = emg::envelope(f, &d, stage).map_err(err)?;
+    Ok((e, Vec::new(), d))
 }
 
 /// Run the command; returns the number of rows written.
@@ -120,11 +124,11 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
         OutStage::Rectified => Stage::Rectified,
         OutStage::Rms | OutStage::PctMvc => Stage::Envelope,
     };
-    let (mut out, _) = envelope_of(&a.input, &s, &cfg, inner)?;
+    let (mut out, _, _) = envelope_of(&a.input, &s, &cfg, inner)?;
     if stage == OutStage::PctMvc {
         let mvc_path = a.mvc.as_ref().expect("checked above");
         let (_, ms) = read(mvc_path, a.fs)?;
-        let (menv, d) = envelope_of(mvc_path, &ms, &cfg, Stage::Envelope)?;
+        let (menv, mpeaks, d) = envelope_of(mvc_path, &ms, &cfg, Stage::Envelope)?;
         let mut refs = Vec::new();
         for c in &out.channels {
             let j = menv
@@ -144,7 +148,13 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
                             .join(", "),
                     },
                 })?;
-            let (v, _) = emg::mvc_reference(&menv.channels[j].data, menv.rate_hz, menv.start_s, &d);
+            let (v, _) = emg::mvc_reference(
+                &menv.channels[j].data,
+                mpeaks[j],
+                menv.rate_hz,
+                menv.start_s,
+                &d,
+            );
             if !(v > 0.0) {
                 return Err(RunError::Emg {
                     file: mvc_path.clone(),

@@ -342,18 +342,19 @@ fn mvc_references(
         // only the muscles this trial serves
         let mut sub = p.clone();
         sub.emg.muscles = muscles.clone();
-        let (_, env, _) = emg_envelopes(&signal, &sub, d).map_err(|source| RunError::Emg {
+        let (e, _) = emg_envelopes(&signal, &sub, d, false).map_err(|source| RunError::Emg {
             file: path.clone(),
             source,
         })?;
-        for (m, ch) in muscles.iter().zip(&env.channels) {
+        let env = &e.envelope;
+        for ((m, ch), pk) in muscles.iter().zip(&env.channels).zip(&e.peaks) {
             let k = p
                 .emg
                 .muscles
                 .iter()
                 .position(|x| x == m)
                 .expect("muscles were validated");
-            let (value, time) = emg::mvc_reference(&ch.data, env.rate_hz, env.start_s, d);
+            let (value, time) = emg::mvc_reference(&ch.data, *pk, env.rate_hz, env.start_s, d);
             if best[k].as_ref().is_none_or(|b| value > b.value_v) {
                 best[k] = Some(MvcAudit {
                     muscle: m.clone(),

@@ -3,7 +3,7 @@
 //! values; the runner writes them.
 
 use crate::dynamics::{self, integral_abs};
-use crate::emg::{self, EmgDesign, Stage};
+use crate::emg::{self, EmgDesign};
 use crate::kinematics::{self, KinematicsOut, cycles};
 use crate::model::{Signal, Subject, Trial};
 use crate::pipeline::config::Pipeline;
@@ -75,17 +75,18 @@ pub struct Designs {
     pub markers: Sos,
 }
 
-/// The envelope of the pipeline's muscles of a trial (band-passed too, for the
-/// spectra and quality flags).
+/// The envelopes of the pipeline's muscles of a trial (band-passed too when
+/// `keep_filtered`, for the spectra and quality flags), and the indices of
+/// the muscles' channels in `signal`.
 pub fn emg_envelopes(
     signal: &Signal,
     p: &Pipeline,
     d: &EmgDesign,
-) -> Result<(Signal, Signal, Vec<usize>), emg::EmgError> {
+    keep_filtered: bool,
+) -> Result<(emg::Envelopes, Vec<usize>), emg::EmgError> {
     let idx = emg::resolve_muscles(signal, &p.emg)?;
-    let filtered = emg::bandpass(signal, &idx, &p.emg.muscles, d)?;
-    let env = emg::envelope(filtered.clone(), d, Stage::Envelope)?;
-    Ok((filtered, env, idx))
+    let e = emg::envelopes(signal, &idx, &p.emg.muscles, d, keep_filtered)?;
+    Ok((e, idx))
 }
 
 /// Run one task trial.
@@ -107,7 +108,8 @@ pub fn process_trial(
         .markers
         .as_ref()
         .ok_or(TrialError::Missing("marker trajectories"))?;
-    let (filtered, env, raw_idx) = emg_envelopes(signal, p, &d.emg)?;
+    let (e, raw_idx) = emg_envelopes(signal, p, &d.emg, true)?;
+    let (filtered, env) = (e.filtered.expect("kept"), e.envelope);
     let (pct, above) = emg::normalise(env.clone(), mvc);
     let kin = kinematics::process_with(markers, p, &d.markers, zero)?;
     let mut metrics = Vec::new();

@@ -103,58 +103,159 @@ fn rms_group<const N: usize>(group: &mut [Vec<f64>], h: usize) {
     let block = RMS_BLOCK.min(2 * h + 1);
     // live squares: [i0 - h, i1 + h) for a block [i0, i1)
     let size = (block + 2 * h + 2).next_power_of_two();
-    let mask = size - 1;
     let mut ring = vec![[0.0; N]; size];
     let mut out = [[0.0; N]; RMS_BLOCK];
-    let lo = |i: usize| i.saturating_sub(h);
-    let hi = |i: usize| (i + h).min(n - 1);
     let mut loaded = 0;
     let mut i0 = 0;
     while i0 < n {
         let i1 = (i0 + block).min(n);
-        let need = hi(i1 - 1) + 1;
+        let need = (i1 - 1 + h).min(n - 1) + 1;
         load_squares(group, &mut ring, loaded, need);
         loaded = need;
-        // the core: [lo(i1 - 1), hi(i0)], covered by every window of the block
-        let mut core = [0.0; N];
-        for j in lo(i1 - 1)..=hi(i0) {
-            let sq = &ring[j & mask];
-            for l in 0..N {
-                core[l] += sq[l];
-            }
-        }
-        // right of the core, outwards: out[k] = squares (hi(i0), hi(i)]
-        let mut right = [0.0; N];
-        for i in i0..i1 {
-            if i > i0 && i + h < n {
-                let sq = &ring[(i + h) & mask];
-                for l in 0..N {
-                    right[l] += sq[l];
-                }
-            }
-            out[i - i0] = right;
-        }
-        // left of the core, outwards, and the window's mean square
-        let mut left = [0.0; N];
-        for i in (i0..i1).rev() {
-            if i + 1 < i1 && i >= h {
-                let sq = &ring[(i - h) & mask];
-                for l in 0..N {
-                    left[l] += sq[l];
-                }
-            }
-            let count = (hi(i) - lo(i) + 1) as f64;
-            let o = &mut out[i - i0];
-            for l in 0..N {
-                o[l] = (((left[l] + core[l]) + o[l]) / count).sqrt();
-            }
-        }
+        rms_block(&ring, n, h, i0, i1, &mut out);
         for (l, x) in group.iter_mut().enumerate() {
             for (v, o) in x[i0..i1].iter_mut().zip(&out) {
                 *v = o[l];
             }
         }
         i0 = i1;
+    }
+}
+
+/// The RMS of the windows centred on `i0..i1` (one block, at most
+/// [`RMS_BLOCK`]) from the squares in `ring` (sample `j` at `j % ring.len()`,
+/// every sample of `[i0 - h, i1 + h)` inside `0..n` present), into `out`.
+///
+/// The core `[lo(i1 - 1), hi(i0)]` is covered by every window of the block and
+/// summed once; each window adds its squares right of the core (summed
+/// outwards, with `i`) and left of it (likewise): `((left + core) + right)`.
+/// The blocks are aligned to multiples of the block length from sample 0,
+/// whichever order they are computed in, so every caller gets the same bits.
+#[inline(always)]
+fn rms_block<const N: usize>(
+    ring: &[[f64; N]],
+    n: usize,
+    h: usize,
+    i0: usize,
+    i1: usize,
+    out: &mut [[f64; N]; RMS_BLOCK],
+) {
+    let mask = ring.len() - 1;
+    let lo = |i: usize| i.saturating_sub(h);
+    let hi = |i: usize| (i + h).min(n - 1);
+    let mut core = [0.0; N];
+    for j in lo(i1 - 1)..=hi(i0) {
+        let sq = &ring[j & mask];
+        for l in 0..N {
+            core[l] += sq[l];
+        }
+    }
+    // right of the core, outwards: out[k] = squares (hi(i0), hi(i)]
+    let mut right = [0.0; N];
+    for i in i0..i1 {
+        if i > i0 && i + h < n {
+            let sq = &ring[(i + h) & mask];
+            for l in 0..N {
+                right[l] += sq[l];
+            }
+        }
+        out[i - i0] = right;
+    }
+    // left of the core, outwards, and the window's mean square
+    let mut left = [0.0; N];
+    for i in (i0..i1).rev() {
+        if i + 1 < i1 && i >= h {
+            let sq = &ring[(i - h) & mask];
+            for l in 0..N {
+                left[l] += sq[l];
+            }
+        }
+        let count = (hi(i) - lo(i) + 1) as f64;
+        let o = &mut out[i - i0];
+        for l in 0..N {
+            o[l] = (((left[l] + core[l]) + o[l]) / count).sqrt();
+        }
+    }
+}
+
+/// The moving RMS of [`moving_rms_in_place`] fed with frames of `N`
+/// interleaved channels from the last sample to the first, as the backward
+/// pass of a zero-phase filter makes them, so that the envelope is formed
+/// while the band-passed samples are still in cache (no pass of its own over
+/// memory). The blocks and sums are those of [`moving_rms_in_place`], so the
+/// results are the same bits. It also keeps each channel's largest envelope
+/// sample and its first index.
+#[derive(Debug)]
+pub(crate) struct RmsBackward<const N: usize> {
+    n: usize,
+    h: usize,
+    block: usize,
+    ring: Vec<[f64; N]>,
+    /// The next block to form, from the top: `[i0, i0 + block)`, clipped.
+    next: Option<usize>,
+    out: [[f64; N]; RMS_BLOCK],
+    /// Largest sample and its first index, per lane.
+    pub(crate) peak: [(f64, usize); N],
+}
+
+impl<const N: usize> RmsBackward<N> {
+    /// For signals of `n > 0` samples and half window `h`.
+    pub(crate) fn new(n: usize, h: usize) -> Self {
+        let block = RMS_BLOCK.min(2 * h + 1);
+        RmsBackward {
+            n,
+            h,
+            block,
+            ring: vec![[0.0; N]; (block + 2 * h + 2).next_power_of_two()],
+            next: Some((n - 1) / block * block),
+            out: [[0.0; N]; RMS_BLOCK],
+            peak: [(f64::NEG_INFINITY, 0); N],
+        }
+    }
+
+    /// Frames `start..start + frames.len()` (the next ones down); every
+    /// envelope block they complete is written into `dest[lane]` (which may be
+    /// the buffer the frames came from: only samples at or above `start` are
+    /// written).
+    #[inline(always)]
+    pub(crate) fn push(&mut self, start: usize, frames: &[[f64; N]], dest: &mut [Vec<f64>]) {
+        let mask = self.ring.len() - 1;
+        for (k, f) in frames.iter().enumerate().rev() {
+            let j = start + k;
+            let sq = &mut self.ring[j & mask];
+            for l in 0..N {
+                sq[l] = f[l] * f[l];
+            }
+            while let Some(i0) = self.next {
+                if j > i0.saturating_sub(self.h) {
+                    break;
+                }
+                self.emit(i0, dest);
+                self.next = i0.checked_sub(self.block);
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn emit(&mut self, i0: usize, dest: &mut [Vec<f64>]) {
+        let i1 = (i0 + self.block).min(self.n);
+        rms_block(&self.ring, self.n, self.h, i0, i1, &mut self.out);
+        for (l, x) in dest.iter_mut().enumerate() {
+            let (mut m, mut at) = self.peak[l];
+            for (i, (v, o)) in x[i0..i1].iter_mut().zip(&self.out).enumerate().rev() {
+                *v = o[l];
+                if o[l] >= m {
+                    m = o[l];
+                    at = i0 + i;
+                }
+            }
+            self.peak[l] = (m, at);
+        }
+    }
+
+    /// True when every block has been written.
+    pub(crate) fn done(&self) -> bool {
+        self.next.is_none()
     }
 }
 

@@ -183,74 +183,162 @@ pub fn sosfiltfilt_many(
     for (c, x) in channels.iter().enumerate() {
         edge = check(x, sos, pad).map_err(|e| (c, e))?;
     }
-    run_groups(sos, None, channels, edge, pad.kind);
+    run_groups(sos, channels, edge, pad.kind);
     Ok(())
 }
 
 /// Zero-phase filtering of several channels of equal length into new buffers
 /// (the forward pass reads the input, so it is not copied first). On error,
 /// returns the index of the offending channel with the error.
+///
+/// The samples are checked for NaN and infinities block by block as the
+/// forward pass reads them (not in a pass of their own); the error names the
+/// earliest bad sample (the lowest channel among equals).
 pub fn sosfiltfilt_from(
     sos: &Sos,
     channels: &[&[f64]],
     pad: Padding,
 ) -> Result<Vec<Vec<f64>>, (usize, FilterError)> {
-    let mut edge = 0;
-    for (c, x) in channels.iter().enumerate() {
-        edge = check(x, sos, pad).map_err(|e| (c, e))?;
+    let edge = check_lengths(channels, sos, pad)?;
+    let n = channels[0].len();
+    let mut out: Vec<Vec<f64>> = channels.iter().map(|_| vec![0.0; n]).collect();
+    let prep = Prepared::new(sos);
+    let mut first_bad: Option<(usize, usize)> = None;
+    for (g, group) in out.chunks_mut(LANES).enumerate() {
+        let src = &channels[g * LANES..g * LANES + group.len()];
+        let r = match group.len() {
+            1..=8 => filtfilt_with::<8, _>(&prep, Some(src), group, edge, pad.kind, WriteBack),
+            _ => filtfilt_with::<LANES, _>(&prep, Some(src), group, edge, pad.kind, WriteBack),
+        };
+        if let Err((lane, index)) = r {
+            let bad = (index, g * LANES + lane);
+            first_bad = Some(first_bad.map_or(bad, |b| b.min(bad)));
+        }
     }
+    match first_bad {
+        Some((index, c)) => Err((c, FilterError::NotFinite { index })),
+        None => Ok(out),
+    }
+}
+
+/// The padding length for channels of equal length, or the error of the
+/// first that is too short.
+pub(crate) fn check_lengths(
+    channels: &[&[f64]],
+    sos: &Sos,
+    pad: Padding,
+) -> Result<usize, (usize, FilterError)> {
+    let edge = padlen(sos, pad);
     let n = channels.first().map_or(0, |x| x.len());
     assert!(
         channels.iter().all(|x| x.len() == n),
         "channels of equal length"
     );
-    let mut out: Vec<Vec<f64>> = channels.iter().map(|_| vec![0.0; n]).collect();
-    run_groups(sos, Some(channels), &mut out, edge, pad.kind);
-    Ok(out)
+    if (pad.kind != PadType::None && n <= edge) || n == 0 {
+        return Err((
+            0,
+            FilterError::TooShort {
+                len: n,
+                padlen: edge,
+            },
+        ));
+    }
+    Ok(edge)
 }
 
-/// Both passes, [`LANES`] channels at a time (checked channels only).
-fn run_groups(
-    sos: &Sos,
+/// Both passes in place, [`LANES`] channels at a time (checked channels only).
+fn run_groups(sos: &Sos, channels: &mut [Vec<f64>], edge: usize, kind: PadType) {
+    let prep = Prepared::new(sos);
+    for group in channels.chunks_mut(LANES) {
+        // checked before: no error
+        let _ = match group.len() {
+            1..=8 => filtfilt_with::<8, _>(&prep, None, group, edge, kind, WriteBack),
+            _ => filtfilt_with::<LANES, _>(&prep, None, group, edge, kind, WriteBack),
+        };
+    }
+}
+
+/// The sections' coefficients as the kernel takes them, and their `zi`.
+#[derive(Debug, Clone)]
+pub(crate) struct Prepared {
+    coef: Vec<[f64; 5]>,
+    zi: Vec<[f64; 2]>,
+}
+
+impl Prepared {
+    pub(crate) fn new(sos: &Sos) -> Self {
+        Prepared {
+            coef: sos
+                .sections
+                .iter()
+                .map(|s| [s[0], s[1], s[2], s[4], s[5]])
+                .collect(),
+            zi: sosfilt_zi(sos),
+        }
+    }
+}
+
+/// What the backward pass does with each block of finished frames.
+pub(crate) trait Sink<const N: usize> {
+    /// Frames `start..start + frames.len()` of the zero-phase result, blocks
+    /// in decreasing order of time. `group` is the buffer being filtered: its
+    /// samples from `start` on have been read, those below not yet.
+    fn block(&mut self, group: &mut [Vec<f64>], start: usize, frames: &[[f64; N]]);
+}
+
+/// The result written back into the filtered buffer.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WriteBack;
+
+impl<const N: usize> Sink<N> for WriteBack {
+    #[inline(always)]
+    fn block(&mut self, group: &mut [Vec<f64>], start: usize, frames: &[[f64; N]]) {
+        deinterleave(frames, group, start);
+    }
+}
+
+/// Lane `l` of `frames` into `group[l][start..]`.
+#[inline(always)]
+pub(crate) fn deinterleave<const N: usize>(
+    frames: &[[f64; N]],
+    group: &mut [Vec<f64>],
+    start: usize,
+) {
+    for (l, x) in group.iter_mut().enumerate() {
+        for (f, v) in frames.iter().zip(&mut x[start..start + frames.len()]) {
+            *v = f[l];
+        }
+    }
+}
+
+/// Zero-phase filtering of one group of at most `N` channels of equal length
+/// (in place, or from `src` into `group`), the backward pass's frames handed
+/// to `sink`; compiled for the widest vector instructions this CPU has. With
+/// `src`, its samples are checked as they are read: `Err((lane, index))` of
+/// the earliest NaN or infinity (the lowest lane among equals), `group` then
+/// only partly written.
+pub(crate) fn filtfilt_with<const N: usize, K: Sink<N>>(
+    prep: &Prepared,
     src: Option<&[&[f64]]>,
-    channels: &mut [Vec<f64>],
+    group: &mut [Vec<f64>],
     edge: usize,
     kind: PadType,
-) {
-    let zi = sosfilt_zi(sos);
-    let coef: Vec<[f64; 5]> = sos
-        .sections
-        .iter()
-        .map(|s| [s[0], s[1], s[2], s[4], s[5]])
-        .collect();
+    sink: K,
+) -> Result<K, (usize, usize)> {
     // 8 lanes for up to 8 channels (a 3-muscle trial runs 8 lanes, not 16),
     // 16 beyond. Not 4: the AVX-512 code LLVM makes for 4 lanes ran ~30x
     // slower per sample than the 8-lane code here (rustc 1.95; the profile
     // shows 512-bit multiplies feeding 256-bit subtractions stalling, cause not
     // pinned down), and 8 lanes cost the same instructions on AVX-512.
-    let arch = pulp::Arch::new();
-    for (g, group) in channels.chunks_mut(LANES).enumerate() {
-        let src = src.map(|s| &s[g * LANES..g * LANES + group.len()]);
-        let (coef, zi) = (&coef[..], &zi[..]);
-        match group.len() {
-            1..=8 => arch.dispatch(Group::<8> {
-                coef,
-                zi,
-                src,
-                group,
-                edge,
-                kind,
-            }),
-            _ => arch.dispatch(Group::<LANES> {
-                coef,
-                zi,
-                src,
-                group,
-                edge,
-                kind,
-            }),
-        }
-    }
+    pulp::Arch::new().dispatch(Group::<N, K> {
+        coef: &prep.coef,
+        zi: &prep.zi,
+        src,
+        group,
+        edge,
+        kind,
+        sink,
+    })
 }
 
 /// One pass of the cascade over interleaved frames (`frames[i][lane]`), in
@@ -372,7 +460,7 @@ fn extended(x: &[f64], i: usize, edge: usize, kind: PadType) -> f64 {
 /// AVX-512, AVX2 or the SSE2 baseline). Only the width changes: every update
 /// is the same fused multiply-add on every path, so the results are
 /// bit-identical whichever path runs.
-struct Group<'a, const N: usize> {
+struct Group<'a, const N: usize, K> {
     coef: &'a [[f64; 5]],
     zi: &'a [[f64; 2]],
     /// The input when it is not `group` itself.
@@ -380,46 +468,93 @@ struct Group<'a, const N: usize> {
     group: &'a mut [Vec<f64>],
     edge: usize,
     kind: PadType,
+    sink: K,
 }
 
-impl<const N: usize> pulp::WithSimd for Group<'_, N> {
-    type Output = ();
+impl<const N: usize, K: Sink<N>> pulp::WithSimd for Group<'_, N, K> {
+    type Output = Result<K, (usize, usize)>;
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        filtfilt_group::<N>(
-            self.coef, self.zi, self.src, self.group, self.edge, self.kind,
-        );
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        filtfilt_group::<N, K>(
+            self.coef, self.zi, self.src, self.group, self.edge, self.kind, self.sink,
+        )
     }
 }
 
-/// The samples of `src` (or of `group` itself) through the cascade block by
-/// block, written into `group`.
+/// The earliest non-finite sample of `range` over the channels:
+/// `(lane, index)`, the lowest lane among equals.
 #[inline(always)]
-fn run_blocks<const N: usize>(
+fn first_bad(src: &[&[f64]], range: std::ops::Range<usize>) -> Option<(usize, usize)> {
+    // the whole block is tested without an early exit (it vectorises); only a
+    // block with a bad sample is searched
+    let clean = src.iter().all(|x| {
+        x[range.clone()]
+            .iter()
+            .fold(true, |ok, v| ok & v.is_finite())
+    });
+    if clean {
+        return None;
+    }
+    src.iter()
+        .enumerate()
+        .filter_map(|(l, x)| {
+            x[range.clone()]
+                .iter()
+                .position(|v| !v.is_finite())
+                .map(|i| (range.start + i, l))
+        })
+        .min()
+        .map(|(i, l)| (l, i))
+}
+
+/// The forward pass over the samples of `src` (checked as they are read) or
+/// of `group` itself, block by block, written into `group`.
+#[inline(always)]
+fn forward_blocks<const N: usize>(
     coef: &[[f64; 5]],
     state: &mut [[[f64; N]; 2]],
     src: Option<&[&[f64]]>,
     group: &mut [Vec<f64>],
     frames: &mut [[f64; N]],
-    backward: bool,
+) -> Result<(), (usize, usize)> {
+    let n = group[0].len();
+    let block = frames.len();
+    for start in (0..n).step_by(block) {
+        let end = (start + block).min(n);
+        let fr = &mut frames[..end - start];
+        match src {
+            Some(src) => {
+                if let Some(bad) = first_bad(src, start..end) {
+                    return Err(bad);
+                }
+                interleave(src.iter().copied(), fr, start..end)
+            }
+            None => interleave(group.iter().map(|x| &x[..]), fr, start..end),
+        }
+        cascade(coef, state, fr, false);
+        deinterleave(fr, group, start);
+    }
+    Ok(())
+}
+
+/// The backward pass over `group`, block by block from the end, each block
+/// handed to `sink`.
+#[inline(always)]
+fn backward_blocks<const N: usize, K: Sink<N>>(
+    coef: &[[f64; 5]],
+    state: &mut [[[f64; N]; 2]],
+    group: &mut [Vec<f64>],
+    frames: &mut [[f64; N]],
+    sink: &mut K,
 ) {
     let n = group[0].len();
     let block = frames.len();
-    let blocks = n.div_ceil(block);
-    for k in 0..blocks {
-        let b = if backward { blocks - 1 - k } else { k };
+    for b in (0..n.div_ceil(block)).rev() {
         let (start, end) = (b * block, ((b + 1) * block).min(n));
         let fr = &mut frames[..end - start];
-        match src {
-            Some(src) => interleave(src.iter().copied(), fr, start..end),
-            None => interleave(group.iter().map(|x| &x[..]), fr, start..end),
-        }
-        cascade(coef, state, fr, backward);
-        for (l, x) in group.iter_mut().enumerate() {
-            for (f, v) in fr.iter().zip(&mut x[start..end]) {
-                *v = f[l];
-            }
-        }
+        interleave(group.iter().map(|x| &x[..]), fr, start..end);
+        cascade(coef, state, fr, true);
+        sink.block(group, start, fr);
     }
 }
 
@@ -445,19 +580,20 @@ const BLOCK_BYTES: usize = 4 * 1024;
 /// Both passes over the samples of `group` (≤ `N` channels of equal length),
 /// in place, or from `src` into `group` (the forward pass then reads `src`, so
 /// the input is never copied): blocks of samples are interleaved into a small
-/// frame buffer, run through the cascade and written back, so no second copy
-/// of the signal is made. The padding is run from its own small buffers; the
-/// backward pass's output over the leading padding is never used, so it is not
-/// computed.
+/// frame buffer, run through the cascade and written back (forward) or handed
+/// to the sink (backward), so no second copy of the signal is made. The
+/// padding is run from its own small buffers; the backward pass's output over
+/// the leading padding is never used, so it is not computed.
 #[inline(always)]
-fn filtfilt_group<const N: usize>(
+fn filtfilt_group<const N: usize, K: Sink<N>>(
     coef: &[[f64; 5]],
     zi: &[[f64; 2]],
     src: Option<&[&[f64]]>,
     group: &mut [Vec<f64>],
     edge: usize,
     kind: PadType,
-) {
+    mut sink: K,
+) -> Result<K, (usize, usize)> {
     debug_assert!(!group.is_empty() && group.len() <= N);
     let n = group[0].len();
     let input = |l: usize| -> &[f64] {
@@ -488,7 +624,7 @@ fn filtfilt_group<const N: usize>(
     let first = left.first().copied().unwrap_or_else(|| gather(0));
     set_state(&mut state, zi, &first);
     cascade(coef, &mut state, &mut left, false);
-    run_blocks(coef, &mut state, src, group, &mut frames, false);
+    forward_blocks(coef, &mut state, src, group, &mut frames)?;
     cascade(coef, &mut state, &mut right, false);
     // backward from zi * y[-1]
     let last = match right.last() {
@@ -503,7 +639,8 @@ fn filtfilt_group<const N: usize>(
     };
     set_state(&mut state, zi, &last);
     cascade(coef, &mut state, &mut right, true);
-    run_blocks(coef, &mut state, None, group, &mut frames, true);
+    backward_blocks(coef, &mut state, group, &mut frames, &mut sink);
+    Ok(sink)
 }
 
 #[cfg(test)]
@@ -594,15 +731,17 @@ mod tests {
         let zi = sosfilt_zi(&sos);
         let edge = default_padlen(&sos);
         let mut scalar = x.clone();
-        Group::<8> {
+        Group::<8, _> {
             coef: &coef,
             zi: &zi,
             src: None,
             group: &mut scalar,
             edge,
             kind: PadType::Odd,
+            sink: WriteBack,
         }
-        .with_simd(pulp::Scalar::new());
+        .with_simd(pulp::Scalar::new())
+        .unwrap();
         let mut widest = x.clone();
         sosfiltfilt_many(&sos, &mut widest, Padding::default()).unwrap();
         assert_eq!(scalar, widest);

@@ -3,9 +3,12 @@
 //! - [`butterworth`]: filter design as second-order sections (`butter(..., output='sos')`);
 //! - [`filtfilt`]: `sosfilt` and zero-phase `sosfiltfilt` (odd padding, `sosfilt_zi`);
 //! - [`envelope`]: rectification, centred moving RMS;
+//! - [`chain`]: zero-phase band-pass and moving RMS in one go (fewer passes
+//!   over memory, the same bits);
 //! - [`spectrum`]: Welch PSD, median and mean power frequency.
 
 pub mod butterworth;
+pub mod chain;
 pub mod envelope;
 pub mod filtfilt;
 pub mod spectrum;
