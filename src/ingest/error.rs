@@ -167,6 +167,16 @@ pub enum ErrorKind {
         /// Message encoding.
         encoding: String,
     },
+    /// A C3D file that is truncated, corrupt or not C3D.
+    #[error("C3D file unreadable at byte {offset} of {size}: {message}")]
+    C3d {
+        /// Where the problem is.
+        offset: u64,
+        /// File size.
+        size: u64,
+        /// What was expected there.
+        message: String,
+    },
     /// The operating system refused to read it.
     #[error("cannot read the file: {0}")]
     Io(#[from] std::io::Error),
@@ -176,9 +186,6 @@ pub enum ErrorKind {
     /// The file type could not be told from its name or content.
     #[error("unknown file type (expected a Vicon Nexus CSV export, a tidy CSV, MCAP or C3D)")]
     UnknownFormat,
-    /// A format spinelab recognises but does not read yet.
-    #[error("{0} files are not read yet (convert to a Vicon Nexus CSV or a tidy CSV)")]
-    Unsupported(&'static str),
     /// A header row is missing or malformed.
     #[error("expected the {expected}, found `{found}`")]
     MissingHeader {

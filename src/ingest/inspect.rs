@@ -147,46 +147,12 @@ fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<File
         }
         Format::TidyCsv => {
             let t = tidy_csv::read(path, &super::tidy_options(cfg, None))?;
-            let mut out = Vec::new();
-            if let Some(m) = &t.markers {
-                out.push(SectionInfo {
-                    name: "markers".into(),
-                    kind: "markers",
-                    rate_hz: m.rate_hz,
-                    frames: m.frames(),
-                    first_frame: m.first_frame,
-                    duration_s: m.frames() as f64 / m.rate_hz,
-                    channels: (0..m.names.len())
-                        .map(|i| ChannelInfo {
-                            name: m.names[i].clone(),
-                            unit: "m".into(),
-                            file_unit: String::new(),
-                            gap_frames: m.gap_frames(i),
-                        })
-                        .collect(),
-                });
-            }
-            if let Some(s) = &t.signal {
-                out.push(SectionInfo {
-                    name: "channels".into(),
-                    kind: "analog",
-                    rate_hz: s.rate_hz,
-                    frames: s.len(),
-                    first_frame: 1 + (s.start_s * s.rate_hz).round() as i64,
-                    duration_s: s.duration_s(),
-                    channels: s
-                        .channels
-                        .iter()
-                        .map(|c| ChannelInfo {
-                            name: c.name.clone(),
-                            unit: c.unit.si_name().to_string(),
-                            file_unit: c.unit.declared.clone(),
-                            gap_frames: c.data.iter().filter(|v| v.is_nan()).count(),
-                        })
-                        .collect(),
-                });
-            }
-            out
+            parts_sections(t.markers.as_ref(), t.signal.as_ref(), "", None)
+        }
+        Format::C3d => {
+            let c = super::c3d::read(path, cfg.keep_subject_prefix)?;
+            let first = Some(c.first_frame);
+            parts_sections(c.markers.as_ref(), c.analog.as_ref(), &c.point_unit, first)
         }
         Format::Mcap => {
             return Err(IngestError::file(
@@ -194,12 +160,62 @@ fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<File
                 ErrorKind::Other("an MCAP file, not a CSV file".into()),
             ));
         }
-        Format::C3d => return Err(IngestError::file(path, ErrorKind::Unsupported("C3D"))),
     };
     Ok(FileInfo {
         format: format.name(),
         sections,
     })
+}
+
+/// The sections of a file read straight into the trial model: its markers
+/// (declared in `marker_unit`) and its analog channels (whose first camera
+/// frame is `analog_first`, else told from their start time).
+fn parts_sections(
+    markers: Option<&crate::model::Markers>,
+    signal: Option<&crate::model::Signal>,
+    marker_unit: &str,
+    analog_first: Option<i64>,
+) -> Vec<SectionInfo> {
+    let mut out = Vec::new();
+    if let Some(m) = markers {
+        out.push(SectionInfo {
+            name: "markers".into(),
+            kind: "markers",
+            rate_hz: m.rate_hz,
+            frames: m.frames(),
+            first_frame: m.first_frame,
+            duration_s: m.frames() as f64 / m.rate_hz,
+            channels: (0..m.names.len())
+                .map(|i| ChannelInfo {
+                    name: m.names[i].clone(),
+                    unit: "m".into(),
+                    file_unit: marker_unit.to_string(),
+                    gap_frames: m.gap_frames(i),
+                })
+                .collect(),
+        });
+    }
+    if let Some(s) = signal {
+        out.push(SectionInfo {
+            name: "channels".into(),
+            kind: "analog",
+            rate_hz: s.rate_hz,
+            frames: s.len(),
+            first_frame: analog_first.unwrap_or(1 + (s.start_s * s.rate_hz).round() as i64),
+            duration_s: s.duration_s(),
+            channels: s
+                .channels
+                .iter()
+                .map(|c| ChannelInfo {
+                    name: c.name.clone(),
+                    unit: c.unit.si_name().to_string(),
+                    file_unit: c.unit.declared.clone(),
+                    gap_frames: c.data.iter().filter(|v| v.is_nan()).count(),
+                })
+                .collect(),
+        });
+    }
+    out
 }
 
 impl FileInfo {

@@ -3,9 +3,10 @@
 //! Readers: [`vicon_csv`] (Vicon Nexus CSV exports), [`tidy_csv`] (one header
 //! row), and [`session`] (`session.toml`). The format of a file is told from its
 //! extension and first bytes by [`detect`]. [`mcap`] reads MCAP trials (the
-//! spinelab JSON profile, ROS 2 Markers). C3D is recognised and refused with a
-//! clear message until its reader lands.
+//! spinelab JSON profile, ROS 2 Markers). [`c3d`] reads C3D files (points and
+//! analogs; Intel, DEC and MIPS encodings).
 
+pub mod c3d;
 pub mod error;
 pub mod inspect;
 pub mod lines;
@@ -128,7 +129,10 @@ pub fn read_parts(
             let t = mcap::profile::read(path)?;
             Ok((t.signal, t.markers))
         }
-        Format::C3d => Err(IngestError::file(path, ErrorKind::Unsupported("C3D"))),
+        Format::C3d => {
+            let c = c3d::read(path, cfg.keep_subject_prefix)?;
+            Ok((c.analog, c.markers))
+        }
     }
 }
 

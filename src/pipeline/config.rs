@@ -51,7 +51,7 @@ pub struct SessionCfg {
 impl Default for SessionCfg {
     fn default() -> Self {
         SessionCfg {
-            trial_pattern: r"^(?:mvc_(?P<mvc>[A-Za-z0-9+]+)|(?P<exo>exo|noexo)_(?P<load>[0-9]+(?:\.[0-9]+)?)kg_(?P<rep>[0-9]+))\.(?:csv|CSV|mcap|MCAP)$".into(),
+            trial_pattern: r"^(?:mvc_(?P<mvc>[A-Za-z0-9+]+)|(?P<exo>exo|noexo)_(?P<load>[0-9]+(?:\.[0-9]+)?)kg_(?P<rep>[0-9]+))\.(?:csv|CSV|mcap|MCAP|c3d|C3D)$".into(),
         }
     }
 }

@@ -4,8 +4,11 @@
 //!   (`tools/refgen.py`, checked in under `fixtures/ref/`), with stated tolerances.
 //! - `real_files`: the readers on the public files in `../shared/data/real`.
 //! - `bad_input`: malformed files fail with a message that names the place.
+//! - `c3d`: the C3D reader against py-c3d, across encodings and against the
+//!   Nexus CSV export of the same trial.
 
 mod bad_input;
+mod c3d;
 mod common;
 mod dynamics;
 mod handmade_stats;

@@ -223,14 +223,20 @@ fn every_real_file_reads_or_fails_cleanly() {
                 let msg = e.to_string();
                 assert!(msg.starts_with(&f.display().to_string()), "{msg}");
                 if ext == "c3d" {
-                    assert!(matches!(e.kind, ErrorKind::Unsupported(_)), "{msg}");
+                    // the two that cannot be read (see c3d.rs)
+                    assert!(matches!(e.kind, ErrorKind::C3d { .. }), "{msg}");
+                    let name = f.file_name().unwrap().to_string_lossy();
+                    assert!(
+                        ["bad_parameter_section.c3d", "Optotrak.c3d"].contains(&name.as_ref()),
+                        "{msg}"
+                    );
                 }
             }
             Err(_) => panic!("{}: the reader panicked", f.display()),
         }
     }
     println!("real files: {ok} read, {refused} refused with a message");
-    assert!(ok >= 3 && refused > 400);
+    assert!(ok >= 43 && refused > 400);
 }
 
 #[test]

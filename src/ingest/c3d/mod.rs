@@ -1,0 +1,593 @@
+//! C3D files: 3D points and analog channels -> the trial model.
+//!
+//! Written here rather than taken from a crate: the one Rust C3D crate
+//! (`c3dio`, last released in April 2024) is not kept up, and spinelab's
+//! readers report the byte offset of whatever they cannot read, which a
+//! wrapped reader would not give.
+//!
+//! What is read, as the C3D user guide describes it and as ezc3d and py-c3d
+//! read the real files of `../shared/data/real`:
+//! - the header block (parameter block pointer and the 0x50 key, point count,
+//!   analog samples per frame, first and last frame, scale, data start block,
+//!   frame rate) and the parameter section ([`params`]), in the processor
+//!   encoding its header names (Intel, DEC, MIPS);
+//! - points as int16 × `POINT:SCALE` or as floats (a negative scale), `x y z`
+//!   and a residual word; a negative residual is a gap (NaN). Units from
+//!   `POINT:UNITS`, converted to metres once here. Labels from `POINT:LABELS`,
+//!   `LABELS2`, ...; `Subject:` prefixes stripped unless kept; the points that
+//!   `POINT:ANGLES`, `FORCES`, `MOMENTS`, `POWERS`, `SCALARS` or `REACTIONS`
+//!   name (model outputs) are not markers and are left out;
+//! - analog samples, channel-interleaved after each frame's points, as
+//!   `(raw − ANALOG:OFFSET) × ANALOG:SCALE × ANALOG:GEN_SCALE` (raw unsigned
+//!   when `ANALOG:FORMAT` is `UNSIGNED`), in the units of `ANALOG:UNITS`
+//!   (converted to SI once here; a unit spinelab does not know is kept as
+//!   declared, so an EMG channel in it is refused later by name). The analog
+//!   rate is the frame rate × samples per frame (the header's; some files
+//!   carry a wrong `ANALOG:RATE`). A channel is named by its label; its
+//!   component is the text after the label's last `.` (as a Nexus CSV export
+//!   names it: `Delt_ant.EMG1` -> `EMG1`);
+//! - the first frame (header), so the trial's time origin is that of frame 1,
+//!   as for the CSV exports.
+//!
+//! Events, force-platform geometry and camera masks are not read.
+
+pub mod params;
+
+use std::path::Path;
+
+use params::{Bytes, Encoding, Fault, Params, fault, parse_params};
+
+use super::error::{ErrorKind, IngestError};
+use crate::model::{Channel, Markers, Signal};
+use crate::units::{Quantity, Unit, parse_unit};
+
+/// What a C3D file holds, before it becomes the trial model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct C3d {
+    /// Processor encoding.
+    pub encoding: Encoding,
+    /// Points stored as floats (else int16).
+    pub float: bool,
+    /// Camera frame rate, Hz.
+    pub rate_hz: f64,
+    /// First frame number (1-based, from the header).
+    pub first_frame: i64,
+    /// Frames in the file.
+    pub frames: usize,
+    /// Markers (model outputs left out), in metres; `None` without points.
+    pub markers: Option<Markers>,
+    /// For each marker, the index of its point in the file.
+    pub marker_points: Vec<usize>,
+    /// Analog channels in SI units; `None` without analogs.
+    pub analog: Option<Signal>,
+    /// The declared unit of the points.
+    pub point_unit: String,
+}
+
+/// Read a C3D file.
+pub fn read(path: &Path, keep_subject_prefix: bool) -> Result<C3d, IngestError> {
+    let data = std::fs::read(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+    parse(&data, keep_subject_prefix).map_err(|f| {
+        IngestError::file(
+            path,
+            ErrorKind::C3d {
+                offset: f.offset,
+                size: data.len() as u64,
+                message: f.message,
+            },
+        )
+    })
+}
+
+/// Parse the bytes of a C3D file.
+pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
+    if data.len() < 512 {
+        return Err(fault(
+            data.len(),
+            format!(
+                "the file has {} bytes, less than the 512-byte C3D header",
+                data.len()
+            ),
+        ));
+    }
+    if data[1] != 0x50 {
+        return Err(fault(
+            1,
+            format!(
+                "byte 2 is 0x{:02x}, not the C3D key 0x50 (not a C3D file?)",
+                data[1]
+            ),
+        ));
+    }
+    let param_block = data[0] as usize;
+    if param_block == 0 {
+        return Err(fault(
+            0,
+            "the parameter block pointer is 0 (expected 1 or more)",
+        ));
+    }
+    let pstart = (param_block - 1) * 512;
+    let raw = Bytes {
+        data,
+        enc: Encoding::Intel,
+    };
+    let proc_byte = raw.u8(pstart + 3, "the parameter section's processor byte")?;
+    let enc = Encoding::from_processor(proc_byte).ok_or_else(|| {
+        fault(
+            pstart + 3,
+            format!("processor type {proc_byte} (expected 84 Intel, 85 DEC or 86 MIPS)"),
+        )
+    })?;
+    let b = Bytes { data, enc };
+    let blocks = b.u8(pstart + 2, "the parameter block count")? as usize;
+    let params = parse_params(&b, pstart, blocks)?;
+
+    let n_points = b.u16(2, "the point count")? as usize;
+    let analog_per_frame = b.u16(4, "the analog count")? as usize;
+    let first = b.u16(6, "the first frame")? as i64;
+    let last = b.u16(8, "the last frame")? as i64;
+    let header_scale = b.f32(12, "the scale factor")?;
+    let header_start = b.u16(16, "the data start block")? as usize;
+    let spf = b.u16(18, "the analog samples per frame")? as usize;
+    let rate_hz = b.f32(20, "the frame rate")?;
+    if !(rate_hz > 0.0) || !rate_hz.is_finite() {
+        return Err(fault(
+            20,
+            format!("the frame rate is {rate_hz} (expected > 0 Hz)"),
+        ));
+    }
+    let frames = frame_count(&b, &params, first, last)?;
+    let scale = params
+        .number(&b, "POINT", "SCALE")
+        .filter(|s| *s != 0.0)
+        .unwrap_or(header_scale);
+    let float = scale < 0.0;
+    let start_block = if header_start > 0 {
+        header_start
+    } else {
+        params
+            .number(&b, "POINT", "DATA_START")
+            .map_or(0, |v| v as usize)
+    };
+    if start_block == 0 {
+        return Err(fault(
+            16,
+            "the data start block is 0 in the header and in POINT:DATA_START",
+        ));
+    }
+    let dstart = (start_block - 1) * 512;
+    let word = if float { 4 } else { 2 };
+    let channels = analog_per_frame.checked_div(spf).unwrap_or(0);
+    if spf > 0 && !analog_per_frame.is_multiple_of(spf) {
+        return Err(fault(
+            4,
+            format!(
+                "{analog_per_frame} analog samples per frame do not divide into {spf} samples per channel"
+            ),
+        ));
+    }
+    let frame_bytes = (4 * n_points + analog_per_frame) * word;
+    let need = frames.saturating_mul(frame_bytes);
+    if dstart > data.len() || need > data.len() - dstart {
+        let whole = data.len().saturating_sub(dstart) / frame_bytes.max(1);
+        return Err(fault(
+            data.len().min(dstart.saturating_add(whole * frame_bytes)),
+            format!(
+                "the header declares {frames} frames of {frame_bytes} bytes from byte {dstart}, \
+                 but the file holds {whole} whole frames (truncated?)"
+            ),
+        ));
+    }
+
+    let point_unit = params
+        .strings(&b, "POINT", "UNITS")
+        .and_then(|u| u.into_iter().next())
+        .unwrap_or_else(|| "mm".into());
+    let (markers, marker_points) = if n_points == 0 || frames == 0 {
+        (None, Vec::new())
+    } else {
+        let (m, k) = read_points(
+            &b,
+            &params,
+            dstart,
+            frames,
+            frame_bytes,
+            n_points,
+            scale.abs(),
+            float,
+            &point_unit,
+            rate_hz,
+            first,
+            keep_subject_prefix,
+        )?;
+        (Some(m), k)
+    };
+    let analog = if channels == 0 || frames == 0 {
+        None
+    } else {
+        Some(read_analog(
+            &b,
+            &params,
+            dstart + 4 * n_points * word,
+            frames,
+            frame_bytes,
+            channels,
+            spf,
+            float,
+            rate_hz,
+            first,
+        )?)
+    };
+    Ok(C3d {
+        encoding: enc,
+        float,
+        rate_hz,
+        first_frame: first,
+        frames,
+        markers,
+        marker_points,
+        analog,
+        point_unit,
+    })
+}
+
+/// Frames from the header's first and last frame; past 65,535 frames the
+/// header overflows and `TRIAL:ACTUAL_END_FIELD` (two 16-bit words) holds the
+/// last frame.
+fn frame_count(b: &Bytes, params: &Params, first: i64, last: i64) -> Result<usize, Fault> {
+    let mut last = last;
+    if let Some(v) = params.numbers(b, "TRIAL", "ACTUAL_END_FIELD")
+        && v.len() >= 2
+    {
+        let words = (v[0] as i64 & 0xffff) | ((v[1] as i64 & 0xffff) << 16);
+        if words > last {
+            last = words;
+        }
+    }
+    if last < first {
+        return Err(fault(
+            8,
+            format!("the last frame ({last}) is before the first ({first})"),
+        ));
+    }
+    Ok((last - first + 1) as usize)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn read_points(
+    b: &Bytes,
+    params: &Params,
+    dstart: usize,
+    frames: usize,
+    frame_bytes: usize,
+    n_points: usize,
+    scale: f64,
+    float: bool,
+    unit: &str,
+    rate_hz: f64,
+    first: i64,
+    keep_prefix: bool,
+) -> Result<(Markers, Vec<usize>), Fault> {
+    let u = parse_unit(unit)
+        .filter(|u| u.quantity == Quantity::Length)
+        .ok_or_else(|| {
+            fault(
+                param_offset(params, "POINT", "UNITS"),
+                format!("POINT:UNITS is `{unit}`, not a length (m, cm, mm)"),
+            )
+        })?;
+    let labels = params.string_list(b, "POINT", "LABELS");
+    let mut not_markers = std::collections::BTreeSet::new();
+    for g in [
+        "ANGLES",
+        "FORCES",
+        "MOMENTS",
+        "POWERS",
+        "SCALARS",
+        "REACTIONS",
+    ] {
+        not_markers.extend(params.string_list(b, "POINT", g));
+    }
+    let keep: Vec<usize> = (0..n_points)
+        .filter(|&i| labels.get(i).is_none_or(|l| !not_markers.contains(l)))
+        .collect();
+    let names = keep
+        .iter()
+        .map(|&i| {
+            let l = labels.get(i).cloned().unwrap_or_default();
+            let l = if l.is_empty() {
+                format!("Point{}", i + 1)
+            } else {
+                l
+            };
+            if keep_prefix {
+                l
+            } else {
+                l.rsplit_once(':').map_or(l.clone(), |(_, m)| m.to_string())
+            }
+        })
+        .collect();
+    let mut positions: Vec<Vec<[f64; 3]>> =
+        keep.iter().map(|_| Vec::with_capacity(frames)).collect();
+    let word = if float { 4 } else { 2 };
+    let (to_m, int_scale) = (u.to_si, scale * u.to_si);
+    for f in 0..frames {
+        let row = &b.data[dstart + f * frame_bytes..dstart + (f + 1) * frame_bytes];
+        for (k, &i) in keep.iter().enumerate() {
+            let at = 4 * i * word;
+            let p = if float {
+                let v = |j: usize| {
+                    let s = &row[at + 4 * j..at + 4 * j + 4];
+                    b.f32_of([s[0], s[1], s[2], s[3]])
+                };
+                if v(3) < 0.0 {
+                    [f64::NAN; 3]
+                } else {
+                    [v(0) * to_m, v(1) * to_m, v(2) * to_m]
+                }
+            } else {
+                let v = |j: usize| b.u16_of([row[at + 2 * j], row[at + 2 * j + 1]]) as i16;
+                if v(3) < 0 {
+                    [f64::NAN; 3]
+                } else {
+                    [
+                        v(0) as f64 * int_scale,
+                        v(1) as f64 * int_scale,
+                        v(2) as f64 * int_scale,
+                    ]
+                }
+            };
+            positions[k].push(p);
+        }
+    }
+    let markers = Markers {
+        rate_hz,
+        first_frame: first,
+        start_s: (first - 1) as f64 / rate_hz,
+        names,
+        positions,
+    };
+    Ok((markers, keep))
+}
+
+fn param_offset(params: &Params, group: &str, name: &str) -> usize {
+    params.get(group, name).map_or(0, |p| p.offset)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn read_analog(
+    b: &Bytes,
+    params: &Params,
+    astart: usize,
+    frames: usize,
+    frame_bytes: usize,
+    channels: usize,
+    spf: usize,
+    float: bool,
+    rate_hz: f64,
+    first: i64,
+) -> Result<Signal, Fault> {
+    let labels = params.string_list(b, "ANALOG", "LABELS");
+    let units = params.string_list(b, "ANALOG", "UNITS");
+    let per_channel = |name: &str, default: f64| -> Result<Vec<f64>, Fault> {
+        let mut v = Vec::new();
+        if params.get("ANALOG", name).is_some() {
+            v = params.numbers(b, "ANALOG", name).unwrap_or_default();
+            for k in 2.. {
+                match params.numbers(b, "ANALOG", &format!("{name}{k}")) {
+                    Some(more) => v.extend(more),
+                    None => break,
+                }
+            }
+            if v.len() < channels {
+                return Err(fault(
+                    param_offset(params, "ANALOG", name),
+                    format!(
+                        "ANALOG:{name} has {} values for {channels} analog channels",
+                        v.len()
+                    ),
+                ));
+            }
+        } else {
+            v.resize(channels, default);
+        }
+        Ok(v)
+    };
+    let unsigned = params
+        .strings(b, "ANALOG", "FORMAT")
+        .and_then(|f| f.into_iter().next())
+        .is_some_and(|f| f.eq_ignore_ascii_case("UNSIGNED"));
+    let scale = per_channel("SCALE", 1.0)?;
+    let mut offset = per_channel("OFFSET", 0.0)?;
+    if unsigned && params.get("ANALOG", "OFFSET").is_some_and(|p| p.kind == 2) {
+        // unsigned data have unsigned offsets (0x8000 is 32768, not -32768)
+        for o in offset.iter_mut() {
+            if *o < 0.0 {
+                *o += 65536.0;
+            }
+        }
+    }
+    let gen_scale = params.number(b, "ANALOG", "GEN_SCALE").unwrap_or(1.0);
+    let word = if float { 4 } else { 2 };
+    let n = frames * spf;
+    let mut out: Vec<Channel> = (0..channels)
+        .map(|c| {
+            let label = labels.get(c).cloned().filter(|l| !l.is_empty());
+            let name = label.unwrap_or_else(|| format!("Channel{}", c + 1));
+            let declared = units.get(c).cloned().unwrap_or_default();
+            let unit = parse_unit(&declared).unwrap_or(Unit {
+                quantity: Quantity::Other,
+                declared,
+                to_si: 1.0,
+            });
+            Channel {
+                component: name
+                    .rsplit_once('.')
+                    .map_or(name.clone(), |(_, c)| c.to_string()),
+                name,
+                unit,
+                data: Vec::with_capacity(n),
+            }
+        })
+        .collect();
+    let factor: Vec<f64> = (0..channels)
+        .map(|c| scale[c] * gen_scale * out[c].unit.to_si)
+        .collect();
+    for f in 0..frames {
+        let row = &b.data[astart + f * frame_bytes..];
+        for s in 0..spf {
+            for (c, ch) in out.iter_mut().enumerate() {
+                let at = (s * channels + c) * word;
+                let raw = if float {
+                    b.f32_of([row[at], row[at + 1], row[at + 2], row[at + 3]])
+                } else {
+                    let w = b.u16_of([row[at], row[at + 1]]);
+                    if unsigned { w as f64 } else { w as i16 as f64 }
+                };
+                ch.data.push((raw - offset[c]) * factor[c]);
+            }
+        }
+    }
+    Ok(Signal {
+        rate_hz: rate_hz * spf as f64,
+        start_s: (first - 1) as f64 / rate_hz,
+        channels: out,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A one-point, one-channel Intel file: header, one parameter block, data.
+    fn tiny(float: bool) -> Vec<u8> {
+        let mut f = vec![0u8; 3 * 512];
+        f[0] = 2;
+        f[1] = 0x50;
+        f[2..4].copy_from_slice(&1u16.to_le_bytes()); // points
+        f[4..6].copy_from_slice(&2u16.to_le_bytes()); // analog per frame
+        f[6..8].copy_from_slice(&3u16.to_le_bytes()); // first frame 3
+        f[8..10].copy_from_slice(&4u16.to_le_bytes()); // last frame 4
+        let scale: f32 = if float { -0.5 } else { 0.5 };
+        f[12..16].copy_from_slice(&scale.to_le_bytes());
+        f[16..18].copy_from_slice(&3u16.to_le_bytes()); // data at block 3
+        f[18..20].copy_from_slice(&2u16.to_le_bytes()); // 2 samples per frame
+        f[20..24].copy_from_slice(&100f32.to_le_bytes());
+        let p = 512;
+        f[p + 2] = 1;
+        f[p + 3] = 84;
+        let mut at = p + 4;
+        let mut item = |f: &mut Vec<u8>, id: i8, name: &str, body: &[u8], last: bool| {
+            f[at] = name.len() as u8;
+            f[at + 1] = id as u8;
+            f[at + 2..at + 2 + name.len()].copy_from_slice(name.as_bytes());
+            let next_at = at + 2 + name.len();
+            let next = if last { 0 } else { (2 + body.len()) as i16 };
+            f[next_at..next_at + 2].copy_from_slice(&next.to_le_bytes());
+            f[next_at + 2..next_at + 2 + body.len()].copy_from_slice(body);
+            at = next_at + 2 + body.len();
+        };
+        item(&mut f, -1, "POINT", &[0], false);
+        item(&mut f, -2, "ANALOG", &[0], false);
+        let mut units = vec![0xffu8, 1, 2];
+        units.extend_from_slice(b"mm");
+        units.push(0);
+        item(&mut f, 1, "UNITS", &units, false);
+        let mut labels = vec![0xffu8, 2, 8, 1];
+        labels.extend_from_slice(b"S1:ASIS ");
+        labels.push(0);
+        item(&mut f, 1, "LABELS", &labels, false);
+        let mut alabels = vec![0xffu8, 2, 8, 1];
+        alabels.extend_from_slice(b"LES.EMG1");
+        alabels.push(0);
+        item(&mut f, 2, "LABELS", &alabels, false);
+        let mut aunits = vec![0xffu8, 2, 2, 1];
+        aunits.extend_from_slice(b"mV");
+        aunits.push(0);
+        item(&mut f, 2, "UNITS", &aunits, false);
+        let mut ascale = vec![4u8, 1, 1];
+        ascale.extend_from_slice(&0.25f32.to_le_bytes());
+        ascale.push(0);
+        item(&mut f, 2, "SCALE", &ascale, false);
+        let mut aoff = vec![2u8, 1, 1];
+        aoff.extend_from_slice(&10i16.to_le_bytes());
+        aoff.push(0);
+        item(&mut f, 2, "OFFSET", &aoff, true);
+        let d = 1024;
+        if float {
+            let vals: [f32; 12] = [
+                1.0, 2.0, 3.0, 0.0, 14.0, 18.0, -1.0, -1.0, -1.0, -1.0, 30.0, 50.0,
+            ];
+            for (k, v) in vals.iter().enumerate() {
+                f[d + 4 * k..d + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
+            }
+            f.resize(d + 48, 0);
+        } else {
+            let vals: [i16; 12] = [2, 4, 6, 0, 14, 18, 0, 0, 0, -1, 30, 50];
+            for (k, v) in vals.iter().enumerate() {
+                f[d + 2 * k..d + 2 * k + 2].copy_from_slice(&v.to_le_bytes());
+            }
+            f.resize(d + 24, 0);
+        }
+        f
+    }
+
+    #[test]
+    fn reads_points_gaps_analogs_scales_and_units() {
+        for float in [false, true] {
+            let c = parse(&tiny(float), false).unwrap();
+            assert_eq!((c.frames, c.first_frame, c.float), (2, 3, float));
+            let m = c.markers.unwrap();
+            assert_eq!(m.names, vec!["ASIS"]);
+            assert_eq!(m.positions[0][0], [1e-3, 2e-3, 3e-3]);
+            assert!(m.positions[0][1][0].is_nan());
+            assert!((m.start_s - 0.02).abs() < 1e-15);
+            let a = c.analog.unwrap();
+            assert_eq!(a.rate_hz, 200.0);
+            assert_eq!(
+                (
+                    a.channels[0].name.as_str(),
+                    a.channels[0].component.as_str()
+                ),
+                ("LES.EMG1", "EMG1")
+            );
+            assert_eq!(a.channels[0].unit.quantity, Quantity::Voltage);
+            // (raw - 10) * 0.25 mV
+            let want = [14.0, 18.0, 30.0, 50.0].map(|r: f64| (r - 10.0) * 0.25 * 1e-3);
+            assert_eq!(a.channels[0].data, want);
+        }
+        let kept = parse(&tiny(false), true).unwrap();
+        assert_eq!(kept.markers.unwrap().names, vec!["S1:ASIS"]);
+    }
+
+    #[test]
+    fn every_truncation_is_an_error_with_an_offset() {
+        let f = tiny(false);
+        for cut in 0..f.len() {
+            let e = parse(&f[..cut], false).unwrap_err();
+            assert!(e.offset as usize <= cut, "cut {cut}: {e:?}");
+            assert!(!e.message.is_empty());
+        }
+    }
+
+    #[test]
+    fn not_a_c3d_file_is_said_so() {
+        let mut f = tiny(false);
+        f[1] = 0x51;
+        assert!(
+            parse(&f, false)
+                .unwrap_err()
+                .message
+                .contains("not the C3D key")
+        );
+        let mut f = tiny(false);
+        f[512 + 3] = 7;
+        assert_eq!(
+            parse(&f, false).unwrap_err(),
+            fault(
+                515,
+                "processor type 7 (expected 84 Intel, 85 DEC or 86 MIPS)"
+            )
+        );
+    }
+}

@@ -1,0 +1,385 @@
+//! The C3D reader on the real files of `../shared/data/real`: against py-c3d
+//! (`tools/c3d_ref.py` -> `fixtures/ref/c3d.json`), across the six encodings of
+//! one trial, against the Nexus CSV export of the same trial, and on damaged
+//! copies (errors with a byte offset, never a panic).
+
+use std::path::Path;
+
+use spinelab::ingest::c3d::{self, C3d};
+use spinelab::ingest::{self, ErrorKind};
+use spinelab::pipeline::config::IngestCfg;
+
+use crate::common::{Lcg, num, real_data, reference};
+
+/// The same markers and analogs, bit for bit (NaN gaps included).
+fn same_bits(a: &C3d, b: &C3d) -> bool {
+    let pos = |c: &C3d| {
+        c.markers.as_ref().map(|m| {
+            let bits: Vec<u64> = m
+                .positions
+                .iter()
+                .flatten()
+                .flatten()
+                .map(|v| v.to_bits())
+                .collect();
+            (m.names.clone(), m.rate_hz, m.first_frame, bits)
+        })
+    };
+    let ana = |c: &C3d| {
+        c.analog.as_ref().map(|s| {
+            let chans: Vec<(String, String, Vec<u64>)> = s
+                .channels
+                .iter()
+                .map(|ch| {
+                    (
+                        ch.name.clone(),
+                        ch.unit.declared.clone(),
+                        ch.data.iter().map(|v| v.to_bits()).collect(),
+                    )
+                })
+                .collect();
+            (s.rate_hz, s.start_s, chans)
+        })
+    };
+    pos(a) == pos(b) && ana(a) == ana(b)
+}
+
+fn read(real: &Path, rel: &str) -> C3d {
+    c3d::read(&real.join(rel), false).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Relative difference, against the larger magnitude (at least `floor`).
+fn rel(a: f64, b: f64, floor: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(floor)
+}
+
+#[test]
+fn every_file_py_c3d_reads_gives_its_numbers() {
+    // Tolerance: py-c3d scales int16 points and analog samples in float32
+    // (~6e-8 relative per value); the sums here are of up to 10^5 values,
+    // so 1e-5 of the sum's magnitude (at least the largest value's) is room
+    // for that, and far below any misread sample, scale or offset.
+    let Some(real) = real_data() else { return };
+    let r = reference("c3d.json");
+    let files = r["files"].as_object().unwrap();
+    let (mut compared, mut worst_pt, mut worst_an) =
+        (0, (0.0f64, String::new()), (0.0f64, String::new()));
+    for (rel_path, want) in files {
+        if want.get("skipped").is_some() {
+            continue;
+        }
+        let c = read(&real, rel_path);
+        compared += 1;
+        assert_eq!(
+            c.frames,
+            want["frames"].as_u64().unwrap() as usize,
+            "{rel_path}"
+        );
+        assert_eq!(
+            c.first_frame,
+            want["first_frame"].as_i64().unwrap(),
+            "{rel_path}"
+        );
+        assert_eq!(c.rate_hz, num(&want["point_rate"]), "{rel_path}");
+        let points = want["points"].as_array().unwrap();
+        if let Some(m) = &c.markers {
+            let to_file = 1.0 / spinelab::units::parse_unit(&c.point_unit).unwrap().to_si;
+            for (k, &i) in c.marker_points.iter().enumerate() {
+                let p = &points[i];
+                let gaps = m.gap_frames(k);
+                assert_eq!(
+                    gaps,
+                    p["gaps"].as_u64().unwrap() as usize,
+                    "{rel_path} point {i}"
+                );
+                let valid: Vec<[f64; 3]> = m.positions[k]
+                    .iter()
+                    .filter(|v| !v[0].is_nan())
+                    .copied()
+                    .collect();
+                let sum: f64 = valid.iter().map(|v| (v[0] + v[1] + v[2]) * to_file).sum();
+                let mag: f64 = valid
+                    .iter()
+                    .map(|v| (v[0].abs() + v[1].abs() + v[2].abs()) * to_file)
+                    .sum();
+                let d = (sum - num(&p["sum"])).abs() / mag.max(1e-30);
+                if d > worst_pt.0 {
+                    worst_pt = (d, format!("{rel_path} point {i} sum"));
+                }
+                assert!(d < 1e-5, "{rel_path} point {i}: sum {sum} vs {}", p["sum"]);
+                if let Some(first) = p["first"].as_array() {
+                    for a in 0..3 {
+                        let d = rel(valid[0][a] * to_file, num(&first[a]), 1e-3);
+                        assert!(d < 1e-6, "{rel_path} point {i} first {a}: {d:e}");
+                    }
+                }
+            }
+        } else {
+            assert!(
+                points.is_empty() || c.frames == 0,
+                "{rel_path}: points not read"
+            );
+        }
+        let analogs = want["analogs"].as_array().unwrap();
+        match &c.analog {
+            Some(s) => {
+                assert_eq!(
+                    s.channels.len(),
+                    analogs.len(),
+                    "{rel_path}: analog channels"
+                );
+                let spf = want["analog_per_frame"].as_u64().unwrap() as f64;
+                assert_eq!(s.rate_hz, c.rate_hz * spf, "{rel_path}");
+                for (ch, a) in s.channels.iter().zip(analogs) {
+                    let to_file = 1.0 / ch.unit.to_si;
+                    let sum: f64 = ch.data.iter().map(|v| v * to_file).sum();
+                    let mag: f64 = ch.data.iter().map(|v| (v * to_file).abs()).sum();
+                    let d = (sum - num(&a["sum"])).abs() / mag.max(1e-30);
+                    if d > worst_an.0 {
+                        worst_an = (d, format!("{rel_path} {}", ch.name));
+                    }
+                    assert!(
+                        d < 1e-5 || mag == 0.0,
+                        "{rel_path} {}: {sum} vs {}",
+                        ch.name,
+                        a["sum"]
+                    );
+                    let d = rel(ch.data[0] * to_file, num(&a["first"]), 1e-9);
+                    assert!(d < 1e-6, "{rel_path} {} first: {d:e}", ch.name);
+                }
+            }
+            None => assert!(analogs.is_empty(), "{rel_path}: analogs not read"),
+        }
+    }
+    println!(
+        "C3D vs py-c3d: {compared} files; largest relative deviation of a point sum {:e} ({}), of an analog sum {:e} ({})",
+        worst_pt.0, worst_pt.1, worst_an.0, worst_an.1
+    );
+    assert!(compared >= 30, "{compared}");
+}
+
+#[test]
+fn one_trial_in_six_encodings_gives_the_same_numbers() {
+    // Intel, MIPS and DEC, int and float: each kind bit-identical across the
+    // processors; int against float to the int scale's resolution
+    let Some(real) = real_data() else { return };
+    let get = |k: &str| read(&real, &format!("btkdata/c3d.org/sample01/Eb015{k}.c3d"));
+    let (pi, si, vi) = (get("pi"), get("si"), get("vi"));
+    let (pr, sr, vr) = (get("pr"), get("sr"), get("vr"));
+    assert_eq!(
+        (pi.encoding.name(), si.encoding.name(), vi.encoding.name()),
+        ("Intel", "MIPS", "DEC")
+    );
+    for (a, b) in [(&pi, &si), (&pi, &vi), (&pr, &sr), (&pr, &vr)] {
+        assert!(same_bits(a, b), "{:?} vs {:?}", a.encoding, b.encoding);
+    }
+    assert!(!pi.float && pr.float);
+    let (mi, mr) = (pi.markers.as_ref().unwrap(), pr.markers.as_ref().unwrap());
+    let mut worst = 0.0f64;
+    for (a, b) in mi.positions.iter().zip(&mr.positions) {
+        for (p, q) in a.iter().zip(b) {
+            for k in 0..3 {
+                assert_eq!(p[k].is_nan(), q[k].is_nan());
+                if !p[k].is_nan() {
+                    worst = worst.max((p[k] - q[k]).abs());
+                }
+            }
+        }
+    }
+    // the int file's scale (POINT:SCALE) bounds the difference
+    println!("Eb015 int vs float points: largest difference {worst:e} m");
+    assert!(worst < 1e-4, "{worst}");
+    let (ai, ar) = (pi.analog.unwrap(), pr.analog.unwrap());
+    for (a, b) in ai.channels.iter().zip(&ar.channels) {
+        assert_eq!(a.name, b.name);
+        for (x, y) in a.data.iter().zip(&b.data) {
+            assert!(
+                (x - y).abs() <= 1e-6 * x.abs().max(1e-3),
+                "{}: {x} vs {y}",
+                a.name
+            );
+        }
+    }
+}
+
+#[test]
+fn the_c3d_and_its_nexus_csv_exports_agree() {
+    // pyomeca: markers.csv and analogs.csv are Nexus exports of
+    // markers_analogs.c3d rounded to 6 significant digits, so every value
+    // agrees to half a unit of its 6th digit. (The data README gives 6e-4 mm
+    // as the largest marker difference; py-c3d shows 5.0e-3 mm too, at frame
+    // 278 of the 5th marker: 1041.795 mm in the C3D, `1041.8` in the CSV.)
+    let Some(real) = real_data() else { return };
+    let cfg = IngestCfg::default();
+    let (s3, m3) = ingest::read_parts(&real.join("pyomeca/markers_analogs.c3d"), &cfg).unwrap();
+    let (_, mc) = ingest::read_parts(&real.join("pyomeca/markers.csv"), &cfg).unwrap();
+    let (sc, _) = ingest::read_parts(&real.join("pyomeca/analogs.csv"), &cfg).unwrap();
+    let (m3, mc) = (m3.unwrap(), mc.unwrap());
+    assert_eq!(m3.names, mc.names);
+    assert_eq!(
+        (m3.rate_hz, m3.first_frame, m3.frames()),
+        (mc.rate_hz, mc.first_frame, mc.frames())
+    );
+    let mut worst = 0.0f64;
+    for (a, b) in m3.positions.iter().zip(&mc.positions) {
+        for (p, q) in a.iter().zip(b) {
+            for k in 0..3 {
+                assert_eq!(p[k].is_nan(), q[k].is_nan());
+                if !p[k].is_nan() {
+                    worst = worst.max((p[k] - q[k]).abs());
+                    let six_digits = (p[k] - q[k]).abs() <= 5.0001e-6 * q[k].abs();
+                    assert!(six_digits, "{} vs {}", p[k], q[k]);
+                }
+            }
+        }
+    }
+    println!(
+        "markers_analogs.c3d vs markers.csv: largest difference {:e} mm",
+        worst * 1e3
+    );
+    let (s3, sc) = (s3.unwrap(), sc.unwrap());
+    assert_eq!(
+        (s3.rate_hz, s3.len(), s3.start_s),
+        (sc.rate_hz, sc.len(), sc.start_s)
+    );
+    let (mut worst, mut worst_emg) = (0.0f64, 0.0f64);
+    for ch in &sc.channels {
+        // the CSV's component is the text after the C3D label's last `.`
+        let k = s3
+            .resolve(&ch.component)
+            .unwrap_or_else(|e| panic!("{}: {e:?}", ch.component));
+        for (x, y) in s3.channels[k].data.iter().zip(&ch.data) {
+            let d = (x - y).abs();
+            worst = worst.max(d);
+            if ch.component.contains("EMG") {
+                worst_emg = worst_emg.max(d);
+            }
+            // Nexus writes 6 significant digits, but E notation (below 1e-4)
+            // with 3 (`-2.61E-05`): half a unit of the last digit either way
+            // (and the C3D value is a float32: a tie may round either way)
+            let tol = (5.0001e-6 * y.abs()).max(5.1e-8);
+            assert!(d <= tol, "{}: {x} vs {y}", ch.name);
+        }
+    }
+    println!(
+        "markers_analogs.c3d vs analogs.csv: largest difference {worst:e} V, {worst_emg:e} V on the EMG channels"
+    );
+    assert!(worst_emg <= 5.1e-8, "{worst_emg}");
+}
+
+#[test]
+fn files_other_readers_get_wrong_or_refuse() {
+    let Some(real) = real_data() else { return };
+    // 922 channels, labels over LABELS..LABELS4, ANALOG:RATE 1 against 100 Hz
+    let c = read(&real, "kineticstoolkit/many_analogs.c3d");
+    let a = c.analog.unwrap();
+    assert_eq!((a.channels.len(), a.rate_hz), (922, 100.0));
+    assert!(a.channels.iter().all(|ch| !ch.name.starts_with("Channel")));
+    // first frame 153; `mm/s²` in Latin-1; Plug-in Gait outputs are not markers
+    let c = read(&real, "kineticstoolkit/walk.c3d");
+    let m = c.markers.unwrap();
+    assert_eq!((m.first_frame, m.frames()), (153, 221));
+    assert!(m.index("LASI").is_some() && m.index("LHipAngles").is_none());
+    assert!((m.start_s - 152.0 / 100.0).abs() < 1e-12);
+    let a = c.analog.unwrap();
+    assert!(a.channels.iter().any(|ch| ch.unit.declared == "mm/s²"));
+    let emg = a.resolve("IM EMG1").unwrap();
+    assert_eq!(
+        a.channels[emg].unit.quantity,
+        spinelab::units::Quantity::Voltage
+    );
+    // no points at all: analogs only
+    let c = read(&real, "ezc3d-testFiles/Kistler.c3d");
+    assert!(c.markers.is_none());
+    assert_eq!(c.analog.unwrap().rate_hz, 600.0);
+    // ANALOG:OFFSET stored as floats, DATA_START 0 in the parameters
+    let c = read(&real, "btkdata/c3d.org/sample13/Dance.c3d");
+    assert_eq!((c.frames, c.markers.unwrap().names.len()), (499, 40));
+    // the header's data pointers at unusual blocks: the same as Eb015pi
+    let base = read(&real, "btkdata/c3d.org/sample01/Eb015pi.c3d");
+    for k in ["TESTAPI", "TESTBPI", "TESTCPI", "TESTDPI"] {
+        let c = read(&real, &format!("btkdata/c3d.org/sample08/{k}.c3d"));
+        assert!(same_bits(&c, &base), "{k}");
+    }
+    // a corrupt parameter section, and a header that declares 1149 frames
+    // where the file holds 29: errors with the byte offset
+    for (f, says) in [
+        (
+            "btkdata/c3d.org/sample18/bad_parameter_section.c3d",
+            "offset to the next parameter is negative",
+        ),
+        (
+            "ezc3d-testFiles/Optotrak.c3d",
+            "declares 1149 frames of 864 bytes from byte 3584, but the file holds 29 whole frames",
+        ),
+    ] {
+        let e = c3d::read(&real.join(f), false).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            matches!(e.kind, ErrorKind::C3d { .. }) && msg.contains(says),
+            "{msg}"
+        );
+        assert!(
+            msg.starts_with(&real.join(f).display().to_string()),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn damaged_c3d_copies_fail_with_an_offset_never_a_panic() {
+    // every cut of a small real file, and bit flips anywhere in two files
+    let Some(real) = real_data() else { return };
+    let (mut cuts, mut flips, mut flip_errors) = (0, 0, 0);
+    let small = std::fs::read(real.join("ezc3d-testFiles/FP_Type3.c3d")).unwrap();
+    // the file is padded to whole 512-byte blocks after its last frame
+    let end = {
+        let c = c3d::parse(&small, false).unwrap();
+        let a = c.analog.unwrap();
+        let spf = (a.rate_hz / c.rate_hz) as usize;
+        let words = 4 * c.markers.unwrap().names.len() + a.channels.len() * spf;
+        let start = u16::from_le_bytes([small[16], small[17]]) as usize;
+        (start - 1) * 512 + c.frames * words * 4
+    };
+    for cut in 0..end {
+        let r = std::panic::catch_unwind(|| c3d::parse(&small[..cut], false));
+        let e = r
+            .unwrap_or_else(|_| panic!("cut at {cut}: panic"))
+            .expect_err("a cut file");
+        assert!(
+            e.offset as usize <= cut && !e.message.is_empty(),
+            "cut {cut}: {e:?}"
+        );
+        cuts += 1;
+    }
+    let mut rng = Lcg(7);
+    for f in [
+        "ezc3d-testFiles/FP_Type3.c3d",
+        "btkdata/c3d.org/sample02/DEC_INT.C3D",
+    ] {
+        let good = std::fs::read(real.join(f)).unwrap();
+        for _ in 0..1500 {
+            let mut bad = good.clone();
+            // most flips in the header and parameters, where they change the layout
+            let span = if rng.below(4) == 0 {
+                bad.len()
+            } else {
+                bad.len().min(4096)
+            };
+            let at = rng.below(span);
+            bad[at] ^= 1 << rng.below(8);
+            let r = std::panic::catch_unwind(|| c3d::parse(&bad, false));
+            match r.unwrap_or_else(|_| panic!("{f}: flip at {at}: panic")) {
+                Ok(_) => {}
+                Err(e) => {
+                    assert!(!e.message.is_empty());
+                    flip_errors += 1;
+                }
+            }
+            flips += 1;
+        }
+    }
+    println!(
+        "damaged C3D copies: {cuts} cuts (all errors), {flips} bit flips ({flip_errors} errors), 0 panics"
+    );
+}
