@@ -106,11 +106,12 @@ enum Command {
         keep_prefix: bool,
     },
     /// Write a trial as MCAP (the spinelab JSON profile: chunked, zstd, with
-    /// summary and message indexes), from any file spinelab reads.
+    /// summary and message indexes) or as C3D (Intel, float samples, points in
+    /// mm), from any file spinelab reads.
     Convert {
-        /// A Vicon Nexus CSV export, a tidy CSV or an MCAP file.
+        /// A Vicon Nexus CSV export, a tidy CSV, a C3D or an MCAP file.
         input: PathBuf,
-        /// The MCAP file to write.
+        /// The file to write: C3D when it ends in `.c3d`, else MCAP.
         output: PathBuf,
         /// Keep `Subject:` prefixes of marker names.
         #[arg(long)]
@@ -120,7 +121,7 @@ enum Command {
     Synth {
         /// Folder to write the study into.
         dir: PathBuf,
-        /// File format of the trials: Vicon Nexus CSV or MCAP (JSON profile).
+        /// File format of the trials: Vicon Nexus CSV, MCAP (JSON profile) or C3D.
         #[arg(long, value_enum, default_value_t = TrialFormat::Csv)]
         format: TrialFormat,
         /// Number of subjects.
@@ -165,6 +166,8 @@ enum TrialFormat {
     Csv,
     /// MCAP, the spinelab JSON profile.
     Mcap,
+    /// C3D (Intel, float samples).
+    C3d,
 }
 
 fn main() -> ExitCode {
@@ -330,8 +333,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 ..Default::default()
             };
             let mut s = spinelab::synth::synthesize(&opts);
-            if format == TrialFormat::Mcap {
-                s.files = spinelab::pipeline::convert::study_to_mcap(s.files)?;
+            match format {
+                TrialFormat::Csv => {}
+                TrialFormat::Mcap => s.files = spinelab::pipeline::convert::study_to_mcap(s.files)?,
+                TrialFormat::C3d => s.files = spinelab::pipeline::convert::study_to_c3d(s.files)?,
             }
             runner::write_files(&dir, &s.files)?;
             eprintln!(

@@ -1,12 +1,14 @@
-//! `spinelab convert IN OUT.mcap`: any trial spinelab reads, written as the
-//! spinelab JSON profile of MCAP (`ingest::mcap::profile`), and the same
-//! conversion for a synthetic study's files (`synth --format mcap`).
+//! `spinelab convert IN OUT.mcap|OUT.c3d`: any trial spinelab reads, written as
+//! the spinelab JSON profile of MCAP (`ingest::mcap::profile`) or as C3D
+//! (`ingest::c3d::write`), and the same conversions for a synthetic study's
+//! files (`synth --format mcap|c3d`).
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use super::runner::{RunError, write_atomic};
+use crate::ingest::c3d::write as c3d_write;
 use crate::ingest::mcap::profile::{self, WriteMeta};
 use crate::ingest::session;
 use crate::ingest::vicon_csv::{self, ViconOptions};
@@ -42,22 +44,38 @@ pub fn to_mcap(
     Ok(out.into_inner())
 }
 
-/// Convert one file; the output is written atomically.
+/// True when `path` names a C3D file (else MCAP is written).
+fn is_c3d(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
+}
+
+/// Convert one file, to C3D when `output` ends in `.c3d`, else to MCAP; the
+/// output is written atomically.
 pub fn convert(input: &Path, output: &Path, cfg: &IngestCfg) -> Result<Converted, RunError> {
     let (signal, markers) = ingest::read_parts(input, cfg)?;
     let source = input
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let bytes = to_mcap(
-        signal.as_ref(),
-        markers.as_ref(),
-        BTreeMap::from([("source".to_string(), source)]),
-    )
-    .map_err(|e| RunError::Io {
-        path: output.to_path_buf(),
-        source: std::io::Error::other(e),
-    })?;
+    let bytes = if is_c3d(output) {
+        c3d_write::to_c3d(signal.as_ref(), markers.as_ref()).map_err(|e| {
+            RunError::Ingest(IngestError::file(
+                input,
+                ErrorKind::Other(format!("as C3D: {e}")),
+            ))
+        })?
+    } else {
+        to_mcap(
+            signal.as_ref(),
+            markers.as_ref(),
+            BTreeMap::from([("source".to_string(), source)]),
+        )
+        .map_err(|e| RunError::Io {
+            path: output.to_path_buf(),
+            source: std::io::Error::other(e),
+        })?
+    };
     write_atomic(output, &bytes)?;
     Ok(Converted {
         emg: signal.map(|s| (s.channels.len(), s.len())),
@@ -92,6 +110,27 @@ pub fn study_to_mcap(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec
             };
             let out = path.with_extension("mcap");
             let bytes = to_mcap(signal.as_ref(), markers.as_ref(), record).map_err(|e| {
+                RunError::Ingest(IngestError::file(&out, ErrorKind::Other(e.to_string())))
+            })?;
+            Ok((out, bytes))
+        })
+        .collect()
+}
+
+/// A synthetic study's files with every Vicon CSV trial turned into C3D (same
+/// names, `.c3d`; samples as 32-bit floats); `session.toml`, `study.toml` and
+/// `truth.json` stay.
+pub fn study_to_c3d(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec<u8>)>, RunError> {
+    files
+        .into_iter()
+        .map(|(path, bytes)| {
+            if path.extension().is_none_or(|e| e != "csv") {
+                return Ok((path, bytes));
+            }
+            let v = vicon_csv::read_from(&bytes[..], &path, &ViconOptions::default())?;
+            let (signal, markers) = v.into_parts(&path)?;
+            let out = path.with_extension("c3d");
+            let bytes = c3d_write::to_c3d(signal.as_ref(), markers.as_ref()).map_err(|e| {
                 RunError::Ingest(IngestError::file(&out, ErrorKind::Other(e.to_string())))
             })?;
             Ok((out, bytes))

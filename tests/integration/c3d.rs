@@ -383,3 +383,81 @@ fn damaged_c3d_copies_fail_with_an_offset_never_a_panic() {
         "damaged C3D copies: {cuts} cuts (all errors), {flips} bit flips ({flip_errors} errors), 0 panics"
     );
 }
+
+#[test]
+fn a_study_converted_to_c3d_gives_the_same_metrics_to_float_precision() {
+    // The fixture study's Vicon CSV trials written as C3D (32-bit float
+    // samples), run end to end: every per-trial metric within 2e-5 relative
+    // (floor 1 in the metric's unit) of the CSV run's. Float32 holds the CSV's
+    // 5-7 digit values to ~6e-8; angles, torques and spectra amplify that
+    // (measured: 3.7e-6 at most on a 3-subject synthetic study).
+    use spinelab::pipeline::Pipeline;
+    use spinelab::pipeline::runner::{RunOptions, run_study};
+    use std::path::PathBuf;
+    let fixture = crate::common::root().join("fixtures/study-small");
+    fn collect(dir: &Path, base: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                collect(&p, base, out);
+            } else {
+                out.push((
+                    p.strip_prefix(base).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                ));
+            }
+        }
+    }
+    let mut files = Vec::new();
+    collect(&fixture, &fixture, &mut files);
+    files.sort();
+    let c3d_files = spinelab::pipeline::convert::study_to_c3d(files).unwrap();
+    assert!(
+        c3d_files
+            .iter()
+            .all(|(p, _)| p.extension().is_none_or(|e| e != "csv"))
+    );
+    let tmp = std::env::temp_dir().join(format!("spinelab-c3d-study-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let study = tmp.join("study");
+    spinelab::pipeline::runner::write_files(&study, &c3d_files).unwrap();
+    let run = |src: &Path, out: &Path| {
+        let opts = RunOptions {
+            out: out.to_path_buf(),
+            signals: false,
+            progress: false,
+            base: None,
+        };
+        let r = run_study(src, &Pipeline::default(), &opts).unwrap();
+        assert!(r.failures.is_empty(), "{:?}", r.failures);
+    };
+    run(&fixture, &tmp.join("out-csv"));
+    run(&study, &tmp.join("out-c3d"));
+    let (mut cells, mut worst) = (0, 0.0f64);
+    for e in std::fs::read_dir(tmp.join("out-csv/sessions")).unwrap() {
+        let s = e.unwrap().path();
+        let name = s.file_name().unwrap();
+        let a = std::fs::read_to_string(s.join("trials.csv")).unwrap();
+        let b = std::fs::read_to_string(tmp.join("out-c3d/sessions").join(name).join("trials.csv"))
+            .unwrap();
+        assert_eq!(a.lines().count(), b.lines().count());
+        for (la, lb) in a.lines().zip(b.lines()) {
+            let (ca, cb): (Vec<&str>, Vec<&str>) =
+                (la.split(',').collect(), lb.split(',').collect());
+            assert_eq!(ca[..ca.len() - 1], cb[..cb.len() - 1], "the rows' keys");
+            let (x, y) = (ca[ca.len() - 1], cb[cb.len() - 1]);
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(x), Ok(y)) if !x.is_nan() => {
+                    let d = (x - y).abs() / x.abs().max(y.abs()).max(1.0);
+                    worst = worst.max(d);
+                    assert!(d <= 2e-5, "{la} vs {lb}");
+                    cells += 1;
+                }
+                _ => assert_eq!(x, y),
+            }
+        }
+    }
+    assert!(cells > 100, "{cells}");
+    println!("CSV and C3D study: {cells} trial metrics, largest relative difference {worst:e}");
+    std::fs::remove_dir_all(&tmp).unwrap();
+}

@@ -29,9 +29,11 @@
 //! - the first frame (header), so the trial's time origin is that of frame 1,
 //!   as for the CSV exports.
 //!
-//! Events, force-platform geometry and camera masks are not read.
+//! Events, force-platform geometry and camera masks are not read. [`write`]
+//! writes a trial as C3D (`spinelab convert IN OUT.c3d`).
 
 pub mod params;
+pub mod write;
 
 use std::path::Path;
 

@@ -1,0 +1,456 @@
+//! Writing a trial as C3D: Intel processor, float storage, points in mm.
+//!
+//! Enough of the format for every reader (ezc3d, py-c3d, Nexus, this crate's):
+//! the header, `POINT` (USED, SCALE -1, RATE, DATA_START, FRAMES, LABELS,
+//! DESCRIPTIONS, UNITS `mm`), `ANALOG` (USED, LABELS, DESCRIPTIONS = the
+//! channel names, UNITS, SCALE 1, OFFSET 0, GEN_SCALE 1, RATE) and `TRIAL:ACTUAL_START_FIELD`/`ACTUAL_END_FIELD`; lists longer than 255
+//! entries continue in `LABELS2`, `SCALE2`, ... Gaps are written as `0 0 0`
+//! with residual -1. Samples are stored as 32-bit floats (about 7 significant
+//! digits), analog values in SI units (`V` for EMG). An analog channel's label
+//! is `<device>.<component>` so that reading it back gives the same component
+//! (a Nexus CSV channel `Noraxon - TES` becomes `Noraxon.TES`).
+
+use crate::model::{Markers, Signal};
+
+/// Why a trial cannot be written as C3D.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WriteError {
+    /// Nothing to write.
+    #[error("the trial has neither markers nor analog channels")]
+    Empty,
+    /// The analog rate is not a whole multiple of the marker rate.
+    #[error(
+        "the analog rate {analog_hz} Hz is not a whole multiple of the marker rate {marker_hz} Hz"
+    )]
+    Rates {
+        /// Analog rate.
+        analog_hz: f64,
+        /// Marker rate.
+        marker_hz: f64,
+    },
+    /// Analog samples and marker frames do not cover the same time.
+    #[error("{samples} analog samples are not {frames} frames × {per_frame} samples per frame")]
+    Lengths {
+        /// Samples per channel.
+        samples: usize,
+        /// Marker frames.
+        frames: usize,
+        /// Samples per frame.
+        per_frame: usize,
+    },
+    /// A number the format cannot hold.
+    #[error("{what} is {value}, beyond what C3D can hold ({limit})")]
+    Limit {
+        /// What.
+        what: &'static str,
+        /// The value.
+        value: String,
+        /// The limit.
+        limit: &'static str,
+    },
+}
+
+fn limit(what: &'static str, value: impl ToString, limit: &'static str) -> WriteError {
+    WriteError::Limit {
+        what,
+        value: value.to_string(),
+        limit,
+    }
+}
+
+/// A parameter's data.
+enum Data {
+    Int(Vec<i16>),
+    Float(Vec<f32>),
+    Text(Vec<String>),
+}
+
+/// The parameter section being built.
+struct Section {
+    bytes: Vec<u8>,
+    /// Position of the last item's `next` offset.
+    last_next: Option<usize>,
+}
+
+impl Section {
+    fn new() -> Self {
+        Section {
+            bytes: vec![0x01, 0x50, 0, 84],
+            last_next: None,
+        }
+    }
+
+    fn item(&mut self, id: i8, name: &str, body: &[u8]) {
+        let at = self.bytes.len();
+        self.bytes.push(name.len() as u8);
+        self.bytes.push(id as u8);
+        self.bytes.extend_from_slice(name.as_bytes());
+        let next = (2 + body.len()) as i16;
+        self.last_next = Some(self.bytes.len());
+        self.bytes.extend_from_slice(&next.to_le_bytes());
+        self.bytes.extend_from_slice(body);
+        debug_assert!(self.bytes.len() > at);
+    }
+
+    fn group(&mut self, id: i8, name: &str) {
+        self.item(-id, name, &[0]);
+    }
+
+    /// A parameter of group `id`; `Text` is a char array `[width, count]`.
+    fn param(&mut self, id: i8, name: &str, data: &Data) {
+        let mut body = Vec::new();
+        match data {
+            Data::Int(v) => {
+                body.push(2);
+                dims(&mut body, v.len());
+                for x in v {
+                    body.extend_from_slice(&x.to_le_bytes());
+                }
+            }
+            Data::Float(v) => {
+                body.push(4);
+                dims(&mut body, v.len());
+                for x in v {
+                    body.extend_from_slice(&x.to_le_bytes());
+                }
+            }
+            Data::Text(v) => {
+                body.push(0xff);
+                let width = v.iter().map(|s| s.len()).max().unwrap_or(0).max(1);
+                body.extend_from_slice(&[2, width as u8, v.len() as u8]);
+                for s in v {
+                    body.extend_from_slice(s.as_bytes());
+                    body.extend(std::iter::repeat_n(b' ', width - s.len()));
+                }
+            }
+        }
+        body.push(0); // no description
+        self.item(id, name, &body);
+    }
+
+    /// `NAME`, `NAME2`, ... of at most 255 entries each.
+    fn list(&mut self, id: i8, name: &str, data: Data) {
+        let chunks: Vec<Data> = match data {
+            Data::Int(v) => v.chunks(255).map(|c| Data::Int(c.to_vec())).collect(),
+            Data::Float(v) => v.chunks(255).map(|c| Data::Float(c.to_vec())).collect(),
+            Data::Text(v) => v.chunks(255).map(|c| Data::Text(c.to_vec())).collect(),
+        };
+        for (k, c) in chunks.iter().enumerate() {
+            let n = if k == 0 {
+                name.to_string()
+            } else {
+                format!("{name}{}", k + 1)
+            };
+            self.param(id, &n, c);
+        }
+    }
+
+    /// The finished section in whole blocks, and their count.
+    fn finish(mut self) -> (Vec<u8>, usize) {
+        if let Some(at) = self.last_next {
+            self.bytes[at..at + 2].copy_from_slice(&0i16.to_le_bytes());
+        }
+        let blocks = self.bytes.len().div_ceil(512);
+        self.bytes.resize(blocks * 512, 0);
+        self.bytes[2] = blocks as u8;
+        (self.bytes, blocks)
+    }
+}
+
+/// One dimension of `n` entries (a scalar has none).
+fn dims(body: &mut Vec<u8>, n: usize) {
+    if n == 1 {
+        body.push(0);
+    } else {
+        body.extend_from_slice(&[1, n as u8]);
+    }
+}
+
+/// The bytes of a C3D file holding `markers` and `signal`.
+pub fn to_c3d(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Vec<u8>, WriteError> {
+    let signal = signal.filter(|s| !s.channels.is_empty());
+    let markers = markers.filter(|m| !m.names.is_empty());
+    let (rate, frames, first, spf) = match (markers, signal) {
+        (None, None) => return Err(WriteError::Empty),
+        (Some(m), s) => {
+            let spf = match s {
+                None => 0,
+                Some(s) => {
+                    let k = s.rate_hz / m.rate_hz;
+                    if (k - k.round()).abs() > 1e-9 || k.round() < 1.0 {
+                        return Err(WriteError::Rates {
+                            analog_hz: s.rate_hz,
+                            marker_hz: m.rate_hz,
+                        });
+                    }
+                    let k = k.round() as usize;
+                    if s.len() != m.frames() * k {
+                        return Err(WriteError::Lengths {
+                            samples: s.len(),
+                            frames: m.frames(),
+                            per_frame: k,
+                        });
+                    }
+                    k
+                }
+            };
+            (m.rate_hz, m.frames(), m.first_frame, spf)
+        }
+        (None, Some(s)) => (
+            s.rate_hz,
+            s.len(),
+            1 + (s.start_s * s.rate_hz).round() as i64,
+            1,
+        ),
+    };
+    let n_points = markers.map_or(0, |m| m.names.len());
+    let channels = signal.map_or(0, |s| s.channels.len());
+    let last = first + frames as i64 - 1;
+    if !(1..=65535).contains(&first) {
+        return Err(limit("the first frame", first, "1 to 65535"));
+    }
+    if n_points > 65535 / 4 {
+        return Err(limit("the marker count", n_points, "16383"));
+    }
+    if channels * spf > 65535 || spf > 65535 {
+        return Err(limit(
+            "the analog samples per frame",
+            channels * spf,
+            "65535",
+        ));
+    }
+    if last > u32::MAX as i64 {
+        return Err(limit("the last frame", last, "2^32 - 1"));
+    }
+    for n in markers.iter().flat_map(|m| &m.names) {
+        if n.len() > 255 {
+            return Err(limit("a marker name's length", n.len(), "255 bytes"));
+        }
+    }
+    let labels: Vec<String> = signal
+        .map(|s| {
+            s.channels
+                .iter()
+                .map(|c| {
+                    let device = c
+                        .name
+                        .strip_suffix(&c.component)
+                        .map(|d| d.trim_end_matches([' ', '-']))
+                        .unwrap_or("");
+                    if device.is_empty() || c.component.contains('.') {
+                        c.name.clone()
+                    } else {
+                        format!("{device}.{}", c.component)
+                    }
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    if let Some(l) = labels.iter().find(|l| l.len() > 255) {
+        return Err(limit("an analog label's length", l.len(), "255 bytes"));
+    }
+
+    let mut sec = Section::new();
+    sec.group(1, "POINT");
+    sec.group(2, "ANALOG");
+    sec.group(3, "TRIAL");
+    let header_last = last.min(65535) as u16;
+    sec.param(1, "USED", &Data::Int(vec![n_points as u16 as i16]));
+    sec.param(1, "SCALE", &Data::Float(vec![-1.0]));
+    sec.param(1, "RATE", &Data::Float(vec![rate as f32]));
+    sec.param(
+        1,
+        "FRAMES",
+        &Data::Int(vec![frames.min(65535) as u16 as i16]),
+    );
+    sec.param(1, "UNITS", &Data::Text(vec!["mm".into()]));
+    if let Some(m) = markers {
+        sec.list(1, "LABELS", Data::Text(m.names.clone()));
+        sec.list(1, "DESCRIPTIONS", Data::Text(m.names.clone()));
+    }
+    sec.param(2, "USED", &Data::Int(vec![channels as u16 as i16]));
+    sec.param(2, "GEN_SCALE", &Data::Float(vec![1.0]));
+    sec.param(
+        2,
+        "RATE",
+        &Data::Float(vec![(rate * spf.max(1) as f64) as f32]),
+    );
+    if let Some(s) = signal {
+        sec.list(2, "LABELS", Data::Text(labels));
+        let names = s.channels.iter().map(|c| c.name.clone()).collect();
+        sec.list(2, "DESCRIPTIONS", Data::Text(names));
+        let units = s
+            .channels
+            .iter()
+            .map(|c| c.unit.si_name().to_string())
+            .collect();
+        sec.list(2, "UNITS", Data::Text(units));
+        sec.list(2, "SCALE", Data::Float(vec![1.0; channels]));
+        sec.list(2, "OFFSET", Data::Int(vec![0; channels]));
+    }
+    let split = |f: i64| {
+        vec![
+            (f & 0xffff) as u16 as i16,
+            ((f >> 16) & 0xffff) as u16 as i16,
+        ]
+    };
+    sec.param(3, "ACTUAL_START_FIELD", &Data::Int(split(first)));
+    sec.param(3, "ACTUAL_END_FIELD", &Data::Int(split(last)));
+    // DATA_START goes last: its value depends on the section's length
+    sec.param(1, "DATA_START", &Data::Int(vec![0]));
+    let at = sec.bytes.len() - 3;
+    let (mut params, blocks) = sec.finish();
+    let data_block = 2 + blocks;
+    if data_block > 65535 {
+        return Err(limit("the parameter section", blocks, "65533 blocks"));
+    }
+    params[at..at + 2].copy_from_slice(&(data_block as u16).to_le_bytes());
+
+    let mut out = vec![0u8; 512];
+    out[0] = 2;
+    out[1] = 0x50;
+    let words: [(usize, u16); 6] = [
+        (2, n_points as u16),
+        (4, (channels * spf) as u16),
+        (6, first as u16),
+        (8, header_last),
+        (16, data_block as u16),
+        (18, spf as u16),
+    ];
+    for (at, w) in words {
+        out[at..at + 2].copy_from_slice(&w.to_le_bytes());
+    }
+    out[12..16].copy_from_slice(&(-1.0f32).to_le_bytes());
+    out[20..24].copy_from_slice(&(rate as f32).to_le_bytes());
+    out.extend_from_slice(&params);
+    let frame_words = 4 * n_points + channels * spf;
+    out.reserve(frames * frame_words * 4 + 512);
+    let mut put = |v: f32| out.extend_from_slice(&v.to_le_bytes());
+    for f in 0..frames {
+        if let Some(m) = markers {
+            for p in &m.positions {
+                let [x, y, z] = p[f];
+                if x.is_nan() || y.is_nan() || z.is_nan() {
+                    for v in [0.0, 0.0, 0.0, -1.0] {
+                        put(v);
+                    }
+                } else {
+                    for v in [x * 1e3, y * 1e3, z * 1e3, 0.0] {
+                        put(v as f32);
+                    }
+                }
+            }
+        }
+        if let Some(s) = signal {
+            for k in 0..spf {
+                for c in &s.channels {
+                    put(c.data[f * spf + k] as f32);
+                }
+            }
+        }
+    }
+    let len = out.len().div_ceil(512) * 512;
+    out.resize(len, 0);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ingest::c3d::parse;
+    use crate::model::Channel;
+    use crate::units::Unit;
+
+    fn trial(points: usize, channels: usize, frames: usize, spf: usize) -> (Markers, Signal) {
+        let markers = Markers {
+            rate_hz: 200.0,
+            first_frame: 101,
+            start_s: 100.0 / 200.0,
+            names: (0..points).map(|i| format!("M{i}")).collect(),
+            positions: (0..points)
+                .map(|i| {
+                    (0..frames)
+                        .map(|f| {
+                            if (f + i) % 7 == 3 {
+                                [f64::NAN; 3]
+                            } else {
+                                [0.1 * i as f64, 0.001 * f as f64, -0.25]
+                            }
+                        })
+                        .collect()
+                })
+                .collect(),
+        };
+        let signal = Signal {
+            rate_hz: 200.0 * spf as f64,
+            start_s: 0.5,
+            channels: (0..channels)
+                .map(|c| Channel {
+                    name: format!("Noraxon - E{c}"),
+                    component: format!("E{c}"),
+                    unit: Unit::volt(),
+                    data: (0..frames * spf)
+                        .map(|i| (i as f64 * 0.37 + c as f64).sin() * 1e-4)
+                        .collect(),
+                })
+                .collect(),
+        };
+        (markers, signal)
+    }
+
+    #[test]
+    fn a_written_trial_reads_back_to_float_precision() {
+        // 300 markers and 300 channels: the lists continue in LABELS2, SCALE2...
+        for (points, channels) in [(3, 2), (300, 300), (0, 4), (5, 0)] {
+            let (m, s) = trial(points, channels, 40, 10);
+            let m = (points > 0).then_some(m);
+            let s = (channels > 0).then_some(s);
+            let bytes = to_c3d(s.as_ref(), m.as_ref()).unwrap();
+            assert_eq!(bytes.len() % 512, 0);
+            let c = parse(&bytes, false).unwrap();
+            if let Some(m) = &m {
+                let r = c.markers.as_ref().unwrap();
+                assert_eq!((&r.names, r.first_frame, r.rate_hz), (&m.names, 101, 200.0));
+                for (a, b) in r.positions.iter().zip(&m.positions) {
+                    for (p, q) in a.iter().zip(b) {
+                        for k in 0..3 {
+                            assert_eq!(p[k].is_nan(), q[k].is_nan());
+                            if !q[k].is_nan() {
+                                assert!((p[k] - q[k]).abs() <= 1e-7 * q[k].abs().max(1e-3));
+                            }
+                        }
+                    }
+                }
+            }
+            if let Some(s) = &s {
+                let a = c.analog.as_ref().unwrap();
+                assert_eq!(a.len(), s.len());
+                assert_eq!(a.start_s, s.start_s);
+                for (x, y) in a.channels.iter().zip(&s.channels) {
+                    assert_eq!(x.component, y.component);
+                    assert_eq!(x.name, format!("Noraxon.{}", y.component));
+                    for (u, v) in x.data.iter().zip(&y.data) {
+                        assert_eq!(*u, *v as f32 as f64);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn what_c3d_cannot_hold_is_refused() {
+        let (m, mut s) = trial(2, 1, 10, 10);
+        s.rate_hz = 1500.0;
+        assert!(matches!(
+            to_c3d(Some(&s), Some(&m)),
+            Err(WriteError::Rates { .. })
+        ));
+        let (m, mut s) = trial(2, 1, 10, 10);
+        s.channels[0].data.pop();
+        assert_eq!(
+            to_c3d(Some(&s), Some(&m)).unwrap_err().to_string(),
+            "99 analog samples are not 10 frames × 10 samples per frame"
+        );
+        assert_eq!(to_c3d(None, None), Err(WriteError::Empty));
+    }
+}
