@@ -86,41 +86,46 @@ pub fn convert(input: &Path, output: &Path, cfg: &IngestCfg) -> Result<Converted
 /// A synthetic study's files with every Vicon CSV trial turned into MCAP
 /// (same names, `.mcap`); `session.toml`, `study.toml` and `truth.json` stay.
 pub fn study_to_mcap(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec<u8>)>, RunError> {
-    files
-        .into_iter()
-        .map(|(path, bytes)| {
-            if path.extension().is_none_or(|e| e != "csv") {
-                return Ok((path, bytes));
-            }
-            let v = vicon_csv::read_from(&bytes[..], &path, &ViconOptions::default())?;
-            let (signal, markers) = v.into_parts(&path)?;
-            let subject = path
-                .parent()
-                .and_then(|p| p.file_name())
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let name = path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            // the trial the name stands for, read as session discovery reads it
-            let record = match session::trial_from_name(&name, &subject, &Pipeline::default())? {
-                Some(t) => profile::trial_record(&t),
-                None => BTreeMap::from([("subject".to_string(), subject.clone())]),
-            };
-            let out = path.with_extension("mcap");
-            let bytes = to_mcap(signal.as_ref(), markers.as_ref(), record).map_err(|e| {
-                RunError::Ingest(IngestError::file(&out, ErrorKind::Other(e.to_string())))
-            })?;
-            Ok((out, bytes))
-        })
-        .collect()
+    convert_trials(files, "mcap", |path, out, signal, markers| {
+        let subject = path
+            .parent()
+            .and_then(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        // the trial the name stands for, read as session discovery reads it
+        let record = match session::trial_from_name(&name, &subject, &Pipeline::default())? {
+            Some(t) => profile::trial_record(&t),
+            None => BTreeMap::from([("subject".to_string(), subject.clone())]),
+        };
+        to_mcap(signal, markers, record).map_err(|e| other(out, e.to_string()))
+    })
 }
 
 /// A synthetic study's files with every Vicon CSV trial turned into C3D (same
 /// names, `.c3d`; samples as 32-bit floats); `session.toml`, `study.toml` and
 /// `truth.json` stay.
 pub fn study_to_c3d(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec<u8>)>, RunError> {
+    convert_trials(files, "c3d", |_, out, signal, markers| {
+        c3d_write::to_c3d(signal, markers).map_err(|e| other(out, e.to_string()))
+    })
+}
+
+fn other(path: &Path, message: String) -> RunError {
+    RunError::Ingest(IngestError::file(path, ErrorKind::Other(message)))
+}
+
+/// Every Vicon CSV file of `files` read and written by `write` (given the
+/// input and output paths) under the same name with extension `ext`; the
+/// other files unchanged.
+fn convert_trials(
+    files: Vec<(PathBuf, Vec<u8>)>,
+    ext: &str,
+    write: impl Fn(&Path, &Path, Option<&Signal>, Option<&Markers>) -> Result<Vec<u8>, RunError>,
+) -> Result<Vec<(PathBuf, Vec<u8>)>, RunError> {
     files
         .into_iter()
         .map(|(path, bytes)| {
@@ -129,10 +134,8 @@ pub fn study_to_c3d(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec<
             }
             let v = vicon_csv::read_from(&bytes[..], &path, &ViconOptions::default())?;
             let (signal, markers) = v.into_parts(&path)?;
-            let out = path.with_extension("c3d");
-            let bytes = c3d_write::to_c3d(signal.as_ref(), markers.as_ref()).map_err(|e| {
-                RunError::Ingest(IngestError::file(&out, ErrorKind::Other(e.to_string())))
-            })?;
+            let out = path.with_extension(ext);
+            let bytes = write(&path, &out, signal.as_ref(), markers.as_ref())?;
             Ok((out, bytes))
         })
         .collect()

@@ -391,26 +391,8 @@ fn a_study_converted_to_c3d_gives_the_same_metrics_to_float_precision() {
     // (floor 1 in the metric's unit) of the CSV run's. Float32 holds the CSV's
     // 5-7 digit values to ~6e-8; angles, torques and spectra amplify that
     // (measured: 3.7e-6 at most on a 3-subject synthetic study).
-    use spinelab::pipeline::Pipeline;
-    use spinelab::pipeline::runner::{RunOptions, run_study};
-    use std::path::PathBuf;
     let fixture = crate::common::root().join("fixtures/study-small");
-    fn collect(dir: &Path, base: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                collect(&p, base, out);
-            } else {
-                out.push((
-                    p.strip_prefix(base).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                ));
-            }
-        }
-    }
-    let mut files = Vec::new();
-    collect(&fixture, &fixture, &mut files);
-    files.sort();
+    let files = crate::common::study_files(&fixture);
     let c3d_files = spinelab::pipeline::convert::study_to_c3d(files).unwrap();
     assert!(
         c3d_files
@@ -421,16 +403,7 @@ fn a_study_converted_to_c3d_gives_the_same_metrics_to_float_precision() {
     let _ = std::fs::remove_dir_all(&tmp);
     let study = tmp.join("study");
     spinelab::pipeline::runner::write_files(&study, &c3d_files).unwrap();
-    let run = |src: &Path, out: &Path| {
-        let opts = RunOptions {
-            out: out.to_path_buf(),
-            signals: false,
-            progress: false,
-            base: None,
-        };
-        let r = run_study(src, &Pipeline::default(), &opts).unwrap();
-        assert!(r.failures.is_empty(), "{:?}", r.failures);
-    };
+    let run = crate::common::run_quiet;
     run(&fixture, &tmp.join("out-csv"));
     run(&study, &tmp.join("out-c3d"));
     let (mut cells, mut worst) = (0, 0.0f64);

@@ -129,3 +129,39 @@ pub fn lcg_signal(n: usize, seed: u64) -> Vec<f64> {
         })
         .collect()
 }
+
+/// Every file under `dir` as (path relative to `dir`, bytes), sorted.
+pub fn study_files(dir: &std::path::Path) -> Vec<(PathBuf, Vec<u8>)> {
+    fn collect(dir: &std::path::Path, base: &std::path::Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                collect(&p, base, out);
+            } else {
+                out.push((
+                    p.strip_prefix(base).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                ));
+            }
+        }
+    }
+    let mut files = Vec::new();
+    collect(dir, dir, &mut files);
+    files.sort();
+    files
+}
+
+/// Run the study at `src` into `out` with the default pipeline, quietly;
+/// every trial must succeed.
+pub fn run_quiet(src: &std::path::Path, out: &std::path::Path) {
+    use spinelab::pipeline::Pipeline;
+    use spinelab::pipeline::runner::{RunOptions, run_study};
+    let opts = RunOptions {
+        out: out.to_path_buf(),
+        signals: false,
+        progress: false,
+        base: None,
+    };
+    let r = run_study(src, &Pipeline::default(), &opts).unwrap();
+    assert!(r.failures.is_empty(), "{:?}", r.failures);
+}

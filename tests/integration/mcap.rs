@@ -513,25 +513,8 @@ fn a_ros2_markers_file_from_the_python_writer_reads_back_its_values() {
 
 #[test]
 fn a_study_converted_to_mcap_gives_the_same_tables_to_the_byte() {
-    use spinelab::pipeline::Pipeline;
-    use spinelab::pipeline::runner::{RunOptions, run_study};
     let fixture = crate::common::root().join("fixtures/study-small");
-    let mut files = Vec::new();
-    fn collect(dir: &Path, base: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                collect(&p, base, out);
-            } else {
-                out.push((
-                    p.strip_prefix(base).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                ));
-            }
-        }
-    }
-    collect(&fixture, &fixture, &mut files);
-    files.sort();
+    let files = crate::common::study_files(&fixture);
     let n_csv = files
         .iter()
         .filter(|(p, _)| p.extension().is_some_and(|e| e == "csv"))
@@ -548,16 +531,7 @@ fn a_study_converted_to_mcap_gives_the_same_tables_to_the_byte() {
     let _ = std::fs::remove_dir_all(&tmp);
     let study = tmp.join("study");
     spinelab::pipeline::runner::write_files(&study, &mcap_files).unwrap();
-    let run = |src: &Path, out: &Path| {
-        let opts = RunOptions {
-            out: out.to_path_buf(),
-            signals: false,
-            progress: false,
-            base: None,
-        };
-        let r = run_study(src, &Pipeline::default(), &opts).unwrap();
-        assert!(r.failures.is_empty());
-    };
+    let run = crate::common::run_quiet;
     run(&fixture, &tmp.join("out-csv"));
     run(&study, &tmp.join("out-mcap"));
     let mut compared = 0;

@@ -491,22 +491,18 @@ mod tests {
         };
         item(&mut f, -1, "POINT", &[0], false);
         item(&mut f, -2, "ANALOG", &[0], false);
-        let mut units = vec![0xffu8, 1, 2];
-        units.extend_from_slice(b"mm");
-        units.push(0);
-        item(&mut f, 1, "UNITS", &units, false);
-        let mut labels = vec![0xffu8, 2, 8, 1];
-        labels.extend_from_slice(b"S1:ASIS ");
-        labels.push(0);
-        item(&mut f, 1, "LABELS", &labels, false);
-        let mut alabels = vec![0xffu8, 2, 8, 1];
-        alabels.extend_from_slice(b"LES.EMG1");
-        alabels.push(0);
-        item(&mut f, 2, "LABELS", &alabels, false);
-        let mut aunits = vec![0xffu8, 2, 2, 1];
-        aunits.extend_from_slice(b"mV");
-        aunits.push(0);
-        item(&mut f, 2, "UNITS", &aunits, false);
+        // a char parameter: type -1, dimensions, the bytes, no description
+        let text = |dims: &[u8], bytes: &[u8]| {
+            let mut v = vec![0xffu8, dims.len() as u8];
+            v.extend_from_slice(dims);
+            v.extend_from_slice(bytes);
+            v.push(0);
+            v
+        };
+        item(&mut f, 1, "UNITS", &text(&[2], b"mm"), false);
+        item(&mut f, 1, "LABELS", &text(&[8, 1], b"S1:ASIS "), false);
+        item(&mut f, 2, "LABELS", &text(&[8, 1], b"LES.EMG1"), false);
+        item(&mut f, 2, "UNITS", &text(&[2, 1], b"mV"), false);
         let mut ascale = vec![4u8, 1, 1];
         ascale.extend_from_slice(&0.25f32.to_le_bytes());
         ascale.push(0);
