@@ -27,7 +27,9 @@ if "study_read" in r:
     print(f"  study: reading its CSV files alone takes {r['study_read']:.3f} s of spinelab's "
           f"{r['study']:.3f} s; peer / read time {p['study'] / r['study_read']:.1f}x")
 if "mcap_read" in r:
-    print("\none trial read from MCAP and from CSV (spinelab only):")
-    for k in ("mcap_read", "mcap_csv_read"):
+    print("\none trial read from MCAP, C3D and CSV (spinelab only):")
+    for k in ("mcap_read", "mcap_c3d_read", "mcap_csv_read"):
+        if k not in r:
+            continue
         print(f"  {k:14s} {r[k]:.3f} s, {r[k + '_mb_per_s']:.0f} MB/s, peak {r[k + '_peak_mb']:.0f} MB, file {r[k + '_file_mb']:.0f} MB")
 PY

@@ -9,9 +9,10 @@
 //! 3. `study`: the 8-subject demo study (spinelab synth --seed 1, in DIR/study)
 //!    from the CSV files to the tables, all stages, two threads.
 //! 4. `mcap`: one 10-minute trial of 16 EMG channels (2000 Hz) and 40 markers
-//!    (100 Hz) read into the trial model from MCAP (JSON profile) and from the
-//!    same trial as Vicon CSV: time (best of 3, in this process) and peak
-//!    resident memory (each read once in a fresh child process, VmHWM).
+//!    (100 Hz) read into the trial model from MCAP (JSON profile), from the
+//!    same trial as C3D (float) and as Vicon CSV: time (best of 3, in this
+//!    process) and peak resident memory (each read once in a fresh child
+//!    process, VmHWM).
 //!
 //! Each is timed as the best of a few repetitions; the result is printed as
 //! `name seconds` lines.
@@ -318,7 +319,7 @@ fn main() {
         println!("study_read {t_read:.4}");
     }
 
-    // 4. one long trial from MCAP and from CSV
+    // 4. one long trial from MCAP, C3D and CSV
     if want("mcap") {
         let rate = 100.0;
         let frames = SECONDS * rate as usize;
@@ -344,8 +345,16 @@ fn main() {
         if !mcap.is_file() {
             spinelab::pipeline::convert::convert(&csv, &mcap, &Default::default()).unwrap();
         }
+        let c3d = dir.join("trial_16ch_40m_600s.c3d");
+        if !c3d.is_file() {
+            spinelab::pipeline::convert::convert(&csv, &c3d, &Default::default()).unwrap();
+        }
         let cfg = Default::default();
-        for (name, path) in [("mcap_read", &mcap), ("mcap_csv_read", &csv)] {
+        for (name, path) in [
+            ("mcap_read", &mcap),
+            ("mcap_c3d_read", &c3d),
+            ("mcap_csv_read", &csv),
+        ] {
             let t = best(3, || {
                 let (s, m) = spinelab::ingest::read_parts(path, &cfg).unwrap();
                 assert_eq!(s.unwrap().len(), FS as usize * SECONDS);

@@ -309,37 +309,40 @@ fn read_points(
             }
         })
         .collect();
-    let mut positions: Vec<Vec<[f64; 3]>> =
-        keep.iter().map(|_| Vec::with_capacity(frames)).collect();
     let word = if float { 4 } else { 2 };
     let (to_m, int_scale) = (u.to_si, scale * u.to_si);
-    for f in 0..frames {
-        let row = &b.data[dstart + f * frame_bytes..dstart + (f + 1) * frame_bytes];
-        for (k, &i) in keep.iter().enumerate() {
-            let at = 4 * i * word;
-            let p = if float {
-                let v = |j: usize| {
-                    let s = &row[at + 4 * j..at + 4 * j + 4];
-                    b.f32_of([s[0], s[1], s[2], s[3]])
-                };
-                if v(3) < 0.0 {
-                    [f64::NAN; 3]
-                } else {
-                    [v(0) * to_m, v(1) * to_m, v(2) * to_m]
-                }
+    let area = &b.data[dstart..dstart + frames * frame_bytes];
+    // blocks of frames that stay in cache, and in each one marker at a time
+    let mut positions: Vec<Vec<[f64; 3]>> =
+        keep.iter().map(|_| Vec::with_capacity(frames)).collect();
+    let block = (BLOCK_BYTES / frame_bytes.max(1)).max(1);
+    for f0 in (0..frames).step_by(block) {
+        let range = f0..(f0 + block).min(frames);
+        for (p, &i) in positions.iter_mut().zip(&keep) {
+            let at = |f: usize, j: usize| f * frame_bytes + (4 * i + j) * word;
+            let r = range.clone();
+            if float {
+                p.extend(r.map(|f| {
+                    let v = |j| match b.enc {
+                        Encoding::Intel => f32_le(area, at(f, j)),
+                        _ => b.f32_of(bytes4(area, at(f, j))),
+                    };
+                    if v(3) < 0.0 {
+                        [f64::NAN; 3]
+                    } else {
+                        [v(0) * to_m, v(1) * to_m, v(2) * to_m]
+                    }
+                }));
             } else {
-                let v = |j: usize| b.u16_of([row[at + 2 * j], row[at + 2 * j + 1]]) as i16;
-                if v(3) < 0 {
-                    [f64::NAN; 3]
-                } else {
-                    [
-                        v(0) as f64 * int_scale,
-                        v(1) as f64 * int_scale,
-                        v(2) as f64 * int_scale,
-                    ]
-                }
-            };
-            positions[k].push(p);
+                p.extend(r.map(|f| {
+                    let v = |j| b.u16_of(bytes2(area, at(f, j))) as i16 as f64;
+                    if v(3) < 0.0 {
+                        [f64::NAN; 3]
+                    } else {
+                        [v(0) * int_scale, v(1) * int_scale, v(2) * int_scale]
+                    }
+                }));
+            }
         }
     }
     let markers = Markers {
@@ -435,18 +438,30 @@ fn read_analog(
     let factor: Vec<f64> = (0..channels)
         .map(|c| scale[c] * gen_scale * out[c].unit.to_si)
         .collect();
-    for f in 0..frames {
-        let row = &b.data[astart + f * frame_bytes..];
-        for s in 0..spf {
-            for (c, ch) in out.iter_mut().enumerate() {
-                let at = (s * channels + c) * word;
-                let raw = if float {
-                    b.f32_of([row[at], row[at + 1], row[at + 2], row[at + 3]])
-                } else {
-                    let w = b.u16_of([row[at], row[at + 1]]);
-                    if unsigned { w as f64 } else { w as i16 as f64 }
-                };
-                ch.data.push((raw - offset[c]) * factor[c]);
+    // blocks of frames that stay in cache, and in each one channel at a time
+    // (the decoding chosen once per block and channel, not per sample)
+    let n_words = (frames - 1) * (frame_bytes / word) + spf * channels;
+    let area = &b.data[astart..astart + n_words * word];
+    let block = (BLOCK_BYTES / frame_bytes.max(1)).max(1);
+    for f0 in (0..frames).step_by(block) {
+        let samples = f0 * spf..(f0 + block).min(frames) * spf;
+        for (c, ch) in out.iter_mut().enumerate() {
+            let (o, k) = (offset[c], factor[c]);
+            let at = move |i: usize| (i / spf) * frame_bytes + (i % spf * channels + c) * word;
+            let s = samples.clone();
+            match (float, unsigned, b.enc) {
+                (true, _, Encoding::Intel) => {
+                    ch.data.extend(s.map(|i| (f32_le(area, at(i)) - o) * k))
+                }
+                (true, _, _) => ch
+                    .data
+                    .extend(s.map(|i| (b.f32_of(bytes4(area, at(i))) - o) * k)),
+                (false, true, _) => ch
+                    .data
+                    .extend(s.map(|i| (b.u16_of(bytes2(area, at(i))) as f64 - o) * k)),
+                (false, false, _) => ch
+                    .data
+                    .extend(s.map(|i| (b.u16_of(bytes2(area, at(i))) as i16 as f64 - o) * k)),
             }
         }
     }
@@ -455,6 +470,24 @@ fn read_analog(
         start_s: (first - 1) as f64 / rate_hz,
         channels: out,
     })
+}
+
+/// Bytes of frames decoded together (one channel or marker at a time).
+const BLOCK_BYTES: usize = 256 * 1024;
+
+#[inline(always)]
+fn bytes2(d: &[u8], at: usize) -> [u8; 2] {
+    [d[at], d[at + 1]]
+}
+
+#[inline(always)]
+fn bytes4(d: &[u8], at: usize) -> [u8; 4] {
+    [d[at], d[at + 1], d[at + 2], d[at + 3]]
+}
+
+#[inline(always)]
+fn f32_le(d: &[u8], at: usize) -> f64 {
+    f32::from_le_bytes(bytes4(d, at)) as f64
 }
 
 #[cfg(test)]
