@@ -508,7 +508,14 @@ fn first_bad(src: &[&[f64]], range: std::ops::Range<usize>) -> Option<(usize, us
 }
 
 /// The forward pass over the samples of `src` (checked as they are read) or
-/// of `group` itself, block by block, written into `group`.
+/// of `group` itself, block by block, written into `group`; returns the last
+/// output frame.
+///
+/// With a full group (`N` channels) each block is stored in frame order
+/// ("packed"): its `F` frames of `N` lanes, `F·N` values in a row, split into
+/// `N` pieces of `F` values, piece `c` in `group[c][start..start + F]`, so
+/// the backward pass loads it with `N` copies instead of interleaving the
+/// channels again. Only the backward pass reads that layout.
 #[inline(always)]
 fn forward_blocks<const N: usize>(
     coef: &[[f64; 5]],
@@ -516,9 +523,11 @@ fn forward_blocks<const N: usize>(
     src: Option<&[&[f64]]>,
     group: &mut [Vec<f64>],
     frames: &mut [[f64; N]],
-) -> Result<(), (usize, usize)> {
+) -> Result<[f64; N], (usize, usize)> {
     let n = group[0].len();
     let block = frames.len();
+    let packed = group.len() == N;
+    let mut last = [0.0; N];
     for start in (0..n).step_by(block) {
         let end = (start + block).min(n);
         let fr = &mut frames[..end - start];
@@ -532,9 +541,17 @@ fn forward_blocks<const N: usize>(
             None => interleave(group.iter().map(|x| &x[..]), fr, start..end),
         }
         cascade(coef, state, fr, false);
-        deinterleave(fr, group, start);
+        last = fr[fr.len() - 1];
+        if packed {
+            let f = fr.len();
+            for (c, piece) in fr.as_flattened().chunks_exact(f).enumerate() {
+                group[c][start..start + f].copy_from_slice(piece);
+            }
+        } else {
+            deinterleave(fr, group, start);
+        }
     }
-    Ok(())
+    Ok(last)
 }
 
 /// The backward pass over `group`, block by block from the end, each block
@@ -549,10 +566,18 @@ fn backward_blocks<const N: usize, K: Sink<N>>(
 ) {
     let n = group[0].len();
     let block = frames.len();
+    let packed = group.len() == N;
     for b in (0..n.div_ceil(block)).rev() {
         let (start, end) = (b * block, ((b + 1) * block).min(n));
         let fr = &mut frames[..end - start];
-        interleave(group.iter().map(|x| &x[..]), fr, start..end);
+        if packed {
+            let f = fr.len();
+            for (c, piece) in fr.as_flattened_mut().chunks_exact_mut(f).enumerate() {
+                piece.copy_from_slice(&group[c][start..end]);
+            }
+        } else {
+            interleave(group.iter().map(|x| &x[..]), fr, start..end);
+        }
         cascade(coef, state, fr, true);
         sink.block(group, start, fr);
     }
@@ -624,19 +649,10 @@ fn filtfilt_group<const N: usize, K: Sink<N>>(
     let first = left.first().copied().unwrap_or_else(|| gather(0));
     set_state(&mut state, zi, &first);
     cascade(coef, &mut state, &mut left, false);
-    forward_blocks(coef, &mut state, src, group, &mut frames)?;
+    let last_forward = forward_blocks(coef, &mut state, src, group, &mut frames)?;
     cascade(coef, &mut state, &mut right, false);
     // backward from zi * y[-1]
-    let last = match right.last() {
-        Some(r) => *r,
-        None => {
-            let mut f = [0.0; N];
-            for (l, x) in group.iter().enumerate() {
-                f[l] = x[n - 1];
-            }
-            f
-        }
-    };
+    let last = right.last().copied().unwrap_or(last_forward);
     set_state(&mut state, zi, &last);
     cascade(coef, &mut state, &mut right, true);
     backward_blocks(coef, &mut state, group, &mut frames, &mut sink);
@@ -680,7 +696,8 @@ mod tests {
         ] {
             let pad = Padding { kind, len: None };
             let single = sosfiltfilt(&sos, &base, pad).unwrap();
-            for k in [1, 3, 5, 11, 17] {
+            // 8, 16 and 17: full groups, stored in frame order between the passes
+            for k in [1, 3, 5, 8, 11, 16, 17] {
                 let mut many: Vec<Vec<f64>> = (0..k).map(|_| base.clone()).collect();
                 sosfiltfilt_many(&sos, &mut many, pad).unwrap();
                 for ch in &many {
