@@ -301,12 +301,17 @@ fn files_other_readers_get_wrong_or_refuse() {
         let c = read(&real, &format!("btkdata/c3d.org/sample08/{k}.c3d"));
         assert!(same_bits(&c, &base), "{k}");
     }
-    // a corrupt parameter section, and a header that declares 1149 frames
-    // where the file holds 29: errors with the byte offset
+    // a corrupt parameter section, a header that declares 1149 frames where
+    // the file holds 29, and a header scale that POINT:SCALE contradicts (py-c3d
+    // refuses that one too): errors with the byte offset
     for (f, says) in [
         (
             "btkdata/c3d.org/sample18/bad_parameter_section.c3d",
             "offset to the next parameter is negative",
+        ),
+        (
+            "btkdata/c3d.org/sample06/MACsample.c3d",
+            "scale factor 0.05511364 and POINT:SCALE 0.021541154 disagree",
         ),
         (
             "ezc3d-testFiles/Optotrak.c3d",

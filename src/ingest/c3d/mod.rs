@@ -139,10 +139,26 @@ pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
         ));
     }
     let frames = frame_count(&b, &params, first, last)?;
-    let scale = params
-        .number(&b, "POINT", "SCALE")
-        .filter(|s| *s != 0.0)
-        .unwrap_or(header_scale);
+    let scale = match params.number(&b, "POINT", "SCALE").filter(|s| *s != 0.0) {
+        None => header_scale,
+        // they must agree on the storage (the sign) and, for integer
+        // coordinates, on the scale: which one the writer used cannot be told
+        // (float coordinates do not depend on it)
+        Some(p)
+            if header_scale != 0.0
+                && ((p < 0.0) != (header_scale < 0.0)
+                    || (p > 0.0 && (p - header_scale).abs() > 1e-6 * p.abs())) =>
+        {
+            return Err(fault(
+                12,
+                format!(
+                    "the header's scale factor {} and POINT:SCALE {} disagree (expected the same)",
+                    header_scale as f32, p as f32
+                ),
+            ));
+        }
+        Some(p) => p,
+    };
     let float = scale < 0.0;
     let start_block = if header_start > 0 {
         header_start
