@@ -437,6 +437,93 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(60))]
+
+        /// Any shape, values and gaps read back as written, to 32-bit floats.
+        #[test]
+        fn any_trial_reads_back_as_written(
+            points in 0usize..6,
+            channels in 0usize..5,
+            frames in 1usize..40,
+            spf in 1usize..12,
+            first in 1i64..3000,
+            seed in 0u64..u64::MAX,
+        ) {
+            proptest::prop_assume!(points + channels > 0);
+            let mut state = seed;
+            let mut next = move || {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4.0
+            };
+            let rate = 100.0;
+            let m = Markers {
+                rate_hz: rate,
+                first_frame: first,
+                start_s: (first - 1) as f64 / rate,
+                names: (0..points).map(|i| format!("P{i}")).collect(),
+                positions: (0..points)
+                    .map(|_| {
+                        (0..frames)
+                            .map(|_| {
+                                let v = [next(), next(), next()];
+                                if v[0] > 1.5 { [f64::NAN; 3] } else { v }
+                            })
+                            .collect()
+                    })
+                    .collect(),
+            };
+            let s = Signal {
+                rate_hz: rate * spf as f64,
+                start_s: m.start_s,
+                channels: (0..channels)
+                    .map(|c| Channel {
+                        name: format!("Dev - C{c}"),
+                        component: format!("C{c}"),
+                        unit: Unit::volt(),
+                        data: (0..frames * spf).map(|_| next() * 1e-3).collect(),
+                    })
+                    .collect(),
+            };
+            let (m, s) = ((points > 0).then_some(m), (channels > 0).then_some(s));
+            let c = parse(&to_c3d(s.as_ref(), m.as_ref()).unwrap(), false).unwrap();
+            if points > 0 {
+                proptest::prop_assert_eq!(c.frames, frames);
+                proptest::prop_assert_eq!(c.first_frame, first);
+            } else {
+                // without markers a frame is one analog sample
+                proptest::prop_assert_eq!(c.frames, frames * spf);
+            }
+            if let Some(m) = &m {
+                let r = c.markers.as_ref().unwrap();
+                for (a, b) in r.positions.iter().zip(&m.positions) {
+                    for (p, q) in a.iter().zip(b) {
+                        for k in 0..3 {
+                            if q[k].is_nan() {
+                                proptest::prop_assert!(p[k].is_nan());
+                            } else {
+                                // mm as float32, back to m
+                                let want = (q[k] * 1e3) as f32 as f64 * 1e-3;
+                                proptest::prop_assert!((p[k] - want).abs() <= 1e-15 * want.abs().max(1.0));
+                            }
+                        }
+                    }
+                }
+            }
+            if let Some(s) = &s {
+                let a = c.analog.as_ref().unwrap();
+                proptest::prop_assert_eq!(a.rate_hz, s.rate_hz);
+                proptest::prop_assert!((a.start_s - s.start_s).abs() < 1e-12);
+                for (x, y) in a.channels.iter().zip(&s.channels) {
+                    proptest::prop_assert_eq!(&x.component, &y.component);
+                    for (u, v) in x.data.iter().zip(&y.data) {
+                        proptest::prop_assert_eq!(*u, *v as f32 as f64);
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn what_c3d_cannot_hold_is_refused() {
         let (m, mut s) = trial(2, 1, 10, 10);
