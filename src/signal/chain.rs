@@ -176,6 +176,28 @@ mod tests {
     }
 
     #[test]
+    fn signals_of_one_to_a_few_samples() {
+        // no padding: a single frame block, RMS windows wider than the signal
+        let sos = butter(2, Band::Bandpass(20.0, 450.0), 2000.0).unwrap();
+        let pad = Padding {
+            kind: PadType::None,
+            len: None,
+        };
+        for (k, n) in [(1, 1), (3, 2), (8, 3), (16, 5)] {
+            let base = channels(k, n);
+            let refs: Vec<&[f64]> = base.iter().map(|x| &x[..]).collect();
+            let filtered = sosfiltfilt_from(&sos, &refs, pad).unwrap();
+            for h in [0, 1, 5] {
+                let mut env = filtered.clone();
+                moving_rms_in_place(&mut env, h);
+                let fused = sosfiltfilt_rms_from(&sos, &refs, pad, h, true).unwrap();
+                assert_eq!(fused.envelope, env, "k={k} n={n} h={h}");
+                assert_eq!(fused.filtered.as_ref(), Some(&filtered));
+            }
+        }
+    }
+
+    #[test]
     fn the_first_peak_wins_among_equal_samples() {
         // a constant signal through an all-pass-like section: every RMS sample
         // inside the window's reach of both ends is the same
