@@ -282,7 +282,10 @@ impl Prepared {
 pub(crate) trait Sink<const N: usize> {
     /// Frames `start..start + frames.len()` of the zero-phase result, blocks
     /// in decreasing order of time. `group` is the buffer being filtered: its
-    /// samples from `start` on have been read, those below not yet.
+    /// samples from `start` on have been read and may be overwritten; those
+    /// below are not read yet and hold the forward pass's output, in frame
+    /// order for a full group (see `forward_blocks`): a sink must not touch
+    /// them.
     fn block(&mut self, group: &mut [Vec<f64>], start: usize, frames: &[[f64; N]]);
 }
 
