@@ -241,6 +241,14 @@ fn filter_error(signal: &Signal, channels: &[usize], c: usize, source: FilterErr
     }
 }
 
+/// The samples of the channels `channels` of `signal`.
+fn selected<'a>(signal: &'a Signal, channels: &[usize]) -> Vec<&'a [f64]> {
+    channels
+        .iter()
+        .map(|&i| &signal.channels[i].data[..])
+        .collect()
+}
+
 /// Volt channels named `names` at the rate and start of `like`.
 fn volt_signal(like: &Signal, names: &[String], data: Vec<Vec<f64>>) -> Signal {
     Signal {
@@ -266,10 +274,7 @@ pub fn bandpass(
     names: &[String],
     d: &EmgDesign,
 ) -> Result<Signal, EmgError> {
-    let raw: Vec<&[f64]> = channels
-        .iter()
-        .map(|&i| &signal.channels[i].data[..])
-        .collect();
+    let raw = selected(signal, channels);
     let data = if d.zero_phase {
         sosfiltfilt_from(&d.bandpass, &raw, d.pad)
             .map_err(|(c, e)| filter_error(signal, channels, c, e))?
@@ -316,12 +321,14 @@ pub fn envelopes(
     keep_filtered: bool,
 ) -> Result<Envelopes, EmgError> {
     if let (true, EnvelopeDesign::Rms { h }) = (d.zero_phase, &d.envelope) {
-        let raw: Vec<&[f64]> = channels
-            .iter()
-            .map(|&i| &signal.channels[i].data[..])
-            .collect();
-        let r = sosfiltfilt_rms_from(&d.bandpass, &raw, d.pad, *h, keep_filtered)
-            .map_err(|(c, e)| filter_error(signal, channels, c, e))?;
+        let r = sosfiltfilt_rms_from(
+            &d.bandpass,
+            &selected(signal, channels),
+            d.pad,
+            *h,
+            keep_filtered,
+        )
+        .map_err(|(c, e)| filter_error(signal, channels, c, e))?;
         return Ok(Envelopes {
             filtered: r.filtered.map(|f| volt_signal(signal, names, f)),
             envelope: volt_signal(signal, names, r.envelope),

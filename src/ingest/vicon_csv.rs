@@ -371,7 +371,7 @@ fn known_unit_list() -> String {
 }
 
 /// `Subject:Marker` -> `Marker`.
-fn strip_prefix(name: &str) -> &str {
+pub(crate) fn strip_prefix(name: &str) -> &str {
     name.rsplit_once(':').map_or(name, |(_, m)| m)
 }
 

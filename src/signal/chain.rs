@@ -11,7 +11,8 @@
 use super::butterworth::Sos;
 use super::envelope::RmsBackward;
 use super::filtfilt::{
-    FilterError, LANES, Padding, Prepared, Sink, check_lengths, deinterleave, filtfilt_with,
+    EarliestBad, FilterError, LANES, Padding, Prepared, Sink, check_lengths, deinterleave,
+    filtfilt_with,
 };
 
 /// Envelopes of a group of channels, and optionally their band-passed signal.
@@ -66,7 +67,7 @@ pub fn sosfiltfilt_rms_from(
     let mut env = if keep_filtered { Some(fresh()) } else { None };
     let prep = Prepared::new(sos);
     let mut peaks = Vec::with_capacity(channels.len());
-    let mut first_bad: Option<(usize, usize)> = None;
+    let mut bad = EarliestBad::default();
     for (g, group) in work.chunks_mut(LANES).enumerate() {
         let lanes = g * LANES..g * LANES + group.len();
         let src = &channels[lanes.clone()];
@@ -76,14 +77,9 @@ pub fn sosfiltfilt_rms_from(
         } else {
             run::<LANES>(&prep, src, group, edge, pad, h, env, &mut peaks)
         };
-        if let Err((lane, index)) = r {
-            let bad = (index, g * LANES + lane);
-            first_bad = Some(first_bad.map_or(bad, |b| b.min(bad)));
-        }
+        bad.note(g * LANES, r);
     }
-    if let Some((index, c)) = first_bad {
-        return Err((c, FilterError::NotFinite { index }));
-    }
+    bad.into_result()?;
     Ok(match env {
         Some(envelope) => FilteredRms {
             filtered: Some(work),

@@ -147,23 +147,10 @@ pub fn extend(x: &[f64], n: usize, kind: PadType) -> Vec<f64> {
 
 /// Check the length and the samples of one channel.
 pub fn check(x: &[f64], sos: &Sos, pad: Padding) -> Result<usize, FilterError> {
-    let edge = padlen(sos, pad);
     if let Some(index) = x.iter().position(|v| !v.is_finite()) {
         return Err(FilterError::NotFinite { index });
     }
-    if pad.kind != PadType::None && x.len() <= edge {
-        return Err(FilterError::TooShort {
-            len: x.len(),
-            padlen: edge,
-        });
-    }
-    if x.is_empty() {
-        return Err(FilterError::TooShort {
-            len: 0,
-            padlen: edge,
-        });
-    }
-    Ok(edge)
+    check_lengths(&[x], sos, pad).map_err(|(_, e)| e)
 }
 
 /// Zero-phase filtering of one channel, as `scipy.signal.sosfiltfilt`.
@@ -203,21 +190,38 @@ pub fn sosfiltfilt_from(
     let n = channels[0].len();
     let mut out: Vec<Vec<f64>> = channels.iter().map(|_| vec![0.0; n]).collect();
     let prep = Prepared::new(sos);
-    let mut first_bad: Option<(usize, usize)> = None;
+    let mut bad = EarliestBad::default();
     for (g, group) in out.chunks_mut(LANES).enumerate() {
         let src = &channels[g * LANES..g * LANES + group.len()];
         let r = match group.len() {
             1..=8 => filtfilt_with::<8, _>(&prep, Some(src), group, edge, pad.kind, WriteBack),
             _ => filtfilt_with::<LANES, _>(&prep, Some(src), group, edge, pad.kind, WriteBack),
         };
+        bad.note(g * LANES, r.map(|_| ()));
+    }
+    bad.into_result().map(|()| out)
+}
+
+/// The earliest bad sample over groups of channels (the lowest channel among
+/// equals), from each group's `Err((lane, index))`.
+#[derive(Debug, Default)]
+pub(crate) struct EarliestBad(Option<(usize, usize)>);
+
+impl EarliestBad {
+    /// The result of the group whose first channel is `first`.
+    pub(crate) fn note(&mut self, first: usize, r: Result<(), (usize, usize)>) {
         if let Err((lane, index)) = r {
-            let bad = (index, g * LANES + lane);
-            first_bad = Some(first_bad.map_or(bad, |b| b.min(bad)));
+            let bad = (index, first + lane);
+            self.0 = Some(self.0.map_or(bad, |b| b.min(bad)));
         }
     }
-    match first_bad {
-        Some((index, c)) => Err((c, FilterError::NotFinite { index })),
-        None => Ok(out),
+
+    /// `Err((channel, NotFinite))` for the earliest, if any.
+    pub(crate) fn into_result(self) -> Result<(), (usize, FilterError)> {
+        match self.0 {
+            Some((index, c)) => Err((c, FilterError::NotFinite { index })),
+            None => Ok(()),
+        }
     }
 }
 

@@ -40,6 +40,7 @@ use std::path::Path;
 use params::{Bytes, Encoding, Fault, Params, fault, parse_params};
 
 use super::error::{ErrorKind, IngestError};
+use super::vicon_csv::strip_prefix;
 use crate::model::{Channel, Markers, Signal};
 use crate::units::{Quantity, Unit, parse_unit};
 
@@ -321,7 +322,7 @@ fn read_points(
             if keep_prefix {
                 l
             } else {
-                l.rsplit_once(':').map_or(l.clone(), |(_, m)| m.to_string())
+                strip_prefix(&l).to_string()
             }
         })
         .collect();
@@ -339,10 +340,7 @@ fn read_points(
             let r = range.clone();
             if float {
                 p.extend(r.map(|f| {
-                    let v = |j| match b.enc {
-                        Encoding::Intel => f32_le(area, at(f, j)),
-                        _ => b.f32_of(bytes4(area, at(f, j))),
-                    };
+                    let v = |j| b.f32_of(bytes4(area, at(f, j)));
                     if v(3) < 0.0 {
                         [f64::NAN; 3]
                     } else {
@@ -391,28 +389,17 @@ fn read_analog(
     let labels = params.string_list(b, "ANALOG", "LABELS");
     let units = params.string_list(b, "ANALOG", "UNITS");
     let per_channel = |name: &str, default: f64| -> Result<Vec<f64>, Fault> {
-        let mut v = Vec::new();
-        if params.get("ANALOG", name).is_some() {
-            v = params.numbers(b, "ANALOG", name).unwrap_or_default();
-            for k in 2.. {
-                match params.numbers(b, "ANALOG", &format!("{name}{k}")) {
-                    Some(more) => v.extend(more),
-                    None => break,
-                }
-            }
-            if v.len() < channels {
-                return Err(fault(
-                    param_offset(params, "ANALOG", name),
-                    format!(
-                        "ANALOG:{name} has {} values for {channels} analog channels",
-                        v.len()
-                    ),
-                ));
-            }
-        } else {
-            v.resize(channels, default);
+        match params.number_list(b, "ANALOG", name) {
+            None => Ok(vec![default; channels]),
+            Some(v) if v.len() < channels => Err(fault(
+                param_offset(params, "ANALOG", name),
+                format!(
+                    "ANALOG:{name} has {} values for {channels} analog channels",
+                    v.len()
+                ),
+            )),
+            Some(v) => Ok(v),
         }
-        Ok(v)
     };
     let unsigned = params
         .strings(b, "ANALOG", "FORMAT")
@@ -455,7 +442,6 @@ fn read_analog(
         .map(|c| scale[c] * gen_scale * out[c].unit.to_si)
         .collect();
     // blocks of frames that stay in cache, and in each one channel at a time
-    // (the decoding chosen once per block and channel, not per sample)
     let n_words = (frames - 1) * (frame_bytes / word) + spf * channels;
     let area = &b.data[astart..astart + n_words * word];
     let block = (BLOCK_BYTES / frame_bytes.max(1)).max(1);
@@ -465,20 +451,16 @@ fn read_analog(
             let (o, k) = (offset[c], factor[c]);
             let at = move |i: usize| (i / spf) * frame_bytes + (i % spf * channels + c) * word;
             let s = samples.clone();
-            match (float, unsigned, b.enc) {
-                (true, _, Encoding::Intel) => {
-                    ch.data.extend(s.map(|i| (f32_le(area, at(i)) - o) * k))
+            let raw = |i: usize| -> f64 {
+                if float {
+                    b.f32_of(bytes4(area, at(i)))
+                } else if unsigned {
+                    b.u16_of(bytes2(area, at(i))) as f64
+                } else {
+                    b.u16_of(bytes2(area, at(i))) as i16 as f64
                 }
-                (true, _, _) => ch
-                    .data
-                    .extend(s.map(|i| (b.f32_of(bytes4(area, at(i))) - o) * k)),
-                (false, true, _) => ch
-                    .data
-                    .extend(s.map(|i| (b.u16_of(bytes2(area, at(i))) as f64 - o) * k)),
-                (false, false, _) => ch
-                    .data
-                    .extend(s.map(|i| (b.u16_of(bytes2(area, at(i))) as i16 as f64 - o) * k)),
-            }
+            };
+            ch.data.extend(s.map(|i| (raw(i) - o) * k));
         }
     }
     Ok(Signal {
@@ -499,11 +481,6 @@ fn bytes2(d: &[u8], at: usize) -> [u8; 2] {
 #[inline(always)]
 fn bytes4(d: &[u8], at: usize) -> [u8; 4] {
     [d[at], d[at + 1], d[at + 2], d[at + 3]]
-}
-
-#[inline(always)]
-fn f32_le(d: &[u8], at: usize) -> f64 {
-    f32::from_le_bytes(bytes4(d, at)) as f64
 }
 
 #[cfg(test)]

@@ -288,17 +288,34 @@ impl Params {
         Some(data.chunks(width).map(clean).collect())
     }
 
-    /// `GROUP:NAME`, `NAME2`, `NAME3`, ... concatenated (label lists longer
-    /// than 255 entries continue in numbered parameters).
+    /// `GROUP:NAME`, `NAME2`, `NAME3`, ... concatenated as strings (label
+    /// lists longer than 255 entries continue in numbered parameters).
     pub(crate) fn string_list(&self, b: &Bytes, group: &str, name: &str) -> Vec<String> {
-        let mut out = self.strings(b, group, name).unwrap_or_default();
+        self.continued(group, name, |n| self.strings(b, group, n))
+            .unwrap_or_default()
+    }
+
+    /// The same continuation as numbers; `None` without `GROUP:NAME`.
+    pub(crate) fn number_list(&self, b: &Bytes, group: &str, name: &str) -> Option<Vec<f64>> {
+        self.continued(group, name, |n| self.numbers(b, group, n))
+    }
+
+    /// `read(NAME)` followed by `read(NAME2)`, `read(NAME3)`, ... while they exist.
+    fn continued<T>(
+        &self,
+        group: &str,
+        name: &str,
+        read: impl Fn(&str) -> Option<Vec<T>>,
+    ) -> Option<Vec<T>> {
+        self.get(group, name)?;
+        let mut out = read(name).unwrap_or_default();
         for k in 2.. {
-            match self.strings(b, group, &format!("{name}{k}")) {
+            match read(&format!("{name}{k}")) {
                 Some(more) => out.extend(more),
                 None => break,
             }
         }
-        out
+        Some(out)
     }
 }
 

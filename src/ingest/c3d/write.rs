@@ -81,7 +81,6 @@ impl Section {
     }
 
     fn item(&mut self, id: i8, name: &str, body: &[u8]) {
-        let at = self.bytes.len();
         self.bytes.push(name.len() as u8);
         self.bytes.push(id as u8);
         self.bytes.extend_from_slice(name.as_bytes());
@@ -89,7 +88,6 @@ impl Section {
         self.last_next = Some(self.bytes.len());
         self.bytes.extend_from_slice(&next.to_le_bytes());
         self.bytes.extend_from_slice(body);
-        debug_assert!(self.bytes.len() > at);
     }
 
     fn group(&mut self, id: i8, name: &str) {
