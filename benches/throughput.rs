@@ -25,7 +25,7 @@ use spinelab::emg::{self, EmgDesign, Stage};
 use spinelab::ingest::vicon_csv::{self, ViconOptions};
 use spinelab::model::{Channel, Signal};
 use spinelab::pipeline::Pipeline;
-use spinelab::pipeline::runner::{self, RunOptions};
+use spinelab::run::{self as runner, Quiet, RunOptions};
 use spinelab::units::Unit;
 
 const CHANNELS: usize = 16;
@@ -287,10 +287,9 @@ fn main() {
             let opts = RunOptions {
                 out: out.clone(),
                 signals: false,
-                progress: false,
                 base: None,
             };
-            let r = runner::run_study(&study, &p, &opts).unwrap();
+            let r = runner::run_study(&study, &p, &opts, &Quiet).unwrap();
             assert!(r.failures.is_empty());
         });
         println!("study {t_study:.4}");
@@ -343,11 +342,11 @@ fn main() {
         }
         let mcap = dir.join("trial_16ch_40m_600s.mcap");
         if !mcap.is_file() {
-            spinelab::pipeline::convert::convert(&csv, &mcap, &Default::default()).unwrap();
+            spinelab::run::convert::convert(&csv, &mcap, &Default::default()).unwrap();
         }
         let c3d = dir.join("trial_16ch_40m_600s.c3d");
         if !c3d.is_file() {
-            spinelab::pipeline::convert::convert(&csv, &c3d, &Default::default()).unwrap();
+            spinelab::run::convert::convert(&csv, &c3d, &Default::default()).unwrap();
         }
         let cfg = Default::default();
         for (name, path) in [

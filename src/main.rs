@@ -1,12 +1,16 @@
 //! The `spinelab` command: parses arguments and calls the library.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+mod progress;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use spinelab::pipeline::emg_tool::{EmgArgs, OutStage};
-use spinelab::pipeline::runner::{self, RunError, RunOptions};
+use spinelab::ingest::IngestCfg;
+use spinelab::pipeline::Pipeline;
+use spinelab::run::emg_tool::{EmgArgs, OutStage};
+use spinelab::run::{self, Progress, Quiet, RunError, RunOptions};
 
 /// From lumbar-exoskeleton study recordings to the statistics a paper reports.
 ///
@@ -172,16 +176,18 @@ enum TrialFormat {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
-        Ok(code) => code,
+    match dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", one_line(&e));
+            for line in one_line(&e).lines() {
+                eprintln!("error: {line}");
+            }
             ExitCode::from(exit_code(&e))
         }
     }
 }
 
-fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Run {
             study,
@@ -189,61 +195,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             out,
             signals,
             quiet,
-        } => {
-            let p = runner::resolve_pipeline(pipeline.as_deref(), Some(&study))?;
-            let opts = RunOptions {
-                out: out.clone(),
-                signals,
-                progress: !quiet,
-                base: None,
-            };
-            let r = runner::run_study(&study, &p, &opts)?;
-            let trials: usize = r.sessions.iter().map(|s| s.curves.len()).sum();
-            eprintln!(
-                "spinelab: {} sessions, {trials} trials; outputs in {}",
-                r.sessions.len(),
-                out.display()
-            );
-            if let Some(s) = runner::failure_summary(&r.failures) {
-                return Err(RunError::Incomplete(s).into());
-            }
-        }
+        } => cmd_run(&study, pipeline.as_deref(), out, signals, quiet),
         Command::Process {
             session,
             pipeline,
             out,
             signals,
-        } => {
-            let p = runner::resolve_pipeline(pipeline.as_deref(), None)?;
-            let opts = RunOptions {
-                out: out.clone(),
-                signals,
-                progress: false,
-                base: None,
-            };
-            let s = runner::run_session(&session, &p, &opts)?;
-            eprintln!(
-                "spinelab: {}: {} trials; outputs in {}",
-                s.subject.id,
-                s.curves.len(),
-                out.join("sessions").join(&s.subject.id).display()
-            );
-            if let Some(f) = runner::failure_summary(&s.failures) {
-                return Err(RunError::Incomplete(f).into());
-            }
-        }
-        Command::Stats { out, pipeline } => {
-            let p = match pipeline {
-                Some(path) => spinelab::pipeline::Pipeline::from_file(&path)?,
-                None => recorded_pipeline(&out)?,
-            };
-            let tables = runner::stats_from_out(&out, &p)?;
-            eprintln!(
-                "spinelab: {} tables in {}",
-                tables.len(),
-                out.join("tables").display()
-            );
-        }
+        } => cmd_process(&session, pipeline.as_deref(), out, signals),
+        Command::Stats { out, pipeline } => cmd_stats(&out, pipeline.as_deref()),
         Command::Emg {
             input,
             fs,
@@ -253,62 +212,26 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             mvc,
             stage,
             out,
-        } => {
-            let args = EmgArgs {
-                input,
-                fs,
-                band: [band[0], band[1]],
-                order,
-                rms_ms,
-                mvc,
-                stage,
-                out,
-            };
-            let rows = spinelab::pipeline::emg_tool::run(&args)?;
-            eprintln!("spinelab: {rows} rows written to {}", args.out.display());
-        }
+        } => cmd_emg(EmgArgs {
+            input,
+            fs,
+            band: [band[0], band[1]],
+            order,
+            rms_ms,
+            mvc,
+            stage,
+            out,
+        }),
         Command::Inspect {
             file,
             json,
             keep_prefix,
-        } => {
-            let cfg = spinelab::pipeline::config::IngestCfg {
-                keep_subject_prefix: keep_prefix,
-                ..Default::default()
-            };
-            let info = spinelab::ingest::inspect::inspect(&file, &cfg)?;
-            if json {
-                println!("{}", serde_json::to_string(&info)?);
-            } else {
-                print!("{}", info.to_text());
-            }
-        }
+        } => cmd_inspect(&file, json, keep_prefix),
         Command::Convert {
             input,
             output,
             keep_prefix,
-        } => {
-            let cfg = spinelab::pipeline::config::IngestCfg {
-                keep_subject_prefix: keep_prefix,
-                ..Default::default()
-            };
-            let c = spinelab::pipeline::convert::convert(&input, &output, &cfg)?;
-            let part = |what: &str, p: Option<(usize, usize)>, unit: &str| {
-                p.map(|(n, k)| format!("{n} {what} x {k} {unit}"))
-            };
-            let parts: Vec<String> = [
-                part("EMG channels", c.emg, "samples"),
-                part("markers", c.markers, "frames"),
-            ]
-            .into_iter()
-            .flatten()
-            .collect();
-            eprintln!(
-                "spinelab: {} written ({})",
-                output.display(),
-                parts.join(", ")
-            );
-        }
+        } => cmd_convert(&input, &output, keep_prefix),
         Command::Synth {
             dir,
             format,
@@ -332,64 +255,184 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 single_mvc,
                 ..Default::default()
             };
-            let mut s = spinelab::synth::synthesize(&opts);
-            match format {
-                TrialFormat::Csv => {}
-                TrialFormat::Mcap => s.files = spinelab::pipeline::convert::study_to_mcap(s.files)?,
-                TrialFormat::C3d => s.files = spinelab::pipeline::convert::study_to_c3d(s.files)?,
-            }
-            runner::write_files(&dir, &s.files)?;
-            eprintln!(
-                "spinelab: {} files written to {} (truth in truth.json)",
-                s.files.len(),
-                dir.display()
-            );
+            cmd_synth(&dir, format, &opts)
         }
-        Command::Demo { dir, seed } => {
-            let dir = dir.unwrap_or_else(|| {
-                std::env::temp_dir().join(format!("spinelab-demo-{}", std::process::id()))
-            });
-            let opts = spinelab::synth::SynthOptions {
-                seed,
-                ..Default::default()
-            };
-            let start = std::time::Instant::now();
-            let (r, out) = runner::demo(&dir, &opts, true)?;
-            let elapsed = start.elapsed();
-            if let Some(t) = r.tables.first() {
-                print!(
-                    "{}",
-                    std::fs::read_to_string(out.join("tables").join(format!("{}.md", t.name)))
-                        .context("reading the main table")?
-                );
-            }
-            let trials: usize = r.sessions.iter().map(|s| s.curves.len()).sum();
-            println!(
-                "\n{} subjects, {trials} trials processed in {:.2} s.\nStudy: {}\nOutputs: {} (tables/, figures/, METHODS.md, provenance.json)",
-                r.sessions.len(),
-                elapsed.as_secs_f64(),
-                dir.join("study").display(),
-                out.display()
-            );
-            if let Some(s) = runner::failure_summary(&r.failures) {
-                return Err(RunError::Incomplete(s).into());
-            }
-        }
+        Command::Demo { dir, seed } => cmd_demo(dir, seed),
     }
-    Ok(ExitCode::SUCCESS)
+}
+
+/// An error when some sessions or trials failed.
+fn incomplete(failures: &[spinelab::outcome::Failure]) -> anyhow::Result<()> {
+    match run::failure_summary(failures) {
+        Some(s) => Err(RunError::Incomplete(s).into()),
+        None => Ok(()),
+    }
+}
+
+fn cmd_run(
+    study: &Path,
+    pipeline: Option<&Path>,
+    out: PathBuf,
+    signals: bool,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let p = run::resolve_pipeline(pipeline, Some(study))?;
+    let opts = RunOptions {
+        out: out.clone(),
+        signals,
+        base: None,
+    };
+    let terminal = progress::Terminal::default();
+    let shown: &dyn Progress = if quiet { &Quiet } else { &terminal };
+    let r = run::run_study(study, &p, &opts, shown)?;
+    eprintln!(
+        "spinelab: {} sessions, {} trials; outputs in {}",
+        r.sessions.len(),
+        r.trials(),
+        out.display()
+    );
+    incomplete(&r.failures)
+}
+
+fn cmd_process(
+    session: &Path,
+    pipeline: Option<&Path>,
+    out: PathBuf,
+    signals: bool,
+) -> anyhow::Result<()> {
+    let p = run::resolve_pipeline(pipeline, None)?;
+    let opts = RunOptions {
+        out: out.clone(),
+        signals,
+        base: None,
+    };
+    let s = run::run_session(session, &p, &opts)?;
+    eprintln!(
+        "spinelab: {}: {} trials; outputs in {}",
+        s.subject.id,
+        s.trials.len(),
+        out.join("sessions").join(&s.subject.id).display()
+    );
+    incomplete(&s.failures)
+}
+
+fn cmd_stats(out: &Path, pipeline: Option<&Path>) -> anyhow::Result<()> {
+    let p = match pipeline {
+        Some(path) => Pipeline::from_file(path)?,
+        None => recorded_pipeline(out)?,
+    };
+    let tables = run::stats_from_out(out, &p)?;
+    eprintln!(
+        "spinelab: {} tables in {}",
+        tables.len(),
+        out.join("tables").display()
+    );
+    Ok(())
+}
+
+fn cmd_emg(args: EmgArgs) -> anyhow::Result<()> {
+    let rows = run::emg_tool::run(&args)?;
+    eprintln!("spinelab: {rows} rows written to {}", args.out.display());
+    Ok(())
+}
+
+fn ingest_cfg(keep_prefix: bool) -> IngestCfg {
+    IngestCfg {
+        keep_subject_prefix: keep_prefix,
+        ..Default::default()
+    }
+}
+
+fn cmd_inspect(file: &Path, json: bool, keep_prefix: bool) -> anyhow::Result<()> {
+    let info = spinelab::ingest::inspect::inspect(file, &ingest_cfg(keep_prefix))?;
+    if json {
+        println!("{}", serde_json::to_string(&info)?);
+    } else {
+        print!("{}", info.to_text());
+    }
+    Ok(())
+}
+
+fn cmd_convert(input: &Path, output: &Path, keep_prefix: bool) -> anyhow::Result<()> {
+    let c = run::convert::convert(input, output, &ingest_cfg(keep_prefix))?;
+    let part = |what: &str, p: Option<(usize, usize)>, unit: &str| {
+        p.map(|(n, k)| format!("{n} {what} x {k} {unit}"))
+    };
+    let parts: Vec<String> = [
+        part("EMG channels", c.emg, "samples"),
+        part("markers", c.markers, "frames"),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    eprintln!(
+        "spinelab: {} written ({})",
+        output.display(),
+        parts.join(", ")
+    );
+    Ok(())
+}
+
+fn cmd_synth(
+    dir: &Path,
+    format: TrialFormat,
+    opts: &spinelab::synth::SynthOptions,
+) -> anyhow::Result<()> {
+    let mut s = spinelab::synth::synthesize(opts);
+    match format {
+        TrialFormat::Csv => {}
+        TrialFormat::Mcap => s.files = run::convert::study_to_mcap(s.files)?,
+        TrialFormat::C3d => s.files = run::convert::study_to_c3d(s.files)?,
+    }
+    run::write_files(dir, &s.files)?;
+    eprintln!(
+        "spinelab: {} files written to {} (truth in truth.json)",
+        s.files.len(),
+        dir.display()
+    );
+    Ok(())
+}
+
+fn cmd_demo(dir: Option<PathBuf>, seed: u64) -> anyhow::Result<()> {
+    let dir = dir.unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("spinelab-demo-{}", std::process::id()))
+    });
+    let opts = spinelab::synth::SynthOptions {
+        seed,
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let (r, out) = run::demo(&dir, &opts, &progress::Terminal::default())?;
+    let elapsed = start.elapsed();
+    if let Some(t) = r.tables.first() {
+        let main_table = out.join("tables").join(format!("{}.md", t.name));
+        print!(
+            "{}",
+            std::fs::read_to_string(main_table).context("reading the main table")?
+        );
+    }
+    println!(
+        "\n{} subjects, {} trials processed in {:.2} s.\nStudy: {}\nOutputs: {} (tables/, figures/, METHODS.md, provenance.json)",
+        r.sessions.len(),
+        r.trials(),
+        elapsed.as_secs_f64(),
+        dir.join("study").display(),
+        out.display()
+    );
+    incomplete(&r.failures)
 }
 
 /// The pipeline recorded in a run's provenance.json, else the default.
-fn recorded_pipeline(out: &std::path::Path) -> anyhow::Result<spinelab::pipeline::Pipeline> {
+fn recorded_pipeline(out: &Path) -> anyhow::Result<Pipeline> {
     let path = out.join("provenance.json");
     if !path.is_file() {
-        return Ok(spinelab::pipeline::Pipeline::default());
+        return Ok(Pipeline::default());
     }
     let text =
         std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let doc: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-    let p: spinelab::pipeline::Pipeline = serde_json::from_value(doc["pipeline"].clone())
+    let p: Pipeline = serde_json::from_value(doc["pipeline"].clone())
         .with_context(|| format!("{}: the recorded pipeline", path.display()))?;
     p.validate(&path)?;
     Ok(p)
@@ -413,7 +456,8 @@ fn one_line(err: &anyhow::Error) -> String {
 fn exit_code(err: &anyhow::Error) -> u8 {
     let bad_input = err.chain().any(|e| {
         e.is::<spinelab::ingest::IngestError>()
-            || e.is::<spinelab::pipeline::ConfigError>()
+            || e.is::<spinelab::config::ConfigError>()
+            || e.is::<spinelab::outcome::Cause>()
             || e.downcast_ref::<RunError>()
                 .is_some_and(RunError::is_bad_input)
     });

@@ -31,7 +31,8 @@ use serde_json::json;
 use crate::dynamics::{self, integral_abs};
 use crate::kinematics::plane::Planar;
 use crate::model::Subject;
-use crate::pipeline::config::Pipeline;
+use crate::model::Variable;
+use crate::pipeline::Pipeline;
 use crate::signal::butterworth::{Band, butter};
 use crate::signal::filtfilt::sosfilt;
 
@@ -397,13 +398,13 @@ pub fn synthesize(opts: &SynthOptions) -> SynthStudy {
         }));
         for &load in &opts.loads {
             for exo in [false, true] {
-                let mut acc: Vec<(String, Vec<f64>)> = Vec::new();
+                let mut acc: Vec<(Variable, Vec<f64>)> = Vec::new();
                 for rep in 1..=opts.reps {
                     let (bytes, truth) = task_trial(sp, opts, &p, load, exo, rep, &mut rng);
                     let name = format!(
                         "{}_{}kg_{rep}.csv",
                         if exo { "exo" } else { "noexo" },
-                        crate::report::format::fixed(load, 0)
+                        crate::format::fixed(load, 0)
                     );
                     files.push((dir.join(name), bytes));
                     for (k, v) in truth {
@@ -418,7 +419,10 @@ pub fn synthesize(opts: &SynthOptions) -> SynthStudy {
                 cond.insert("exo".into(), json!(exo));
                 cond.insert("load_kg".into(), json!(load));
                 for (k, vals) in acc {
-                    cond.insert(k, json!(vals.iter().sum::<f64>() / vals.len() as f64));
+                    cond.insert(
+                        k.to_string(),
+                        json!(vals.iter().sum::<f64>() / vals.len() as f64),
+                    );
                 }
                 truth_conditions.push(serde_json::Value::Object(cond));
             }
@@ -469,7 +473,7 @@ fn still_markers(sp: &SubjectParams, frames: usize, rng: &mut Rng) -> Vec<Vec<[f
         .collect()
 }
 
-type Truth = Vec<(String, f64)>;
+type Truth = Vec<(Variable, f64)>;
 
 fn task_trial(
     sp: &SubjectParams,
@@ -550,7 +554,7 @@ fn task_trial(
                 sp.mvc_sd[m] * a * noise[i] + line + 2e-4
             })
             .collect();
-        truth.push((format!("peak_pct_mvc_{}", MUSCLES[m].0), 100.0 * peak));
+        truth.push((Variable::PeakPctMvc(MUSCLES[m].0.into()), 100.0 * peak));
         emg.push(data);
     }
     // true angles from the noise-free geometry
@@ -570,7 +574,7 @@ fn task_trial(
     for (k, name) in ["trunk", "lumbar", "hip", "knee"].iter().enumerate() {
         let d = (a1[k] - a0[k] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
             - std::f64::consts::PI;
-        truth.push((format!("peak_{name}_deg"), d.to_degrees()));
+        truth.push((Variable::PeakAngle(name.to_string()), d.to_degrees()));
     }
     // true torques: Gordon on the noise-free motion at 10x the camera rate
     let fine = 10.0 * rate;
@@ -597,8 +601,10 @@ fn task_trial(
     {
         let tau = dynamics::torques(&chain, &motion);
         let peak = tau.tau[0].iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
-        truth.push(("peak_tau_L5_nm".into(), peak));
-        truth.push(("clbl_L5_nms".into(), integral_abs(&tau.tau[0], fine, 0, nf)));
+        let joint = chain.joints[0].clone();
+        truth.push((Variable::PeakTorque(joint.clone()), peak));
+        let clbl = integral_abs(&tau.tau[0], fine, 0, nf);
+        truth.push((Variable::Clbl(joint), clbl));
     }
     (
         vicon_csv(

@@ -101,6 +101,19 @@ const KEPT: &[&str] = &[
     "deg/s", "rad/s", "g", "s", "Hz", "%", "ADC",
 ];
 
+impl serde::Serialize for Unit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.declared)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Unit {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Unit, D::Error> {
+        let s = String::deserialize(d)?;
+        parse_unit(&s).ok_or_else(|| serde::de::Error::custom(format!("unknown unit `{s}`")))
+    }
+}
+
 /// Parse a declared unit. Returns `None` for a unit spinelab does not know, which
 /// readers report as an error naming the cell.
 pub fn parse_unit(declared: &str) -> Option<Unit> {

@@ -12,12 +12,14 @@
 //! - Torques are in N m, positive = extensor; CLBL = ∫|τ_base| dt (trapezoidal,
 //!   N m s), per cycle and per trial.
 
+pub mod config;
 pub mod gordon;
+
+pub use config::{ChainCfg, Inertia, LoadAt, Mass, SegmentCfg};
 
 use crate::kinematics::angles::{derivatives, segment_angle};
 use crate::kinematics::plane::Planar;
 use crate::model::Subject;
-use crate::pipeline::config::{ChainCfg, LoadAt};
 use gordon::{ChainMotion, Segment, Torques};
 
 /// A chain that cannot be built.
@@ -78,15 +80,13 @@ pub fn build_chain(
         if !(length > 1e-6) {
             return Err(DynError::ZeroLength(s.name.clone()));
         }
-        let mass = match (s.mass_kg, s.mass_fraction) {
-            (Some(m), _) => m * scale,
-            (None, Some(f)) => f * subject.mass_kg,
-            (None, None) => 0.0,
+        let mass = match s.mass {
+            Mass::Kg(m) => m * scale,
+            Mass::Fraction(f) => f * subject.mass_kg,
         };
-        let inertia = match (s.inertia_kgm2, s.radius_of_gyration) {
-            (Some(i), _) => i * scale,
-            (None, Some(r)) => mass * (r * length).powi(2),
-            (None, None) => 0.0,
+        let inertia = match s.inertia {
+            Inertia::Kgm2(i) => i * scale,
+            Inertia::RadiusOfGyration(r) => mass * (r * length).powi(2),
         };
         segments.push(Segment {
             mass,

@@ -15,11 +15,11 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::IngestCfg;
 use super::error::{ErrorKind, IngestError};
 use super::mcap::McapInfo;
 use super::vicon_csv::{SectionKind, ViconOptions};
 use super::{Format, detect, tidy_csv};
-use crate::pipeline::config::IngestCfg;
 
 /// One channel or marker.
 #[derive(Debug, Clone, Serialize, PartialEq)]

@@ -7,6 +7,7 @@
 //! analogs; Intel, DEC and MIPS encodings).
 
 pub mod c3d;
+pub mod config;
 pub mod error;
 pub mod inspect;
 pub mod lines;
@@ -18,14 +19,13 @@ pub mod tidy_csv;
 pub mod vicon_csv;
 
 use std::fs::File;
-use std::io::{BufReader, Read};
+use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 pub use error::{ErrorKind, IngestError};
 
 use crate::model::{Markers, Signal, Trial, TrialMeta};
-use crate::pipeline::config::IngestCfg;
-use crate::units::parse_unit;
+pub use config::{IngestCfg, SessionCfg};
 
 /// File formats spinelab can tell apart.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -56,12 +56,23 @@ impl Format {
 /// the first two non-blank lines: a Vicon export starts with a lone section name
 /// followed by a rate.
 pub fn detect(path: &Path) -> Result<Format, IngestError> {
-    let mut file = File::open(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+    let io = |e| IngestError::file(path, ErrorKind::Io(e));
+    let mut file = File::open(path).map_err(io)?;
     let mut head = [0u8; 8];
-    let n = file
-        .read(&mut head)
-        .map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
-    if n >= 5 && &head[..5] == b"\x89MCAP" {
+    let n = file.read(&mut head).map_err(io)?;
+    let file = File::open(path).map_err(io)?;
+    detect_in(path, &head[..n], BufReader::new(file))
+}
+
+/// [`detect`] on the bytes of a file already read.
+pub fn detect_bytes(path: &Path, bytes: &[u8]) -> Result<Format, IngestError> {
+    detect_in(path, &bytes[..bytes.len().min(8)], bytes)
+}
+
+/// The rule of [`detect`]: `head` is the first bytes, `text` the whole file
+/// from its start (only its first lines are read).
+fn detect_in<R: BufRead>(path: &Path, head: &[u8], text: R) -> Result<Format, IngestError> {
+    if head.len() >= 5 && &head[..5] == b"\x89MCAP" {
         return Ok(Format::Mcap);
     }
     let ext = path
@@ -73,8 +84,7 @@ pub fn detect(path: &Path) -> Result<Format, IngestError> {
         "c3d" => return Ok(Format::C3d),
         _ => {}
     }
-    let file = File::open(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
-    let mut lines = lines::LineReader::new(BufReader::new(file));
+    let mut lines = lines::LineReader::new(text);
     let mut first: Option<Vec<String>> = None;
     while let Some(l) = lines
         .next_line()
@@ -86,26 +96,55 @@ pub fn detect(path: &Path) -> Result<Format, IngestError> {
         }
         let d = lines::sniff_delimiter(line);
         let cells = lines::header_cells(line, d);
-        match &first {
-            None => first = Some(cells),
-            Some(f) => {
-                let lone = lines::width_without_padding(f) == 1;
-                let rate = number::parse_f64(cells[0].as_bytes(), d == b';').is_some()
-                    && lines::width_without_padding(&cells) == 1;
-                return Ok(if lone && rate {
-                    Format::ViconCsv
-                } else if ext == "csv" || ext == "txt" || ext == "tsv" {
-                    Format::TidyCsv
-                } else {
-                    return Err(IngestError::file(path, ErrorKind::UnknownFormat));
-                });
-            }
-        }
+        let Some(f) = &first else {
+            first = Some(cells);
+            continue;
+        };
+        let lone = lines::width_without_padding(f) == 1;
+        let rate = number::parse_f64(cells[0].as_bytes(), d == b';').is_some()
+            && lines::width_without_padding(&cells) == 1;
+        return if lone && rate {
+            Ok(Format::ViconCsv)
+        } else if ext == "csv" || ext == "txt" || ext == "tsv" {
+            Ok(Format::TidyCsv)
+        } else {
+            Err(IngestError::file(path, ErrorKind::UnknownFormat))
+        };
     }
     match first {
         None => Err(IngestError::file(path, ErrorKind::Empty)),
         Some(_) if ext == "csv" => Ok(Format::TidyCsv),
         Some(_) => Err(IngestError::file(path, ErrorKind::UnknownFormat)),
+    }
+}
+
+/// The EMG/analog signal and the markers of a file already read into memory
+/// (`path` names it in messages and gives its extension).
+pub fn parse_parts(
+    path: &Path,
+    bytes: &[u8],
+    cfg: &IngestCfg,
+) -> Result<(Option<Signal>, Option<Markers>), IngestError> {
+    match detect_bytes(path, bytes)? {
+        Format::ViconCsv => vicon_csv::parse(bytes, path, &vicon_options(cfg))?.into_parts(path),
+        Format::TidyCsv => {
+            let t = tidy_csv::read_from(bytes, path, &tidy_options(cfg, None))?;
+            Ok((t.signal, t.markers))
+        }
+        Format::Mcap => {
+            let t = mcap::profile::read_in(bytes, bytes.len() as u64, path)?;
+            Ok((t.signal, t.markers))
+        }
+        Format::C3d => {
+            let c = c3d::from_bytes(path, bytes, cfg.keep_subject_prefix)?;
+            Ok((c.analog, c.markers))
+        }
+    }
+}
+
+fn vicon_options(cfg: &IngestCfg) -> vicon_csv::ViconOptions {
+    vicon_csv::ViconOptions {
+        keep_subject_prefix: cfg.keep_subject_prefix,
     }
 }
 
@@ -115,12 +154,7 @@ pub fn read_parts(
     cfg: &IngestCfg,
 ) -> Result<(Option<Signal>, Option<Markers>), IngestError> {
     match detect(path)? {
-        Format::ViconCsv => {
-            let opts = vicon_csv::ViconOptions {
-                keep_subject_prefix: cfg.keep_subject_prefix,
-            };
-            vicon_csv::read(path, &opts)?.into_parts(path)
-        }
+        Format::ViconCsv => vicon_csv::read(path, &vicon_options(cfg))?.into_parts(path),
         Format::TidyCsv => {
             let t = tidy_csv::read(path, &tidy_options(cfg, None))?;
             Ok((t.signal, t.markers))
@@ -138,11 +172,10 @@ pub fn read_parts(
 
 /// Tidy-CSV options from the pipeline's `[ingest]` section.
 pub fn tidy_options(cfg: &IngestCfg, rate_hz: Option<f64>) -> tidy_csv::TidyOptions {
-    let d = tidy_csv::TidyOptions::default();
     tidy_csv::TidyOptions {
         rate_hz,
-        marker_unit: parse_unit(&cfg.tidy_marker_unit).unwrap_or(d.marker_unit),
-        channel_unit: parse_unit(&cfg.tidy_channel_unit).unwrap_or(d.channel_unit),
+        marker_unit: cfg.tidy_marker_unit.clone(),
+        channel_unit: cfg.tidy_channel_unit.clone(),
     }
 }
 
@@ -177,6 +210,10 @@ mod tests {
         let e = dir.join("e.csv");
         std::fs::write(&e, "\n,,\n").unwrap();
         assert!(matches!(detect(&e).unwrap_err().kind, ErrorKind::Empty));
+        for f in [&v, &t, &m] {
+            let bytes = std::fs::read(f).unwrap();
+            assert_eq!(detect_bytes(f, &bytes).unwrap(), detect(f).unwrap());
+        }
         std::fs::remove_dir_all(dir).unwrap();
     }
 }

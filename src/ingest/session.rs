@@ -26,9 +26,19 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::Deserialize;
 
+use super::SessionCfg;
+use crate::config::ConfigError;
 use crate::model::{Session, Subject, TrialKind, TrialMeta};
-use crate::pipeline::config::Pipeline;
-use crate::pipeline::error::ConfigError;
+
+/// What session discovery needs of the pipeline: the trial pattern and the
+/// muscles an MVC trial may name.
+#[derive(Debug, Clone, Copy)]
+pub struct Rules<'a> {
+    /// `[session]`.
+    pub session: &'a SessionCfg,
+    /// `emg.muscles`.
+    pub muscles: &'a [String],
+}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -62,20 +72,22 @@ struct MvcEntry {
 }
 
 /// Read `<dir>/session.toml` and resolve its trials against the pipeline.
-pub fn load_session(dir: &Path, pipeline: &Pipeline) -> Result<Session, ConfigError> {
+pub fn load_session(dir: &Path, rules: &Rules<'_>) -> Result<Session, ConfigError> {
     let path = dir.join("session.toml");
     let text = std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
         path: path.clone(),
         source,
     })?;
-    parse_session(&text, dir, &path, pipeline)
+    parse_session(&text, dir, &path, rules)
 }
 
-fn parse_session(
+/// Resolve the text of a `session.toml` (`path`, for messages) against the
+/// folder `dir` and the pipeline's rules.
+pub fn parse_session(
     text: &str,
     dir: &Path,
     path: &Path,
-    pipeline: &Pipeline,
+    rules: &Rules<'_>,
 ) -> Result<Session, ConfigError> {
     let f: SessionFile =
         toml::from_str(text).map_err(|e| ConfigError::from_toml(path, text, &e))?;
@@ -98,11 +110,11 @@ fn parse_session(
             format!("must be in (0, 3) m, got {}", f.height_m),
         ));
     }
-    let muscles = &pipeline.emg.muscles;
+    let muscles = rules.muscles;
     let mut trials = Vec::new();
     let mut mvc = Vec::new();
     let discovered = if f.trial.is_empty() || f.mvc.is_empty() {
-        discover(dir, path, &f.subject, pipeline)?
+        discover(dir, path, &f.subject, rules)?
     } else {
         (Vec::new(), Vec::new())
     };
@@ -133,7 +145,7 @@ fn parse_session(
         for (i, m) in f.mvc.iter().enumerate() {
             let key = format!("mvc[{i}]");
             let file = checked_path(dir, path, &format!("{key}.file"), &m.file)?;
-            let list = m.muscles.clone().unwrap_or_else(|| muscles.clone());
+            let list = m.muscles.clone().unwrap_or_else(|| muscles.to_vec());
             mvc.push(
                 mvc_trial(&f.subject, file, list, muscles)
                     .map_err(|e| invalid(format!("{key}.muscles"), e))?,
@@ -177,7 +189,7 @@ fn parse_session(
             "trial".into(),
             format!(
                 "no trials: none listed and no file matches session.trial_pattern `{}`",
-                pipeline.session.trial_pattern
+                rules.session.trial_pattern.as_str()
             ),
         ));
     }
@@ -292,13 +304,12 @@ fn mvc_trial(
 pub fn trial_from_name(
     name: &str,
     subject: &str,
-    pipeline: &Pipeline,
+    rules: &Rules<'_>,
 ) -> Result<Option<TrialMeta>, ConfigError> {
     let path = Path::new(name);
-    let re = regex::Regex::new(&pipeline.session.trial_pattern)
-        .map_err(|e| ConfigError::invalid(path, "session.trial_pattern", e.to_string()))?;
+    let re = rules.session.trial_pattern.regex();
     match re.captures(name) {
-        Some(caps) => from_name(&caps, path, subject, pipeline, name, PathBuf::from(name)),
+        Some(caps) => from_name(&caps, path, subject, rules, name, PathBuf::from(name)),
         None => Ok(None),
     }
 }
@@ -309,18 +320,18 @@ fn from_name(
     caps: &regex::Captures<'_>,
     path: &Path,
     subject: &str,
-    pipeline: &Pipeline,
+    rules: &Rules<'_>,
     name: &str,
     file: PathBuf,
 ) -> Result<Option<TrialMeta>, ConfigError> {
     let key = "session.trial_pattern";
     if let Some(m) = caps.name("mvc") {
         let muscles = if m.as_str().eq_ignore_ascii_case("all") {
-            pipeline.emg.muscles.clone()
+            rules.muscles.to_vec()
         } else {
             m.as_str().split('+').map(str::to_string).collect()
         };
-        return mvc_trial(subject, file, muscles, &pipeline.emg.muscles)
+        return mvc_trial(subject, file, muscles, rules.muscles)
             .map(Some)
             .map_err(|e| ConfigError::invalid(path, format!("file `{name}`"), e));
     }
@@ -368,7 +379,7 @@ fn mcap_meta(
     dir: &Path,
     path: &Path,
     subject: &str,
-    pipeline: &Pipeline,
+    rules: &Rules<'_>,
     name: &str,
     file: PathBuf,
 ) -> Result<Option<TrialMeta>, ConfigError> {
@@ -405,7 +416,7 @@ fn mcap_meta(
                 .map(|m| m.trim().to_string())
                 .filter(|m| !m.is_empty())
                 .collect();
-            mvc_trial(subject, file, muscles, &pipeline.emg.muscles).map_err(bad)?
+            mvc_trial(subject, file, muscles, rules.muscles).map_err(bad)?
         }
         "trial" => {
             let e = get("exo")?;
@@ -434,10 +445,9 @@ fn discover(
     dir: &Path,
     path: &Path,
     subject: &str,
-    pipeline: &Pipeline,
+    rules: &Rules<'_>,
 ) -> Result<Discovered, ConfigError> {
-    let re = regex::Regex::new(&pipeline.session.trial_pattern)
-        .map_err(|e| ConfigError::invalid(path, "session.trial_pattern", e.to_string()))?;
+    let re = rules.session.trial_pattern.regex();
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .map_err(|source| ConfigError::Io {
             path: dir.to_path_buf(),
@@ -459,8 +469,8 @@ fn discover(
         }
         let file = checked_path(dir, path, &format!("file `{name}`"), &name)?;
         let meta = match &caps {
-            Some(caps) => from_name(caps, path, subject, pipeline, &name, file)?,
-            None => mcap_meta(dir, path, subject, pipeline, &name, file)?,
+            Some(caps) => from_name(caps, path, subject, rules, &name, file)?,
+            None => mcap_meta(dir, path, subject, rules, &name, file)?,
         };
         match meta {
             Some(
@@ -480,6 +490,11 @@ fn discover(
 mod tests {
     use super::*;
 
+    fn defaults() -> (SessionCfg, Vec<String>) {
+        let muscles = ["TES", "LES", "RA"].map(String::from).to_vec();
+        (SessionCfg::default(), muscles)
+    }
+
     fn folder(tag: &str, files: &[&str]) -> PathBuf {
         let dir =
             std::env::temp_dir().join(format!("spinelab-session-{}-{tag}", std::process::id()));
@@ -493,6 +508,11 @@ mod tests {
 
     #[test]
     fn discovers_trials_by_pattern() {
+        let (cfg, muscles) = defaults();
+        let p = Rules {
+            session: &cfg,
+            muscles: &muscles,
+        };
         let dir = folder(
             "discover",
             &[
@@ -504,7 +524,7 @@ mod tests {
             ],
         );
         let text = "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n";
-        let s = parse_session(text, &dir, &dir.join("session.toml"), &Pipeline::default()).unwrap();
+        let s = parse_session(text, &dir, &dir.join("session.toml"), &p).unwrap();
         assert_eq!(s.trials.len(), 2);
         assert!(!s.trials[0].exo);
         assert_eq!(s.trials[1].load_kg, 8.0);
@@ -521,8 +541,13 @@ mod tests {
 
     #[test]
     fn paths_must_stay_inside() {
+        let (cfg, muscles) = defaults();
+        let p = Rules {
+            session: &cfg,
+            muscles: &muscles,
+        };
         let dir = folder("inside", &["a.csv"]);
-        let p = Pipeline::default();
+
         for bad in ["../a.csv", "/etc/passwd", "sub/../../a.csv"] {
             let text = format!(
                 "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n[[trial]]\nfile = \"{bad}\"\nexo = true\nload_kg = 0.0\nrepetition = 1\n"
@@ -535,14 +560,18 @@ mod tests {
 
     #[test]
     fn links_that_leave_the_folder_are_refused() {
+        let (cfg, muscles) = defaults();
+        let p = Rules {
+            session: &cfg,
+            muscles: &muscles,
+        };
         let dir = folder("links", &[]);
         let outside =
             std::env::temp_dir().join(format!("spinelab-outside-{}.csv", std::process::id()));
         std::fs::write(&outside, "x").unwrap();
         std::os::unix::fs::symlink(&outside, dir.join("noexo_0kg_1.csv")).unwrap();
         let text = "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n";
-        let e =
-            parse_session(text, &dir, &dir.join("session.toml"), &Pipeline::default()).unwrap_err();
+        let e = parse_session(text, &dir, &dir.join("session.toml"), &p).unwrap_err();
         assert!(
             e.to_string()
                 .contains("is a link that leaves the session folder"),
@@ -554,8 +583,13 @@ mod tests {
 
     #[test]
     fn duplicates_and_unknown_muscles_are_errors() {
+        let (cfg, muscles) = defaults();
+        let p = Rules {
+            session: &cfg,
+            muscles: &muscles,
+        };
         let dir = folder("dups", &["a.csv", "b.csv", "m.csv"]);
-        let p = Pipeline::default();
+
         let base = "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n";
         let t = |f: &str| {
             format!("[[trial]]\nfile = \"{f}\"\nexo = true\nload_kg = 8.0\nrepetition = 1\n")

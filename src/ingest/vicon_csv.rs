@@ -104,6 +104,11 @@ pub fn read(path: &Path, opts: &ViconOptions) -> Result<ViconCsv, IngestError> {
     read_impl(BufReader::with_capacity(1 << 16, file), path, opts, size)
 }
 
+/// Read an export held in memory; `path` is used in messages.
+pub fn parse(bytes: &[u8], path: &Path, opts: &ViconOptions) -> Result<ViconCsv, IngestError> {
+    read_impl(bytes, path, opts, Some(bytes.len() as u64))
+}
+
 /// Read an export from any buffered reader; `path` is used in messages.
 pub fn read_from<R: BufRead + Send>(
     reader: R,

@@ -10,7 +10,17 @@
 //! 0-100 %. A curve is read at the warped times by linear interpolation, whatever
 //! its own rate (EMG 2000 Hz, markers 200 Hz), on the shared time base.
 
-use crate::pipeline::config::Warp;
+use serde::{Deserialize, Serialize};
+
+/// Time normalisation of a cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Warp {
+    /// Onset -> max flexion = 0-50 %, max flexion -> end = 50-100 %.
+    Piecewise,
+    /// Onset -> end = 0-100 % linearly.
+    Linear,
+}
 
 /// One cycle, in seconds on the trial's time base.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -12,14 +12,16 @@
 //!   `markers.labels`; virtual markers are midpoints of resolved markers.
 
 pub mod angles;
+pub mod config;
 pub mod cycles;
 pub mod gaps;
 pub mod plane;
 
 use std::collections::BTreeSet;
 
+pub use config::{AngleDef, Anterior, Axis, CyclesCfg, KinCfg, LongGap, MarkersCfg, PlaneCfg};
+
 use crate::model::Markers;
-use crate::pipeline::config::{LongGap, Pipeline, parse_axis};
 use crate::signal::butterworth::Sos;
 use crate::signal::filtfilt::{FilterError, Padding, sosfiltfilt_many};
 use cycles::Cycle;
@@ -119,24 +121,24 @@ impl KinematicsOut {
 }
 
 /// Every marker name the pipeline uses, with what needs it.
-fn needed(p: &Pipeline) -> Vec<(String, String)> {
+fn needed(p: KinCfg<'_>) -> Vec<(String, String)> {
     let mut out: Vec<(String, String)> = Vec::new();
     let mut add = |m: &str, by: String| {
         if !out.iter().any(|(n, _)| n == m) {
             out.push((m.to_string(), by));
         }
     };
-    for (name, a) in &p.angles {
+    for (name, a) in p.angles {
         for m in a.segment.iter().chain(a.relative_to.iter().flatten()) {
             add(m, format!("angle `{name}`"));
         }
     }
-    if p.plane.anterior == "auto" {
+    if p.plane.anterior == Anterior::Auto {
         for m in &p.plane.pelvis {
             add(m, "the sagittal plane (plane.pelvis)".into());
         }
     }
-    for m in &p.chain.points {
+    for m in p.chain_points {
         add(m, "the chain (chain.points)".into());
     }
     out
@@ -151,7 +153,7 @@ struct Prepared {
     bad: BTreeSet<String>,
 }
 
-fn prepare(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Prepared, KinError> {
+fn prepare(markers: &Markers, p: KinCfg<'_>, lowpass: &Sos) -> Result<Prepared, KinError> {
     let needed = needed(p);
     // base markers (virtual ones are replaced by their parts)
     let mut base: BTreeSet<String> = BTreeSet::new();
@@ -298,7 +300,7 @@ pub struct StandingRef {
 /// The standing reference of a static trial.
 pub fn static_reference(
     markers: &Markers,
-    p: &Pipeline,
+    p: KinCfg<'_>,
     lowpass: &Sos,
 ) -> Result<StandingRef, KinError> {
     let pr = prepare(markers, p, lowpass)?;
@@ -306,7 +308,7 @@ pub fn static_reference(
     let frame = sagittal_frame(&pr.sub, &pr.bad, p, all)?;
     let planar = plane::project(&pr.sub, &frame);
     let mut offsets = Vec::new();
-    for (name, def) in &p.angles {
+    for (name, def) in p.angles {
         if let Some(a) = raw_angle(&planar, def, &pr.bad) {
             offsets.push((name.clone(), a.iter().sum::<f64>() / a.len().max(1) as f64));
         }
@@ -318,11 +320,13 @@ pub fn static_reference(
 fn sagittal_frame(
     sub: &Markers,
     bad: &BTreeSet<String>,
-    p: &Pipeline,
+    p: KinCfg<'_>,
     standing: usize,
 ) -> Result<SagittalFrame, KinError> {
-    let up = parse_axis(&p.plane.up).map_err(KinError::Plane)?;
-    let anterior = if p.plane.anterior == "auto" {
+    let up = p.plane.up.unit();
+    let anterior = if let Anterior::Axis(a) = p.plane.anterior {
+        a.unit()
+    } else {
         let [from, to] = &p.plane.pelvis;
         let (Some(a), Some(b)) = (sub.index(from), sub.index(to)) else {
             return Err(KinError::Plane(format!(
@@ -339,19 +343,13 @@ fn sagittal_frame(
                 "the horizontal direction {from} -> {to} over the standing phase ({standing} frames) is shorter than 1 cm or undefined"
             ))
         })?
-    } else {
-        parse_axis(&p.plane.anterior).map_err(KinError::Plane)?
     };
     Ok(SagittalFrame { up, anterior })
 }
 
 /// One angle in degrees (flexion positive), not yet zeroed; `None` when a marker
 /// it needs has unfillable gaps.
-fn raw_angle(
-    planar: &Planar,
-    def: &crate::pipeline::config::AngleDef,
-    bad: &BTreeSet<String>,
-) -> Option<Vec<f64>> {
+fn raw_angle(planar: &Planar, def: &AngleDef, bad: &BTreeSet<String>) -> Option<Vec<f64>> {
     let markers_of: Vec<&String> = def
         .segment
         .iter()
@@ -376,7 +374,7 @@ fn raw_angle(
 
 /// Run the kinematics of one trial. `lowpass` is the marker low-pass designed at
 /// the marker rate. Angles are zeroed on the first `plane.standing_s` seconds.
-pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<KinematicsOut, KinError> {
+pub fn process(markers: &Markers, p: KinCfg<'_>, lowpass: &Sos) -> Result<KinematicsOut, KinError> {
     process_with(markers, p, lowpass, None)
 }
 
@@ -384,7 +382,7 @@ pub fn process(markers: &Markers, p: &Pipeline, lowpass: &Sos) -> Result<Kinemat
 /// trial when `zero` is given.
 pub fn process_with(
     markers: &Markers,
-    p: &Pipeline,
+    p: KinCfg<'_>,
     lowpass: &Sos,
     zero: Option<&StandingRef>,
 ) -> Result<KinematicsOut, KinError> {
@@ -406,7 +404,7 @@ pub fn process_with(
     // angles
     let mut out_angles = Vec::new();
     let mut excluded = Vec::new();
-    for (name, def) in &p.angles {
+    for (name, def) in p.angles {
         let Some(mut a) = raw_angle(&planar, def, &bad) else {
             excluded.push(name.clone());
             continue;

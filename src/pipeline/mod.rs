@@ -1,12 +1,221 @@
-//! The pipeline: its configuration file, validation, the per-trial stage chain
-//! and the runner that wires the stages to the file system.
+//! The pipeline file: every parameter that changes a result.
+//!
+//! [`Pipeline`] only composes the sections; each section is a type owned by
+//! the stage that uses it ([`EmgCfg`] by `emg`, [`PlaneCfg`] by `kinematics`,
+//! [`ChainCfg`] by `dynamics`, [`StatsCfg`] by `stats`, [`IngestCfg`] and
+//! [`SessionCfg`] by `ingest`) and checks itself. Values with a fixed set of
+//! spellings (axes, units, padding, warp, `compare`, the mass and inertia
+//! alternatives, the trial pattern) are parsed into enums or compiled when the
+//! file is read, so their errors keep the file, line and column. A file with
+//! several invalid values reports every one of them.
+//!
+//! Parsed strictly (unknown keys are errors), validated completely by
+//! [`Pipeline::validate`] before any heavy work, and written back fully resolved
+//! (defaults filled in) into `provenance.json`. [`Pipeline::default`] is the seed
+//! study's pipeline; `pipelines/lumbar-exo.toml` spells the same values out.
 
-pub mod config;
-pub mod convert;
-pub mod emg_tool;
-pub mod error;
-pub mod runner;
-pub mod trial;
+use std::collections::BTreeMap;
+use std::path::Path;
 
-pub use config::Pipeline;
-pub use error::ConfigError;
+use serde::{Deserialize, Serialize};
+
+pub use crate::config::ConfigError;
+use crate::config::Problems;
+pub use crate::dynamics::config::{ChainCfg, Inertia, LoadAt, Mass, SegmentCfg};
+pub use crate::emg::config::{EmgCfg, EnvelopeKind, MvcCfg, MvcMethod};
+pub use crate::ingest::config::{IngestCfg, SessionCfg};
+use crate::ingest::session::Rules;
+use crate::kinematics::config::KinCfg;
+pub use crate::kinematics::config::{
+    AngleDef, Anterior, Axis, CyclesCfg, LongGap, MarkersCfg, PlaneCfg,
+};
+pub use crate::stats::config::{Compare, StatsCfg, TableCfg};
+
+/// A whole pipeline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Pipeline {
+    /// A name for the reports.
+    pub name: String,
+    /// How trials are found in a session folder.
+    pub session: SessionCfg,
+    /// Reader options.
+    pub ingest: IngestCfg,
+    /// EMG processing.
+    pub emg: EmgCfg,
+    /// Marker processing.
+    pub markers: MarkersCfg,
+    /// The sagittal plane.
+    pub plane: PlaneCfg,
+    /// Joint and segment angles by name.
+    pub angles: BTreeMap<String, AngleDef>,
+    /// Flexion-extension cycles and time normalisation.
+    pub cycles: CyclesCfg,
+    /// The Gordon chain.
+    pub chain: ChainCfg,
+    /// Statistics.
+    pub stats: StatsCfg,
+}
+
+impl Default for Pipeline {
+    fn default() -> Self {
+        let angle = |a: &str, b: &str, rel: Option<(&str, &str)>, flip: bool| AngleDef {
+            segment: [a.into(), b.into()],
+            relative_to: rel.map(|(c, d)| [c.into(), d.into()]),
+            flip,
+        };
+        let mut angles = BTreeMap::new();
+        angles.insert("trunk".into(), angle("S1", "T7", None, false));
+        angles.insert(
+            "lumbar".into(),
+            angle("S1", "T12", Some(("PSIS", "ASIS")), false),
+        );
+        angles.insert(
+            "hip".into(),
+            angle("PSIS", "ASIS", Some(("HIP", "KNEE")), false),
+        );
+        angles.insert(
+            "knee".into(),
+            angle("HIP", "KNEE", Some(("KNEE", "ANKLE")), true),
+        );
+        Pipeline {
+            name: "lumbar-exo".into(),
+            session: SessionCfg::default(),
+            ingest: IngestCfg::default(),
+            emg: EmgCfg::default(),
+            markers: MarkersCfg::default(),
+            plane: PlaneCfg::default(),
+            angles,
+            cycles: CyclesCfg::default(),
+            chain: ChainCfg::default(),
+            stats: StatsCfg::default(),
+        }
+    }
+}
+
+/// The seed 000 marker names the default pipeline uses.
+pub const SEED_MARKERS: [&str; 11] = [
+    "T7", "T12", "S1", "PSIS", "ASIS", "HIP", "THIGH", "KNEE", "SHANK", "ANKLE", "TOE",
+];
+
+impl Pipeline {
+    /// Read, parse strictly and validate a pipeline file.
+    pub fn from_file(path: &Path) -> Result<Pipeline, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Pipeline::from_toml(&text, path)
+    }
+
+    /// Parse strictly and validate pipeline text; `path` is used in messages.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Pipeline, ConfigError> {
+        let p: Pipeline =
+            toml::from_str(text).map_err(|e| ConfigError::from_toml(path, text, &e))?;
+        p.validate(path)?;
+        Ok(p)
+    }
+
+    /// The resolved pipeline as TOML (every default written out).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a pipeline always serialises")
+    }
+
+    /// Check everything that can be checked without data, every section by
+    /// the module that owns it; all problems are reported at once. Checks
+    /// that need the sample rate (band edges below Nyquist) run when the
+    /// filters are planned, before any trial is processed.
+    pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
+        let mut problems = Problems::new(path);
+        self.emg.validate(&mut problems);
+        self.markers.validate(&mut problems);
+        self.plane.validate(&mut problems);
+        self.cycles.validate(&self.angles, &mut problems);
+        self.chain.validate(&mut problems);
+        self.stats.validate(&mut problems);
+        problems.finish()
+    }
+
+    /// What session discovery reads.
+    pub fn session_rules(&self) -> Rules<'_> {
+        Rules {
+            session: &self.session,
+            muscles: &self.emg.muscles,
+        }
+    }
+
+    /// The sections the kinematics read.
+    pub fn kinematics(&self) -> KinCfg<'_> {
+        KinCfg {
+            markers: &self.markers,
+            plane: &self.plane,
+            angles: &self.angles,
+            cycles: &self.cycles,
+            chain_points: &self.chain.points,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_pipeline_is_valid_and_round_trips() {
+        let p = Pipeline::default();
+        p.validate(Path::new("default")).unwrap();
+        let back = Pipeline::from_toml(&p.to_toml(), Path::new("x")).unwrap();
+        assert_eq!(p, back);
+    }
+
+    #[test]
+    fn unknown_keys_are_errors_with_position() {
+        let e = Pipeline::from_toml("[emg]\nbandpas_hz = [1.0, 2.0]\n", Path::new("p.toml"))
+            .unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("p.toml:2:"), "{msg}");
+        assert!(msg.contains("bandpas_hz"), "{msg}");
+    }
+
+    #[test]
+    fn invalid_values_name_the_key() {
+        let e = Pipeline::from_toml("[emg]\nbandpass_hz = [450.0, 20.0]\n", Path::new("p.toml"))
+            .unwrap_err();
+        assert!(e.to_string().contains("`emg.bandpass_hz`"), "{e}");
+        let e = Pipeline::from_toml("[stats]\nalpha = 1.5\n", Path::new("p.toml")).unwrap_err();
+        assert!(e.to_string().contains("stats.alpha"), "{e}");
+        let e =
+            Pipeline::from_toml("[cycles]\nsignal = \"elbow\"\n", Path::new("p.toml")).unwrap_err();
+        assert!(e.to_string().contains("cycles.signal"), "{e}");
+    }
+
+    #[test]
+    fn every_invalid_value_is_reported_once_in_file_order() {
+        let text = "[emg]\norder = 0\nrms_window_ms = -1.0\n[stats]\nalpha = 2.0\n";
+        let e = Pipeline::from_toml(text, Path::new("p.toml")).unwrap_err();
+        let msg = e.to_string();
+        let lines: Vec<&str> = msg.lines().collect();
+        assert_eq!(lines.len(), 3, "{msg}");
+        assert!(lines[0].contains("`emg.order`"), "{msg}");
+        assert!(lines[1].contains("`emg.rms_window_ms`"), "{msg}");
+        assert!(lines[2].contains("`stats.alpha`"), "{msg}");
+    }
+
+    #[test]
+    fn enums_keep_the_position_of_a_bad_spelling() {
+        for (text, line) in [
+            ("[plane]\nup = \"w\"\n", 2),
+            ("[emg]\npadtype = \"odd\"\n[stats]\ncompare = \"load\"\n", 4),
+            ("[ingest]\ntidy_marker_unit = \"furlong\"\n", 2),
+            ("[session]\ntrial_pattern = \"(\"\n", 2),
+            (
+                "[[chain.segment]]\nname = \"a\"\nmass_kg = 1.0\nmass_fraction = 0.1\nradius_of_gyration = 0.3\ncom_fraction = 0.5\n",
+                1,
+            ),
+        ] {
+            let e = Pipeline::from_toml(text, Path::new("p.toml")).unwrap_err();
+            let msg = e.to_string();
+            assert!(msg.starts_with(&format!("p.toml:{line}:")), "{text}: {msg}");
+        }
+    }
+}

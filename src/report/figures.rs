@@ -8,8 +8,10 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use crate::pipeline::config::Pipeline;
-use crate::pipeline::runner::SessionOutput;
+use crate::model::Variable;
+use crate::outcome::SessionResult;
+use crate::pipeline::Pipeline;
+use crate::stats::curves::{self, ensemble};
 
 /// One line with its band.
 #[derive(Debug, Clone, PartialEq)]
@@ -231,54 +233,37 @@ pub fn svg(f: &Figure) -> String {
     out
 }
 
-/// Mean and SD point by point over curves of equal length.
-pub fn ensemble(curves: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
-    let n = curves.first().map_or(0, Vec::len);
-    let mut mean = vec![0.0; n];
-    let mut sd = vec![f64::NAN; n];
-    for k in 0..n {
-        let col: Vec<f64> = curves.iter().map(|c| c[k]).collect();
-        mean[k] = crate::stats::describe::mean(&col);
-        sd[k] = crate::stats::describe::sd(&col);
-    }
-    (mean, sd)
-}
+type Key = (Variable, u64, bool); // variable, load bits, exo
 
-type Key = (String, u64, bool); // variable, load bits, exo
-
-/// Subject curves per (variable, load, exo): each the mean over the subject's
-/// trials and cycles.
-fn subject_curves(sessions: &[SessionOutput]) -> BTreeMap<Key, Vec<Vec<f64>>> {
-    let mut out: BTreeMap<Key, Vec<Vec<f64>>> = BTreeMap::new();
-    for s in sessions {
-        let mut per: BTreeMap<Key, Vec<Vec<f64>>> = BTreeMap::new();
-        for (meta, c) in &s.curves {
-            for (name, cycles) in c.variables.iter().zip(&c.values) {
-                for cyc in cycles {
-                    per.entry((name.clone(), meta.load_kg.to_bits(), meta.exo))
-                        .or_default()
-                        .push(cyc.clone());
-                }
-            }
-        }
-        for (k, curves) in per {
-            out.entry(k).or_default().push(ensemble(&curves).0);
-        }
-    }
-    out
+/// Subject curves per (variable, load, exo) ([`curves::subject_curves`]).
+fn subject_curves(sessions: &[SessionResult]) -> BTreeMap<Key, Vec<Vec<f64>>> {
+    curves::subject_curves(sessions.iter().map(|s| {
+        s.trials.iter().flat_map(|t| {
+            let (load, exo) = (t.meta.load_kg.to_bits(), t.meta.exo);
+            let c = &t.curves;
+            c.variables
+                .iter()
+                .zip(&c.values)
+                .flat_map(move |(v, cycles)| {
+                    cycles
+                        .iter()
+                        .map(move |cyc| ((v.clone(), load, exo), cyc.as_slice()))
+                })
+        })
+    }))
 }
 
 /// The study's figures: %MVC per muscle × load, the lumbar angle and the base
 /// joint torque per load. Returns (file name, SVG).
-pub fn study_figures(sessions: &[SessionOutput], p: &Pipeline) -> Vec<(String, String)> {
+pub fn study_figures(sessions: &[SessionResult], p: &Pipeline) -> Vec<(String, String)> {
     let curves = subject_curves(sessions);
-    let mut vars: Vec<(String, String, String)> = p
+    let mut vars: Vec<(Variable, String, String)> = p
         .emg
         .muscles
         .iter()
         .map(|m| {
             (
-                format!("{m}_pct_mvc"),
+                Variable::PctMvc(m.clone()),
                 format!("{m} EMG"),
                 "EMG (%MVC)".to_string(),
             )
@@ -286,14 +271,14 @@ pub fn study_figures(sessions: &[SessionOutput], p: &Pipeline) -> Vec<(String, S
         .collect();
     if p.angles.contains_key("lumbar") {
         vars.push((
-            "lumbar_deg".into(),
+            Variable::Angle("lumbar".into()),
             "Lumbar flexion".into(),
             "Lumbar angle (deg, flexion +)".into(),
         ));
     }
     if let Some(j) = p.chain.joint_names().first() {
         vars.push((
-            format!("tau_{j}_nm"),
+            Variable::Torque(j.clone()),
             format!("{j} joint torque"),
             format!("Torque at {j} (N m, extensor +)"),
         ));
@@ -325,12 +310,12 @@ pub fn study_figures(sessions: &[SessionOutput], p: &Pipeline) -> Vec<(String, S
                 continue;
             }
             let fig = Figure {
-                title: format!("{title}, {} kg", crate::report::format::fixed(kg, 0)),
+                title: format!("{title}, {} kg", crate::format::fixed(kg, 0)),
                 y_label: ylab.clone(),
                 series,
             };
             out.push((
-                format!("{var}_{}kg.svg", crate::report::format::fixed(kg, 0)),
+                format!("{var}_{}kg.svg", crate::format::fixed(kg, 0)),
                 svg(&fig),
             ));
         }

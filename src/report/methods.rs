@@ -2,9 +2,13 @@
 //! pipeline (the items the ISEK reporting standard asks for: filter type, order,
 //! cut-offs, phase, rectification, envelope, normalisation, and the statistics).
 
-use crate::pipeline::config::{EnvelopeKind, LoadAt, MvcMethod, PadType, Pipeline, Warp};
-use crate::pipeline::runner::{Failure, SessionOutput};
-use crate::report::format::fixed;
+use crate::format::fixed;
+use crate::kinematics::cycles::Warp;
+use crate::outcome::{Failure, SessionResult};
+use crate::pipeline::{
+    Anterior, EnvelopeKind, Inertia, LoadAt, LongGap, Mass, MvcMethod, Pipeline,
+};
+use crate::signal::PadType;
 
 fn g(v: f64) -> String {
     // plain short numbers for prose
@@ -13,7 +17,7 @@ fn g(v: f64) -> String {
 }
 
 /// The methods text.
-pub fn methods(p: &Pipeline, sessions: &[SessionOutput], failures: &[Failure]) -> String {
+pub fn methods(p: &Pipeline, sessions: &[SessionResult], failures: &[Failure]) -> String {
     let e = &p.emg;
     let n = e.order;
     let passes = if e.zero_phase { 2 } else { 1 };
@@ -98,8 +102,8 @@ pub fn methods(p: &Pipeline, sessions: &[SessionOutput], failures: &[Failure]) -
         "Marker gaps of up to {} frames were filled by cubic-spline interpolation (natural spline through the valid frames); longer gaps or gaps at a trial's ends {}. Trajectories were low-pass filtered at {} Hz (Butterworth, order {} per pass, zero phase: effective order {}). ",
         m.max_gap_frames,
         match m.on_long_gap {
-            crate::pipeline::config::LongGap::Fail => "excluded the trial",
-            crate::pipeline::config::LongGap::Flag => "were flagged and the affected variables excluded",
+            LongGap::Fail => "excluded the trial",
+            LongGap::Flag => "were flagged and the affected variables excluded",
         },
         g(m.lowpass_hz),
         m.lowpass_order,
@@ -108,10 +112,12 @@ pub fn methods(p: &Pipeline, sessions: &[SessionOutput], failures: &[Failure]) -
     t.push_str(&format!(
         "Angles were measured in the sagittal plane spanned by the lab's `{}` axis and the anterior direction {}, as the inclination of marker segments from the vertical, relative to a second segment where defined, flexion positive, zeroed on the mean of the first {} s (standing). ",
         p.plane.up,
-        if p.plane.anterior == "auto" {
-            format!("of the pelvis ({} → {}, horizontal part, standing phase)", p.plane.pelvis[0], p.plane.pelvis[1])
-        } else {
-            format!("`{}`", p.plane.anterior)
+        match p.plane.anterior {
+            Anterior::Auto => format!(
+                "of the pelvis ({} → {}, horizontal part, standing phase)",
+                p.plane.pelvis[0], p.plane.pelvis[1]
+            ),
+            Anterior::Axis(a) => format!("`{a}`"),
         },
         g(p.plane.standing_s)
     ));
@@ -145,15 +151,15 @@ pub fn methods(p: &Pipeline, sessions: &[SessionOutput], failures: &[Failure]) -
             .segment
             .iter()
             .map(|s| {
-                let mass = match (s.mass_kg, s.mass_fraction) {
-                    (Some(kg), _) => format!("{} kg", g(kg)),
-                    (None, Some(f)) => format!("{} of body mass", g(f)),
-                    _ => String::new(),
+                let mass = match s.mass {
+                    Mass::Kg(kg) => format!("{} kg", g(kg)),
+                    Mass::Fraction(f) => format!("{} of body mass", g(f)),
                 };
-                let inertia = match (s.inertia_kgm2, s.radius_of_gyration) {
-                    (Some(i), _) => format!("I = {} kg m²", g(i)),
-                    (None, Some(r)) => format!("radius of gyration {} of its length", g(r)),
-                    _ => String::new(),
+                let inertia = match s.inertia {
+                    Inertia::Kgm2(i) => format!("I = {} kg m²", g(i)),
+                    Inertia::RadiusOfGyration(r) => {
+                        format!("radius of gyration {} of its length", g(r))
+                    }
                 };
                 format!(
                     "{} ({mass}, {inertia}, COM at {} of its length)",
@@ -188,7 +194,7 @@ pub fn methods(p: &Pipeline, sessions: &[SessionOutput], failures: &[Failure]) -
         g(s.alpha),
         fixed(s.ci_level * 100.0, 0)
     ));
-    let trials: usize = sessions.iter().map(|s| s.curves.len()).sum();
+    let trials: usize = sessions.iter().map(|s| s.trials.len()).sum();
     t.push_str(&format!(
         "\n## Data\n\n{} subjects, {} trials processed; {} failures (see provenance.json).\n",
         sessions.len(),

@@ -1,8 +1,110 @@
-//! Reports: the statistics tables, figures, the methods text and provenance.
-//! Everything here renders to strings; the runner writes the files.
+//! Reports: pure functions from results to bytes (as hyperfine's exporters):
+//! the per-session CSVs, the statistics tables, the figures, the methods text
+//! and the provenance. Nothing here touches the file system; `run` writes the
+//! [`OutputFile`]s this module returns, each to its path under the output
+//! folder.
 
 pub mod figures;
-pub mod format;
 pub mod methods;
 pub mod provenance;
+pub mod session;
 pub mod tables;
+
+use std::path::{Path, PathBuf};
+
+use crate::outcome::{SessionResult, StudyResult};
+use crate::pipeline::Pipeline;
+use crate::stats::frames::FrameError;
+use crate::stats::metrics::MetricRow;
+use crate::stats::table::StatsTable;
+
+/// One file of the outputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputFile {
+    /// Relative to the output folder.
+    pub path: PathBuf,
+    /// Its content.
+    pub bytes: Vec<u8>,
+}
+
+impl OutputFile {
+    /// A file at `path` (relative to the output folder).
+    pub fn new(path: impl Into<PathBuf>, bytes: impl Into<Vec<u8>>) -> OutputFile {
+        OutputFile {
+            path: path.into(),
+            bytes: bytes.into(),
+        }
+    }
+}
+
+/// A report that cannot be rendered.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReportError {
+    /// The polars tables layer failed.
+    #[error(transparent)]
+    Frames(#[from] FrameError),
+}
+
+/// Every output of a study run: the sessions' files, the tables, the
+/// figures, METHODS.md and provenance.json (input paths relative to `base`).
+pub fn render_study(
+    r: &StudyResult,
+    rows: &[MetricRow],
+    p: &Pipeline,
+    base: &Path,
+) -> Result<Vec<OutputFile>, ReportError> {
+    let mut files: Vec<OutputFile> = r.sessions.iter().flat_map(session::files).collect();
+    files.extend(render_tables(&r.tables, rows, p)?);
+    for (name, svg) in figures::study_figures(&r.sessions, p) {
+        files.push(OutputFile::new(Path::new("figures").join(name), svg));
+    }
+    files.push(OutputFile::new(
+        "METHODS.md",
+        methods::methods(p, &r.sessions, &r.failures),
+    ));
+    files.push(OutputFile::new(
+        "provenance.json",
+        provenance::provenance(p, &r.sessions, &r.failures, base),
+    ));
+    Ok(files)
+}
+
+/// `tables/`: each table as CSV and Markdown, and the long metrics as
+/// Parquet (with the `tables` feature).
+pub fn render_tables(
+    tables: &[StatsTable],
+    rows: &[MetricRow],
+    p: &Pipeline,
+) -> Result<Vec<OutputFile>, ReportError> {
+    let dir = Path::new("tables");
+    let mut files = Vec::new();
+    for t in tables {
+        files.push(OutputFile::new(
+            dir.join(format!("{}.csv", t.name)),
+            tables::to_csv(t)?,
+        ));
+        files.push(OutputFile::new(
+            dir.join(format!("{}.md", t.name)),
+            tables::to_markdown(t, p.stats.alpha, p.stats.ci_level),
+        ));
+    }
+    #[cfg(feature = "tables")]
+    files.push(OutputFile::new(
+        dir.join("metrics.parquet"),
+        crate::stats::frames::metrics_parquet(rows)?,
+    ));
+    #[cfg(not(feature = "tables"))]
+    let _ = rows;
+    Ok(files)
+}
+
+/// `spinelab process`: one session's files and its provenance beside them.
+pub fn render_process(s: &SessionResult, p: &Pipeline, base: &Path) -> Vec<OutputFile> {
+    let mut files = session::files(s);
+    let sessions = std::slice::from_ref(s);
+    files.push(OutputFile::new(
+        session::folder(s).join("provenance.json"),
+        provenance::provenance(p, sessions, &s.failures, base),
+    ));
+    files
+}

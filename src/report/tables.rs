@@ -8,7 +8,8 @@
 //! `unit` is the unit of the means, SDs, differences and CI; `excluded` lists the
 //! subjects without both conditions (`;`-separated).
 
-use super::format::{field, fixed, num, pvalue};
+use crate::format::{field, fixed, num, pvalue};
+use crate::stats::frames::FrameError;
 use crate::stats::table::{ComparisonRow, StatsTable};
 
 /// CSV column names.
@@ -102,78 +103,17 @@ pub fn to_csv_plain(t: &StatsTable) -> String {
     out
 }
 
-/// The table as CSV (polars' writer with the `tables` feature).
-pub fn to_csv(t: &StatsTable) -> String {
+/// The table as CSV (polars' writer with the `tables` feature, spinelab's
+/// otherwise; the same bytes, tested against each other).
+pub fn to_csv(t: &StatsTable) -> Result<String, FrameError> {
     #[cfg(feature = "tables")]
     {
-        match polars_csv(t) {
-            Ok(s) => s,
-            Err(e) => {
-                eprintln!("warning: polars CSV writer failed ({e}); using spinelab's");
-                to_csv_plain(t)
-            }
-        }
+        crate::stats::frames::table_csv(t, &COLUMNS, numbers)
     }
     #[cfg(not(feature = "tables"))]
     {
-        to_csv_plain(t)
+        Ok(to_csv_plain(t))
     }
-}
-
-#[cfg(feature = "tables")]
-fn polars_csv(t: &StatsTable) -> polars::prelude::PolarsResult<String> {
-    use polars::prelude::*;
-    let rows = &t.rows;
-    let mut cols: Vec<Column> = Vec::new();
-    cols.push(Column::new(
-        "variable".into(),
-        rows.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>(),
-    ));
-    for (k, name) in COLUMNS.iter().enumerate().skip(1).take(21) {
-        if *name == "n" {
-            cols.push(Column::new(
-                "n".into(),
-                rows.iter().map(|r| r.n as u32).collect::<Vec<_>>(),
-            ));
-        } else {
-            cols.push(Column::new(
-                (*name).into(),
-                rows.iter().map(|r| numbers(r)[k - 1]).collect::<Vec<_>>(),
-            ));
-        }
-    }
-    cols.push(Column::new(
-        "test_used".into(),
-        rows.iter().map(|r| r.test_used).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "unit".into(),
-        rows.iter().map(|r| r.unit.as_str()).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "mean_diff".into(),
-        rows.iter().map(|r| r.t.mean_diff).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "sd_diff".into(),
-        rows.iter().map(|r| r.t.sd_diff).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "excluded".into(),
-        rows.iter()
-            .map(|r| r.excluded.join(";"))
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "notes".into(),
-        rows.iter().map(|r| r.notes.join("; ")).collect::<Vec<_>>(),
-    ));
-    let mut df = DataFrame::new_infer_height(cols)?;
-    let mut buf = Vec::new();
-    CsvWriter::new(&mut buf)
-        .include_header(true)
-        .finish(&mut df)?;
-    String::from_utf8(buf).map_err(|e| PolarsError::ComputeError(e.to_string().into()))
 }
 
 /// The table as Markdown, rounded for reading, with its notes.
@@ -276,7 +216,7 @@ pub fn to_markdown(t: &StatsTable, alpha: f64, ci_level: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::config::StatsCfg;
+    use crate::stats::StatsCfg;
     use crate::stats::aggregate::SubjectMean;
 
     fn table() -> StatsTable {
@@ -304,8 +244,14 @@ mod tests {
     #[test]
     fn polars_and_plain_csv_are_the_same_bytes() {
         let t = table();
-        assert_eq!(to_csv(&t), to_csv_plain(&t));
-        assert!(to_csv(&t).starts_with("variable,load_kg,n,mean_noexo"));
+        let plain = to_csv_plain(&t);
+        assert_eq!(to_csv(&t).unwrap(), plain);
+        #[cfg(feature = "tables")]
+        assert_eq!(
+            crate::stats::frames::table_csv(&t, &COLUMNS, numbers).unwrap(),
+            plain
+        );
+        assert!(plain.starts_with("variable,load_kg,n,mean_noexo"));
     }
 
     #[test]

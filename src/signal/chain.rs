@@ -120,7 +120,7 @@ fn run<const N: usize>(
 mod tests {
     use super::*;
     use crate::emg::peak;
-    use crate::pipeline::config::PadType;
+    use crate::signal::PadType;
     use crate::signal::butterworth::{Band, butter};
     use crate::signal::envelope::moving_rms_in_place;
     use crate::signal::filtfilt::sosfiltfilt_from;

@@ -17,12 +17,26 @@
 //! [`sosfilt`] goes through the `biquad` crate (separate multiply and add).
 
 use biquad::{Biquad, Coefficients, DirectForm2Transposed};
+use serde::{Deserialize, Serialize};
 
 use super::butterworth::Sos;
-use crate::pipeline::config::PadType;
 
 /// Channels filtered together by the kernel.
 pub const LANES: usize = 16;
+
+/// Padding of the zero-phase filter (`scipy.signal.sosfiltfilt` `padtype`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PadType {
+    /// Odd extension (scipy's default).
+    Odd,
+    /// Even extension.
+    Even,
+    /// Constant extension.
+    Constant,
+    /// No padding.
+    None,
+}
 
 /// A signal that cannot be filtered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

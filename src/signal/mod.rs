@@ -13,3 +13,5 @@ pub mod envelope;
 pub mod filtfilt;
 pub mod spectrum;
 pub mod spline;
+
+pub use filtfilt::PadType;

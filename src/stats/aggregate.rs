@@ -112,200 +112,19 @@ pub fn subject_means_plain(rows: &[MetricRow]) -> Vec<SubjectMean> {
     out
 }
 
-/// Subject means (polars group-by when the `tables` feature is on).
-pub fn subject_means(rows: &[MetricRow]) -> Vec<SubjectMean> {
+/// Subject means (the polars group-by with the `tables` feature, the plain
+/// rule otherwise; the two are the same numbers, tested against each other).
+pub fn subject_means(rows: &[MetricRow]) -> Result<Vec<SubjectMean>, super::frames::FrameError> {
     #[cfg(feature = "tables")]
     {
-        match polars_path::subject_means(rows) {
-            Ok(mut m) => {
-                sort_means(&mut m, &variable_order(rows));
-                m
-            }
-            // the frame is built here from well-typed columns; a polars error
-            // would be a bug, and the plain rule gives the same numbers
-            Err(e) => {
-                eprintln!("warning: polars grouping failed ({e}); using the plain path");
-                subject_means_plain(rows)
-            }
-        }
+        let mut m = super::frames::subject_means(rows)?;
+        sort_means(&mut m, &variable_order(rows));
+        Ok(m)
     }
     #[cfg(not(feature = "tables"))]
     {
-        subject_means_plain(rows)
+        Ok(subject_means_plain(rows))
     }
-}
-
-#[cfg(feature = "tables")]
-mod polars_path {
-    use std::collections::BTreeMap;
-
-    use polars::prelude::*;
-
-    use super::{MetricRow, SubjectMean};
-
-    pub(super) fn frame(rows: &[MetricRow]) -> PolarsResult<DataFrame> {
-        let rows: Vec<&MetricRow> = rows.iter().filter(|r| !r.value.is_nan()).collect();
-        DataFrame::new_infer_height(vec![
-            Column::new(
-                "subject".into(),
-                rows.iter().map(|r| r.subject.as_str()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "trial".into(),
-                rows.iter().map(|r| r.trial.as_str()).collect::<Vec<_>>(),
-            ),
-            Column::new("exo".into(), rows.iter().map(|r| r.exo).collect::<Vec<_>>()),
-            Column::new(
-                "load_kg".into(),
-                rows.iter().map(|r| r.load_kg).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "repetition".into(),
-                rows.iter().map(|r| r.repetition).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "cycle".into(),
-                rows.iter().map(|r| r.cycle).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "has_cycle".into(),
-                rows.iter().map(|r| r.cycle.is_some()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "variable".into(),
-                rows.iter().map(|r| r.variable.as_str()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "unit".into(),
-                rows.iter().map(|r| r.unit.as_str()).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "value".into(),
-                rows.iter().map(|r| r.value).collect::<Vec<_>>(),
-            ),
-        ])
-    }
-
-    fn missing() -> PolarsError {
-        PolarsError::ComputeError("unexpected null in a grouped frame".into())
-    }
-
-    // polars marks the eager group-by aggregations deprecated in favour of its
-    // lazy engine; that engine roughly doubles the build time on the 2-core
-    // machines this runs on (measured: release 12 min with `lazy`, 8.5 without),
-    // for a group-by over a few thousand rows.
-    #[allow(deprecated)]
-    pub(super) fn subject_means(rows: &[MetricRow]) -> PolarsResult<Vec<SubjectMean>> {
-        let df = frame(rows)?;
-        // stage 1: mean per trial, variable and kind (cycle or whole-trial rows)
-        let keys1 = [
-            "subject",
-            "trial",
-            "exo",
-            "load_kg",
-            "variable",
-            "unit",
-            "has_cycle",
-        ];
-        let g1 = df.group_by_stable(keys1)?.select(["value"]).mean()?;
-        let (subject, trial, exo, load, variable, unit, has_cycle, value) = (
-            g1.column("subject")?.str()?,
-            g1.column("trial")?.str()?,
-            g1.column("exo")?.bool()?,
-            g1.column("load_kg")?.f64()?,
-            g1.column("variable")?.str()?,
-            g1.column("unit")?.str()?,
-            g1.column("has_cycle")?.bool()?,
-            g1.column("value_mean")?.f64()?,
-        );
-        // the cycle mean where a trial has cycles, else its whole-trial value
-        let mut per_trial: BTreeMap<(String, String, String), (usize, bool)> = BTreeMap::new();
-        for i in 0..g1.height() {
-            let key = (
-                subject.get(i).ok_or_else(missing)?.to_string(),
-                trial.get(i).ok_or_else(missing)?.to_string(),
-                variable.get(i).ok_or_else(missing)?.to_string(),
-            );
-            let cyc = has_cycle.get(i).ok_or_else(missing)?;
-            let e = per_trial.entry(key).or_insert((i, cyc));
-            if cyc && !e.1 {
-                *e = (i, cyc);
-            }
-        }
-        let mut chosen: Vec<usize> = per_trial.values().map(|(i, _)| *i).collect();
-        chosen.sort_unstable();
-        let pick = |ca: &StringChunked| -> PolarsResult<Vec<String>> {
-            chosen
-                .iter()
-                .map(|&i| ca.get(i).map(str::to_string).ok_or_else(missing))
-                .collect()
-        };
-        let stage2 = DataFrame::new_infer_height(vec![
-            Column::new("subject".into(), pick(subject)?),
-            Column::new(
-                "exo".into(),
-                chosen
-                    .iter()
-                    .map(|&i| exo.get(i).ok_or_else(missing))
-                    .collect::<PolarsResult<Vec<bool>>>()?,
-            ),
-            Column::new(
-                "load_kg".into(),
-                chosen
-                    .iter()
-                    .map(|&i| load.get(i).ok_or_else(missing))
-                    .collect::<PolarsResult<Vec<f64>>>()?,
-            ),
-            Column::new("variable".into(), pick(variable)?),
-            Column::new("unit".into(), pick(unit)?),
-            Column::new(
-                "value".into(),
-                chosen
-                    .iter()
-                    .map(|&i| value.get(i).ok_or_else(missing))
-                    .collect::<PolarsResult<Vec<f64>>>()?,
-            ),
-        ])?;
-        // stage 2: mean over the trials of each subject and condition
-        let keys2 = ["subject", "exo", "load_kg", "variable", "unit"];
-        let mean = stage2.group_by_stable(keys2)?.select(["value"]).mean()?;
-        let count = stage2.group_by_stable(keys2)?.select(["value"]).count()?;
-        let (subject, exo, load, variable, unit, value, trials) = (
-            mean.column("subject")?.str()?,
-            mean.column("exo")?.bool()?,
-            mean.column("load_kg")?.f64()?,
-            mean.column("variable")?.str()?,
-            mean.column("unit")?.str()?,
-            mean.column("value_mean")?.f64()?,
-            count.column("value_count")?.u32()?,
-        );
-        (0..mean.height())
-            .map(|i| {
-                Ok(SubjectMean {
-                    subject: subject.get(i).ok_or_else(missing)?.to_string(),
-                    variable: variable.get(i).ok_or_else(missing)?.to_string(),
-                    unit: unit.get(i).ok_or_else(missing)?.to_string(),
-                    load_kg: load.get(i).ok_or_else(missing)?,
-                    exo: exo.get(i).ok_or_else(missing)?,
-                    value: value.get(i).ok_or_else(missing)?,
-                    trials: trials.get(i).ok_or_else(missing)? as usize,
-                })
-            })
-            .collect()
-    }
-
-    /// The long metrics as a frame, for `tables/metrics.parquet`.
-    pub fn metrics_frame(rows: &[MetricRow]) -> PolarsResult<DataFrame> {
-        frame(rows)
-    }
-}
-
-/// The long metrics as a polars frame (for the Parquet copy).
-#[cfg(feature = "tables")]
-pub fn metrics_frame(
-    rows: &[MetricRow],
-) -> polars::prelude::PolarsResult<polars::prelude::DataFrame> {
-    polars_path::metrics_frame(rows)
 }
 
 #[cfg(test)]
@@ -361,6 +180,14 @@ mod tests {
     #[test]
     fn polars_and_plain_agree() {
         let rows = sample();
-        assert_eq!(subject_means(&rows), subject_means_plain(&rows));
+        let plain = subject_means_plain(&rows);
+        assert_eq!(subject_means(&rows).unwrap(), plain);
+        // the polars group-by itself, not whatever subject_means chose
+        #[cfg(feature = "tables")]
+        {
+            let mut m = crate::stats::frames::subject_means(&rows).unwrap();
+            sort_means(&mut m, &variable_order(&rows));
+            assert_eq!(m, plain);
+        }
     }
 }

@@ -9,7 +9,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::report::format::{field, num};
+use crate::format::{field, num};
+use crate::model::{TrialMeta, Variable};
 
 /// One value of one variable of one trial (and cycle).
 #[derive(Debug, Clone, PartialEq)]
@@ -32,6 +33,24 @@ pub struct MetricRow {
     pub unit: String,
     /// Value (NaN = not available, e.g. a flagged metric).
     pub value: f64,
+}
+
+impl MetricRow {
+    /// The value of `variable` of a trial (and cycle): the name and unit come
+    /// from the variable, never spelled again by the caller.
+    pub fn of(meta: &TrialMeta, cycle: Option<u32>, variable: &Variable, value: f64) -> MetricRow {
+        MetricRow {
+            subject: meta.subject.clone(),
+            trial: meta.id.clone(),
+            exo: meta.exo,
+            load_kg: meta.load_kg,
+            repetition: meta.repetition,
+            cycle,
+            variable: variable.to_string(),
+            unit: variable.unit().to_string(),
+            value,
+        }
+    }
 }
 
 /// The header of `trials.csv`.

@@ -11,7 +11,10 @@
 //!   statsmodels), checked in `tests/` against vectors from `tools/refgen.py`.
 
 pub mod aggregate;
+pub mod config;
+pub mod curves;
 pub mod describe;
+pub mod frames;
 pub mod holm;
 pub mod ks;
 pub mod lilliefors;
@@ -21,3 +24,5 @@ pub mod shapiro;
 pub mod table;
 pub mod ttest;
 pub mod wilcoxon;
+
+pub use config::{Compare, StatsCfg, TableCfg, matches_pattern};

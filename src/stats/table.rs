@@ -8,9 +8,9 @@
 //! adjustment runs over the p-values to read of each table (its family).
 
 use super::aggregate::SubjectMean;
+use super::config::{StatsCfg, TableCfg, matches_pattern};
 use super::describe::{mean, sd};
 use super::{holm, ks, lilliefors, shapiro, ttest, wilcoxon};
-use crate::pipeline::config::{StatsCfg, TableCfg, matches_pattern};
 
 /// One comparison.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,9 +5,9 @@
 
 use std::path::Path;
 
+use spinelab::ingest::IngestCfg;
 use spinelab::ingest::c3d::{self, C3d};
 use spinelab::ingest::{self, ErrorKind};
-use spinelab::pipeline::config::IngestCfg;
 
 use crate::common::{Lcg, num, real_data, reference};
 
@@ -398,7 +398,7 @@ fn a_study_converted_to_c3d_gives_the_same_metrics_to_float_precision() {
     // (measured: 3.7e-6 at most on a 3-subject synthetic study).
     let fixture = crate::common::root().join("fixtures/study-small");
     let files = crate::common::study_files(&fixture);
-    let c3d_files = spinelab::pipeline::convert::study_to_c3d(files).unwrap();
+    let c3d_files = spinelab::run::convert::study_to_c3d(files).unwrap();
     assert!(
         c3d_files
             .iter()
@@ -407,7 +407,7 @@ fn a_study_converted_to_c3d_gives_the_same_metrics_to_float_precision() {
     let tmp = std::env::temp_dir().join(format!("spinelab-c3d-study-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let study = tmp.join("study");
-    spinelab::pipeline::runner::write_files(&study, &c3d_files).unwrap();
+    spinelab::run::write_files(&study, &c3d_files).unwrap();
     let run = crate::common::run_quiet;
     run(&fixture, &tmp.join("out-csv"));
     run(&study, &tmp.join("out-c3d"));

@@ -155,13 +155,12 @@ pub fn study_files(dir: &std::path::Path) -> Vec<(PathBuf, Vec<u8>)> {
 /// every trial must succeed.
 pub fn run_quiet(src: &std::path::Path, out: &std::path::Path) {
     use spinelab::pipeline::Pipeline;
-    use spinelab::pipeline::runner::{RunOptions, run_study};
+    use spinelab::run::{RunOptions, run_study};
     let opts = RunOptions {
         out: out.to_path_buf(),
         signals: false,
-        progress: false,
         base: None,
     };
-    let r = run_study(src, &Pipeline::default(), &opts).unwrap();
+    let r = run_study(src, &Pipeline::default(), &opts, &spinelab::run::Quiet).unwrap();
     assert!(r.failures.is_empty(), "{:?}", r.failures);
 }

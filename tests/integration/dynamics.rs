@@ -472,7 +472,7 @@ fn e_marker_path_recovers_the_l5_torque() {
         rate,
     )
     .unwrap();
-    let kin = kinematics::process(&markers, &p, &lowpass).unwrap();
+    let kin = kinematics::process(&markers, p.kinematics(), &lowpass).unwrap();
     let subject = Subject {
         id: "S".into(),
         mass_kg: 72.5,

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use spinelab::pipeline::Pipeline;
-use spinelab::pipeline::runner::stats_from_out;
+use spinelab::run::stats_from_out;
 
 use crate::common::{Worst, num, reference, root};
 

@@ -124,7 +124,7 @@ fn angles_of_a_known_motion_in_a_turned_lab_frame() {
     .unwrap();
     for heading in [0.0, 0.7, 2.5, -2.0] {
         let (m, truth) = lab(1200, heading);
-        let k = kinematics::process(&m, &p, &lowpass).unwrap();
+        let k = kinematics::process(&m, p.kinematics(), &lowpass).unwrap();
         let mut worst: f64 = 0.0;
         for (j, name) in ["trunk", "lumbar", "hip", "knee"].iter().enumerate() {
             let a = k.angle(name).unwrap();
@@ -169,7 +169,7 @@ fn gaps_are_filled_within_half_a_millimetre_and_reported() {
     assert!(worst < 0.5e-3, "{worst} m");
     // through the whole stage: the QC counts per marker
     let lowpass = butter(2, Band::Lowpass(6.0), RATE).unwrap();
-    let k = kinematics::process(&m, &p, &lowpass).unwrap();
+    let k = kinematics::process(&m, p.kinematics(), &lowpass).unwrap();
     let count = |name: &str| {
         k.filled
             .iter()
@@ -186,7 +186,7 @@ fn gaps_are_filled_within_half_a_millimetre_and_reported() {
     for f in 400..421 {
         long.positions[1][f] = [f64::NAN; 3];
     }
-    let e = kinematics::process(&long, &p, &lowpass).unwrap_err();
+    let e = kinematics::process(&long, p.kinematics(), &lowpass).unwrap_err();
     assert_eq!(
         e.to_string(),
         "marker `T12`: gap of 21 frames, frames 401-421 (2.000-2.100 s) (longest fillable: 20 frames, markers.max_gap_frames)"
@@ -196,7 +196,7 @@ fn gaps_are_filled_within_half_a_millimetre_and_reported() {
     for f in 0..3 {
         edge.positions[2][f] = [f64::NAN; 3];
     }
-    let e = kinematics::process(&edge, &p, &lowpass).unwrap_err();
+    let e = kinematics::process(&edge, p.kinematics(), &lowpass).unwrap_err();
     assert!(
         e.to_string()
             .contains("marker `S1`: gap of 3 frames at the start of the trial"),
@@ -204,12 +204,12 @@ fn gaps_are_filled_within_half_a_millimetre_and_reported() {
     );
     // flag mode: the trial goes on without the angles that need the marker
     let mut flag = p.clone();
-    flag.markers.on_long_gap = spinelab::pipeline::config::LongGap::Flag;
+    flag.markers.on_long_gap = spinelab::kinematics::LongGap::Flag;
     let mut knee_gap = truth.clone();
     for f in 400..460 {
         knee_gap.positions[6][f] = [f64::NAN; 3];
     }
-    let k = kinematics::process(&knee_gap, &flag, &lowpass).unwrap();
+    let k = kinematics::process(&knee_gap, flag.kinematics(), &lowpass).unwrap();
     assert_eq!(k.excluded_angles, vec!["hip", "knee"]);
     assert_eq!(k.flags.len(), 1);
 }
@@ -219,7 +219,7 @@ fn cycles_are_found_at_the_known_times() {
     let p = pipeline();
     let lowpass = butter(2, Band::Lowpass(6.0), RATE).unwrap();
     let (m, truth) = lab(1200, 0.3);
-    let k = kinematics::process(&m, &p, &lowpass).unwrap();
+    let k = kinematics::process(&m, p.kinematics(), &lowpass).unwrap();
     assert_eq!(k.cycles.len(), 1);
     let c = k.cycles[0];
     // the analytic trunk angle: crossings of 5 deg and the maximum at t = 3 s
@@ -255,7 +255,8 @@ fn a_static_trial_gives_the_zero() {
                 .collect(),
         }
     };
-    let upright = kinematics::static_reference(&still(0.0, 0.0, 400), &p, &lowpass).unwrap();
+    let upright =
+        kinematics::static_reference(&still(0.0, 0.0, 400), p.kinematics(), &lowpass).unwrap();
     let (mut m, truth) = lab(1200, 0.0);
     // bend the lumbar spine 4 deg more in every frame
     let extra = 4f64.to_radians();
@@ -267,8 +268,9 @@ fn a_static_trial_gives_the_zero() {
             m.positions[i][f] = [xy[0], lat, xy[1]];
         }
     }
-    let own = kinematics::process(&m, &p, &lowpass).unwrap();
-    let with_static = kinematics::process_with(&m, &p, &lowpass, Some(&upright)).unwrap();
+    let own = kinematics::process(&m, p.kinematics(), &lowpass).unwrap();
+    let with_static =
+        kinematics::process_with(&m, p.kinematics(), &lowpass, Some(&upright)).unwrap();
     let lumbar =
         |k: &spinelab::kinematics::KinematicsOut| k.angle("lumbar").unwrap().values.clone();
     let (a, b) = (lumbar(&own), lumbar(&with_static));

@@ -519,7 +519,7 @@ fn a_study_converted_to_mcap_gives_the_same_tables_to_the_byte() {
         .iter()
         .filter(|(p, _)| p.extension().is_some_and(|e| e == "csv"))
         .count();
-    let mcap_files = spinelab::pipeline::convert::study_to_mcap(files).unwrap();
+    let mcap_files = spinelab::run::convert::study_to_mcap(files).unwrap();
     assert_eq!(
         mcap_files
             .iter()
@@ -530,7 +530,7 @@ fn a_study_converted_to_mcap_gives_the_same_tables_to_the_byte() {
     let tmp = std::env::temp_dir().join(format!("spinelab-mcap-study-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let study = tmp.join("study");
-    spinelab::pipeline::runner::write_files(&study, &mcap_files).unwrap();
+    spinelab::run::write_files(&study, &mcap_files).unwrap();
     let run = crate::common::run_quiet;
     run(&fixture, &tmp.join("out-csv"));
     run(&study, &tmp.join("out-mcap"));
@@ -555,7 +555,7 @@ fn a_study_converted_to_mcap_gives_the_same_tables_to_the_byte() {
 fn mcap_trials_the_pattern_does_not_name_say_what_they_are() {
     use spinelab::model::TrialKind;
     use spinelab::pipeline::Pipeline;
-    use spinelab::pipeline::convert::to_mcap;
+    use spinelab::run::convert::to_mcap;
     let dir = std::env::temp_dir().join(format!("spinelab-mcap-session-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -598,7 +598,8 @@ fn mcap_trials_the_pattern_does_not_name_say_what_they_are() {
     );
     // a record without `kind` (as `spinelab convert` writes): skipped
     write("notes.mcap", BTreeMap::new());
-    let s = spinelab::ingest::session::load_session(&dir, &Pipeline::default()).unwrap();
+    let s = spinelab::ingest::session::load_session(&dir, &Pipeline::default().session_rules())
+        .unwrap();
     assert_eq!(s.trials.len(), 1);
     let t = &s.trials[0];
     assert_eq!(
@@ -623,7 +624,8 @@ fn mcap_trials_the_pattern_does_not_name_say_what_they_are() {
             ("repetition", "1"),
         ]),
     );
-    let e = spinelab::ingest::session::load_session(&dir, &Pipeline::default()).unwrap_err();
+    let e = spinelab::ingest::session::load_session(&dir, &Pipeline::default().session_rules())
+        .unwrap_err();
     let msg = e.to_string();
     assert!(
         msg.contains("other.mcap") && msg.contains("subject `S08`, but the session is `S07`"),

@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 use spinelab::pipeline::Pipeline;
-use spinelab::pipeline::runner::{RunOptions, run_study};
+use spinelab::run::{RunOptions, run_study};
 
 use crate::common::root;
 
@@ -39,7 +39,7 @@ fn golden() -> PathBuf {
     root().join("fixtures/study-small-golden")
 }
 
-fn run_into(out: &Path, threads: usize) -> spinelab::pipeline::runner::StudyOutput {
+fn run_into(out: &Path, threads: usize) -> spinelab::outcome::StudyResult {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -47,11 +47,17 @@ fn run_into(out: &Path, threads: usize) -> spinelab::pipeline::runner::StudyOutp
     let opts = RunOptions {
         out: out.to_path_buf(),
         signals: false,
-        progress: false,
         base: Some(fixture()),
     };
-    pool.install(|| run_study(&fixture(), &Pipeline::default(), &opts))
-        .unwrap()
+    pool.install(|| {
+        run_study(
+            &fixture(),
+            &Pipeline::default(),
+            &opts,
+            &spinelab::run::Quiet,
+        )
+    })
+    .unwrap()
 }
 
 fn temp(tag: &str) -> PathBuf {
@@ -75,12 +81,10 @@ fn files_under(dir: &Path, base: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
 }
 
 /// Subject means of whole-trial values per (subject, exo, variable).
-fn recovered(
-    out: &spinelab::pipeline::runner::StudyOutput,
-) -> BTreeMap<(String, bool, String), f64> {
+fn recovered(out: &spinelab::outcome::StudyResult) -> BTreeMap<(String, bool, String), f64> {
     let mut acc: BTreeMap<(String, bool, String), Vec<f64>> = BTreeMap::new();
     for s in &out.sessions {
-        for r in s.metrics.iter().filter(|r| r.cycle.is_none()) {
+        for r in s.metrics().filter(|r| r.cycle.is_none()) {
             acc.entry((r.subject.clone(), r.exo, r.variable.clone()))
                 .or_default()
                 .push(r.value);
@@ -253,7 +257,7 @@ fn stats_regenerates_the_tables_from_trials_csv_alone() {
     let mut before = BTreeMap::new();
     files_under(&out.join("tables"), &out, &mut before);
     std::fs::remove_dir_all(out.join("tables")).unwrap();
-    spinelab::pipeline::runner::stats_from_out(&out, &Pipeline::default()).unwrap();
+    spinelab::run::stats_from_out(&out, &Pipeline::default()).unwrap();
     let mut after = BTreeMap::new();
     files_under(&out.join("tables"), &out, &mut after);
     for (k, v) in &before {
@@ -288,23 +292,22 @@ fn a_failing_session_does_not_stop_the_others() {
     let opts = RunOptions {
         out: out.clone(),
         signals: false,
-        progress: false,
         base: None,
     };
-    let r = run_study(&study, &Pipeline::default(), &opts).unwrap();
+    let r = run_study(&study, &Pipeline::default(), &opts, &spinelab::run::Quiet).unwrap();
     assert_eq!(r.sessions.len(), 2, "S03 fails as a whole");
     assert_eq!(r.failures.len(), 2);
     assert!(
         r.failures
             .iter()
-            .any(|f| f.trial == "exo_8kg_1" && f.error.contains("exo_8kg_1.csv:9:3: `abc")),
+            .any(|f| f.trial == "exo_8kg_1" && f.full().contains("exo_8kg_1.csv:9:3: `abc")),
         "{:?}",
         r.failures
     );
     assert!(
         r.failures
             .iter()
-            .any(|f| f.session == "S03" && f.error.contains("no MVC trial for muscle")),
+            .any(|f| f.session == "S03" && f.full().contains("no MVC trial for muscle")),
         "{:?}",
         r.failures
     );

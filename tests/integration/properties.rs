@@ -3,7 +3,7 @@
 //! reversal, and a moving RMS that does not drift over ten minutes.
 
 use proptest::prelude::*;
-use spinelab::pipeline::config::PadType;
+use spinelab::signal::PadType;
 use spinelab::signal::butterworth::{Band, butter};
 use spinelab::signal::envelope::{half_window, moving_rms, moving_rms_direct};
 use spinelab::signal::filtfilt::{Padding, sosfiltfilt};

@@ -5,10 +5,10 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use spinelab::ingest::IngestCfg;
 use spinelab::ingest::vicon_csv::{self, SectionKind, ViconOptions};
 use spinelab::ingest::{self, ErrorKind, tidy_csv};
 use spinelab::kinematics::gaps::gap_runs;
-use spinelab::pipeline::config::IngestCfg;
 
 use crate::common::real_data;
 

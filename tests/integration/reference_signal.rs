@@ -5,7 +5,7 @@
 //! 1e-10 relative; Welch PSD 1e-9 relative to the largest bin.
 
 use serde_json::Value;
-use spinelab::pipeline::config::PadType;
+use spinelab::signal::PadType;
 use spinelab::signal::butterworth::{Band, butter};
 use spinelab::signal::envelope::{half_window, moving_rms, rectify};
 use spinelab::signal::filtfilt::{Padding, sosfilt, sosfiltfilt};

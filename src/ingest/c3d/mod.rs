@@ -70,7 +70,12 @@ pub struct C3d {
 /// Read a C3D file.
 pub fn read(path: &Path, keep_subject_prefix: bool) -> Result<C3d, IngestError> {
     let data = std::fs::read(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
-    parse(&data, keep_subject_prefix).map_err(|f| {
+    from_bytes(path, &data, keep_subject_prefix)
+}
+
+/// [`parse`] with the fault as an error naming `path`.
+pub fn from_bytes(path: &Path, data: &[u8], keep_subject_prefix: bool) -> Result<C3d, IngestError> {
+    parse(data, keep_subject_prefix).map_err(|f| {
         IngestError::file(
             path,
             ErrorKind::C3d {

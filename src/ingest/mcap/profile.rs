@@ -170,6 +170,18 @@ fn stream_err(path: &Path, topic: &str, time_s: f64, message: String) -> IngestE
 /// skipped; a channel on `/markers` or `/emg`, or a `.../Markers` ROS 2
 /// schema, whose schema is not one of ours is an error quoting its name.
 pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
+    let io = |e| IngestError::file(path, ErrorKind::Io(e));
+    let file = std::fs::File::open(path).map_err(io)?;
+    let size = file.metadata().map_err(io)?.len();
+    read_in(file, size, path)
+}
+
+/// [`read`] from any reader of `size` bytes; `path` names it in messages.
+pub fn read_in<R: std::io::Read>(
+    file: R,
+    size: u64,
+    path: &Path,
+) -> Result<McapTrial, IngestError> {
     let mut schemas: BTreeMap<u16, SchemaDecl> = BTreeMap::new();
     let mut roles: BTreeMap<u16, (Role, String, BTreeMap<String, String>)> = BTreeMap::new();
     let mut markers: Option<MarkerStream> = None;
@@ -178,7 +190,7 @@ pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
     let mut metadata = BTreeMap::new();
     let mut pending: Vec<Pending> = Vec::new();
     let mut pending_bytes = 0usize;
-    scan::for_each_record(path, |r| {
+    scan::for_each_record_in(file, size, path, |r| {
         match r {
             Record::Schema { header, data } => remember_schema(&mut schemas, header, data),
             Record::Channel(c) => {

@@ -8,12 +8,14 @@
 
 use std::path::{Path, PathBuf};
 
-use super::config::{EmgCfg, EnvelopeKind, MvcMethod};
-use super::runner::{RunError, write_atomic};
-use crate::emg::{self, EmgDesign, EmgError, Stage};
+use super::{RunError, write_atomic};
+use crate::analysis::mvc::{MvcBest, MvcProblem};
+use crate::config::{ConfigError, Problems};
+use crate::emg::{self, EmgCfg, EmgDesign, EmgError, EnvelopeKind, MvcCfg, MvcMethod, Stage};
+use crate::format::{field, num};
 use crate::ingest::{self, IngestError, tidy_csv};
 use crate::model::Signal;
-use crate::report::format::{field, num};
+use crate::outcome::{Cause, TrialError};
 
 /// What `spinelab emg` was asked.
 #[derive(Debug, Clone)]
@@ -64,110 +66,119 @@ fn read(path: &Path, fs: Option<f64>) -> Result<(tidy_csv::Tidy, Signal), RunErr
     Ok((t, s))
 }
 
-/// Per channel: the largest envelope sample and its first index.
-type Peaks = Vec<(f64, usize)>;
+fn emg_error(path: &Path, source: EmgError) -> RunError {
+    RunError::Session(Cause::stage(path, TrialError::EmgSetup(source)))
+}
 
-/// Every channel of `s` to `stage`, with the envelope's peaks when the stage is
-/// the envelope (empty otherwise).
+/// Every channel of `s` to `stage` (the envelope's peaks come with
+/// [`Stage::Envelope`]).
 fn envelope_of(
     path: &Path,
     s: &Signal,
     cfg: &EmgCfg,
     stage: Stage,
-) -> Result<(Signal, Peaks, EmgDesign), RunError> {
-    let err = |source| RunError::Emg {
-        file: path.to_path_buf(),
-        source,
-    };
+) -> Result<(emg::Envelopes, Vec<String>, EmgDesign), RunError> {
+    let err = |source| emg_error(path, source);
     let d = EmgDesign::new(cfg, s.rate_hz).map_err(err)?;
     let idx: Vec<usize> = (0..s.channels.len()).collect();
     let names: Vec<String> = s.channels.iter().map(|c| c.name.clone()).collect();
     if stage == Stage::Envelope {
         let e = emg::envelopes(s, &idx, &names, &d, false).map_err(err)?;
-        return Ok((e.envelope, e.peaks, d));
+        return Ok((e, names, d));
     }
     let f = emg::bandpass(s, &idx, &names, &d).map_err(err)?;
-    let e = emg::envelope(f, &d, stage).map_err(err)?;
-    Ok((e, Vec::new(), d))
+    let envelope = emg::envelope(f, &d, stage).map_err(err)?;
+    let e = emg::Envelopes {
+        filtered: None,
+        envelope,
+        peaks: Vec::new(),
+    };
+    Ok((e, names, d))
 }
 
-/// Run the command; returns the number of rows written.
-pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
+/// The MVC reference of each output channel, from the MVC file's channel of
+/// the same name (the rule of [`crate::analysis::mvc`]).
+fn references(
+    out: &Signal,
+    mvc_path: &Path,
+    fs: Option<f64>,
+    cfg: &EmgCfg,
+) -> Result<Vec<f64>, RunError> {
+    let (_, ms) = read(mvc_path, fs)?;
+    let (menv, served, d) = envelope_of(mvc_path, &ms, cfg, Stage::Envelope)?;
+    let wanted: Vec<String> = out.channels.iter().map(|c| c.name.clone()).collect();
+    let mut best = MvcBest::new(&wanted);
+    best.add(&mvc_path.display().to_string(), &served, &menv, &d);
+    let audit = best.finish().map_err(|problem| {
+        let source = match problem {
+            MvcProblem::Missing(name) => EmgError::MissingChannel {
+                muscle: name.clone(),
+                label: name,
+                available: served.join(", "),
+            },
+            MvcProblem::Zero(a) => EmgError::ZeroReference {
+                session: "--mvc".into(),
+                muscle: a.muscle,
+                trial: a.trial,
+                value: a.value_v,
+            },
+        };
+        emg_error(mvc_path, source)
+    })?;
+    Ok(audit.iter().map(|a| a.value_v).collect())
+}
+
+/// The EMG settings of the command line, checked by the rules of a pipeline.
+fn settings(a: &EmgArgs) -> Result<EmgCfg, RunError> {
     let cfg = EmgCfg {
         muscles: vec!["x".into()],
         bandpass_hz: a.band,
         order: a.order,
         rms_window_ms: a.rms_ms,
         envelope: EnvelopeKind::Rms,
-        mvc: super::config::MvcCfg {
+        mvc: MvcCfg {
             method: MvcMethod::Peak,
             window_ms: 500.0,
         },
         ..EmgCfg::default()
     };
-    cfg.validate_here(&a.input)?;
+    let mut problems = Problems::new(&a.input);
+    cfg.validate(&mut problems);
+    problems.finish()?;
+    Ok(cfg)
+}
+
+/// The stage to write: the one asked, else pct-mvc with `--mvc`, else rms.
+fn stage_of(a: &EmgArgs) -> Result<OutStage, RunError> {
     let stage = a.stage.unwrap_or(if a.mvc.is_some() {
         OutStage::PctMvc
     } else {
         OutStage::Rms
     });
     if stage == OutStage::PctMvc && a.mvc.is_none() {
-        return Err(RunError::Config(super::ConfigError::invalid(
+        return Err(RunError::Config(ConfigError::invalid(
             &a.input,
             "--stage pct-mvc",
             "needs --mvc MVC.csv",
         )));
     }
+    Ok(stage)
+}
+
+/// Run the command; returns the number of rows written.
+pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
+    let cfg = settings(a)?;
+    let stage = stage_of(a)?;
     let (tidy, s) = read(&a.input, a.fs)?;
     let inner = match stage {
         OutStage::Bandpass => Stage::Bandpass,
         OutStage::Rectified => Stage::Rectified,
         OutStage::Rms | OutStage::PctMvc => Stage::Envelope,
     };
-    let (mut out, _, _) = envelope_of(&a.input, &s, &cfg, inner)?;
+    let mut out = envelope_of(&a.input, &s, &cfg, inner)?.0.envelope;
     if stage == OutStage::PctMvc {
-        let mvc_path = a.mvc.as_ref().expect("checked above");
-        let (_, ms) = read(mvc_path, a.fs)?;
-        let (menv, mpeaks, d) = envelope_of(mvc_path, &ms, &cfg, Stage::Envelope)?;
-        let mut refs = Vec::new();
-        for c in &out.channels {
-            let j = menv
-                .channels
-                .iter()
-                .position(|m| m.name == c.name)
-                .ok_or_else(|| RunError::Emg {
-                    file: mvc_path.clone(),
-                    source: EmgError::MissingChannel {
-                        muscle: c.name.clone(),
-                        label: c.name.clone(),
-                        available: menv
-                            .channels
-                            .iter()
-                            .map(|m| m.name.clone())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                    },
-                })?;
-            let (v, _) = emg::mvc_reference(
-                &menv.channels[j].data,
-                mpeaks[j],
-                menv.rate_hz,
-                menv.start_s,
-                &d,
-            );
-            if !(v > 0.0) {
-                return Err(RunError::Emg {
-                    file: mvc_path.clone(),
-                    source: EmgError::ZeroReference {
-                        session: "--mvc".into(),
-                        muscle: c.name.clone(),
-                        trial: mvc_path.display().to_string(),
-                        value: v,
-                    },
-                });
-            }
-            refs.push(v);
-        }
+        let mvc_path = a.mvc.as_ref().expect("checked by stage_of");
+        let refs = references(&out, mvc_path, a.fs, &cfg)?;
         out = emg::normalise(out, &refs).0;
     } else {
         // back to the input's unit
@@ -178,35 +189,28 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
             }
         }
     }
+    write_atomic(&a.out, render(&out, tidy.time.as_deref()).as_bytes())?;
+    Ok(out.len())
+}
+
+/// The output CSV: `t` when the input had one, then one column per channel.
+fn render(out: &Signal, time: Option<&[f64]>) -> String {
     let mut text = String::new();
     let mut header: Vec<String> = Vec::new();
-    if tidy.time.is_some() {
+    if time.is_some() {
         header.push("t".into());
     }
     header.extend(out.channels.iter().map(|c| field(&c.name)));
     text.push_str(&header.join(","));
     text.push('\n');
-    let n = out.len();
-    for i in 0..n {
+    for i in 0..out.len() {
         let mut row: Vec<String> = Vec::with_capacity(header.len());
-        if let Some(t) = &tidy.time {
+        if let Some(t) = time {
             row.push(num(t[i]));
         }
         row.extend(out.channels.iter().map(|c| num(c.data[i])));
         text.push_str(&row.join(","));
         text.push('\n');
     }
-    write_atomic(&a.out, text.as_bytes())?;
-    Ok(n)
-}
-
-impl EmgCfg {
-    /// Validate the EMG settings of a command line (the same rules as a pipeline).
-    pub fn validate_here(&self, path: &Path) -> Result<(), RunError> {
-        let p = super::Pipeline {
-            emg: self.clone(),
-            ..super::Pipeline::default()
-        };
-        p.validate(path).map_err(RunError::Config)
-    }
+    text
 }

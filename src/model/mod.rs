@@ -12,6 +12,10 @@
 //! - Times are seconds from the start of the capture: camera frame `f` (1-based, as
 //!   Vicon numbers them) is at `(f - 1) / rate_hz`.
 
+pub mod variable;
+
+pub use variable::Variable;
+
 use std::path::PathBuf;
 
 use crate::units::Unit;

@@ -7,7 +7,8 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
-use super::runner::{RunError, write_atomic};
+use super::{RunError, write_atomic};
+use crate::ingest::IngestCfg;
 use crate::ingest::c3d::write as c3d_write;
 use crate::ingest::mcap::profile::{self, WriteMeta};
 use crate::ingest::session;
@@ -15,7 +16,6 @@ use crate::ingest::vicon_csv::{self, ViconOptions};
 use crate::ingest::{self, ErrorKind, IngestError};
 use crate::model::{Markers, Signal};
 use crate::pipeline::Pipeline;
-use crate::pipeline::config::IngestCfg;
 
 /// Samples per EMG block written (0.5 s at 2000 Hz).
 pub const EMG_BLOCK: usize = 1000;
@@ -86,6 +86,7 @@ pub fn convert(input: &Path, output: &Path, cfg: &IngestCfg) -> Result<Converted
 /// A synthetic study's files with every Vicon CSV trial turned into MCAP
 /// (same names, `.mcap`); `session.toml`, `study.toml` and `truth.json` stay.
 pub fn study_to_mcap(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec<u8>)>, RunError> {
+    let default = Pipeline::default();
     convert_trials(files, "mcap", |path, out, signal, markers| {
         let subject = path
             .parent()
@@ -97,7 +98,7 @@ pub fn study_to_mcap(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<(PathBuf, Vec
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         // the trial the name stands for, read as session discovery reads it
-        let record = match session::trial_from_name(&name, &subject, &Pipeline::default())? {
+        let record = match session::trial_from_name(&name, &subject, &default.session_rules())? {
             Some(t) => profile::trial_record(&t),
             None => BTreeMap::from([("subject".to_string(), subject.clone())]),
         };

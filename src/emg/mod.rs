@@ -13,8 +13,11 @@
 //! - %MVC = 100 × envelope / reference; samples above 100 % are counted.
 //! - Spectra come from the band-passed signal (before rectification).
 
+pub mod config;
+
+pub use config::{EmgCfg, EnvelopeKind, MvcCfg, MvcMethod};
+
 use crate::model::{Channel, Resolve, Signal};
-use crate::pipeline::config::{EmgCfg, EnvelopeKind, MvcMethod};
 use crate::signal::butterworth::{Band, DesignError, Sos, butter};
 use crate::signal::chain::sosfiltfilt_rms_from;
 use crate::signal::envelope::{half_window, moving_rms_in_place, rectify};
@@ -193,9 +196,14 @@ pub enum Stage {
     Envelope,
 }
 
-/// Resolve the pipeline's muscles to channel indices of `signal`, once.
-pub fn resolve_muscles(signal: &Signal, cfg: &EmgCfg) -> Result<Vec<usize>, EmgError> {
-    cfg.muscles
+/// Resolve `muscles` (pipeline names, labels through `cfg.channels`) to
+/// channel indices of `signal`, once.
+pub fn resolve_muscles(
+    signal: &Signal,
+    muscles: &[String],
+    cfg: &EmgCfg,
+) -> Result<Vec<usize>, EmgError> {
+    muscles
         .iter()
         .map(|m| {
             let label = cfg.channel_of(m);

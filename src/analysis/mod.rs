@@ -1,0 +1,209 @@
+//! The analysis of a session: MVC references, the static reference, then
+//! every task trial in parallel, into a [`SessionResult`].
+//!
+//! Pure with respect to the file system: trials come from a [`Source`]
+//! (`run` reads each file once and hashes the bytes it parses; a test can
+//! serve trials from memory), filters from a shared [`Planner`]. A trial that
+//! fails is recorded as a [`Failure`] and the others go on; an MVC or static
+//! trial that fails fails the session (every trial depends on it).
+
+pub mod mvc;
+pub mod planner;
+pub mod trial;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+pub use planner::Planner;
+
+use crate::emg::EmgError;
+use crate::ingest::IngestError;
+use crate::kinematics::{self, StandingRef};
+use crate::model::{Markers, Session, Signal, TrialKind, TrialMeta};
+use crate::outcome::{Cause, Failure, MvcAudit, SessionResult, TrialError, TrialResult};
+use crate::pipeline::Pipeline;
+use mvc::{MvcBest, MvcProblem};
+use trial::{Designs, emg_envelopes, process_trial};
+
+/// The EMG/analog signal and the markers of a file.
+pub type Parts = (Option<Signal>, Option<Markers>);
+
+/// Where the analysis gets the data of a session's files.
+pub trait Source: Sync {
+    /// The signal and markers of `file` (relative to the session folder).
+    fn read(&self, file: &Path) -> Result<Parts, IngestError>;
+}
+
+/// Analyse one session. `Err` when the session as a whole cannot be
+/// analysed (its MVC or static trial); failing task trials are in the
+/// result's `failures`. `inputs` is left for the caller, who read the files.
+pub fn analyse_session(
+    session: &Session,
+    p: &Pipeline,
+    planner: &Planner,
+    source: &dyn Source,
+    want_signals: bool,
+) -> Result<SessionResult, Cause> {
+    let mvc = mvc_references(session, p, planner, source)?;
+    let refs: Vec<f64> = mvc.iter().map(|a| a.value_v).collect();
+    let zero = static_reference(session, p, planner, source)?;
+    let results: Vec<(&TrialMeta, Result<TrialResult, Cause>)> = session
+        .trials
+        .par_iter()
+        .map(|meta| {
+            let r = one_trial(
+                session,
+                meta,
+                p,
+                planner,
+                source,
+                &refs,
+                zero.as_ref(),
+                want_signals,
+            );
+            (meta, r)
+        })
+        .collect();
+    let mut out = SessionResult {
+        subject: session.subject.clone(),
+        folder: session.dir.clone(),
+        trials: Vec::new(),
+        mvc,
+        failures: Vec::new(),
+        inputs: Vec::new(),
+    };
+    for (meta, r) in results {
+        match r {
+            Ok(t) => out.trials.push(t),
+            Err(e) => out.failures.push(Failure {
+                session: session.subject.id.clone(),
+                trial: meta.id.clone(),
+                folder: session.dir.clone(),
+                error: Arc::new(e),
+            }),
+        }
+    }
+    Ok(out)
+}
+
+fn one_trial(
+    session: &Session,
+    meta: &TrialMeta,
+    p: &Pipeline,
+    planner: &Planner,
+    source: &dyn Source,
+    refs: &[f64],
+    zero: Option<&StandingRef>,
+    want_signals: bool,
+) -> Result<TrialResult, Cause> {
+    let file = session.dir.join(&meta.file);
+    let stage = |e: TrialError| Cause::stage(&file, e);
+    let (emg, markers) = source.read(&meta.file)?;
+    let trial = crate::model::Trial {
+        meta: meta.clone(),
+        emg,
+        markers,
+    };
+    let emg_rate = trial.emg.as_ref().map_or(0.0, |s| s.rate_hz);
+    let marker_rate = trial.markers.as_ref().map_or(0.0, |m| m.rate_hz);
+    let emg = planner
+        .emg(emg_rate)
+        .map_err(|e| stage(TrialError::EmgSetup(e)))?;
+    let markers = planner.markers(marker_rate).map_err(|source| {
+        stage(TrialError::MarkerDesign {
+            rate_hz: marker_rate,
+            source,
+        })
+    })?;
+    let d = Designs {
+        emg: &emg,
+        markers: &markers,
+    };
+    process_trial(&trial, &session.subject, p, d, refs, zero, want_signals).map_err(stage)
+}
+
+/// One reference per muscle from the session's MVC trials.
+fn mvc_references(
+    session: &Session,
+    p: &Pipeline,
+    planner: &Planner,
+    source: &dyn Source,
+) -> Result<Vec<MvcAudit>, Cause> {
+    let mut best = MvcBest::new(&p.emg.muscles);
+    for meta in &session.mvc {
+        let TrialKind::Mvc { muscles } = &meta.kind else {
+            continue;
+        };
+        let file = session.dir.join(&meta.file);
+        let emg_err = |e: EmgError| Cause::stage(&file, TrialError::EmgSetup(e));
+        let (signal, _) = source.read(&meta.file)?;
+        let signal = signal.ok_or_else(|| {
+            Cause::stage(
+                &file,
+                TrialError::MissingIn {
+                    role: "MVC",
+                    what: "EMG/analog section",
+                },
+            )
+        })?;
+        let d = planner.emg(signal.rate_hz).map_err(emg_err)?;
+        let (e, _) = emg_envelopes(&signal, muscles, &p.emg, &d, false).map_err(emg_err)?;
+        best.add(&meta.id, muscles, &e, &d);
+    }
+    let sid = &session.subject.id;
+    best.finish().map_err(|problem| match problem {
+        MvcProblem::Missing(muscle) => Cause::stage(
+            &session.dir.join("session.toml"),
+            TrialError::EmgSetup(EmgError::NoMvc {
+                session: sid.clone(),
+                muscle,
+            }),
+        ),
+        MvcProblem::Zero(b) => Cause::stage(
+            &session.dir.join(&b.trial),
+            TrialError::EmgSetup(EmgError::ZeroReference {
+                session: sid.clone(),
+                muscle: b.muscle,
+                trial: b.trial.clone(),
+                value: b.value_v,
+            }),
+        ),
+    })
+}
+
+/// The standing reference of the session's static trial, if it has one.
+fn static_reference(
+    session: &Session,
+    p: &Pipeline,
+    planner: &Planner,
+    source: &dyn Source,
+) -> Result<Option<StandingRef>, Cause> {
+    let Some(file) = &session.static_trial else {
+        return Ok(None);
+    };
+    let path: PathBuf = session.dir.join(file);
+    let (_, markers) = source.read(file)?;
+    let markers = markers.ok_or_else(|| {
+        Cause::stage(
+            &path,
+            TrialError::MissingIn {
+                role: "static",
+                what: "marker trajectories",
+            },
+        )
+    })?;
+    let lowpass = planner.markers(markers.rate_hz).map_err(|source| {
+        Cause::stage(
+            &path,
+            TrialError::MarkerDesign {
+                rate_hz: markers.rate_hz,
+                source,
+            },
+        )
+    })?;
+    kinematics::static_reference(&markers, p.kinematics(), &lowpass)
+        .map(Some)
+        .map_err(|e| Cause::stage(&path, TrialError::Static(e)))
+}

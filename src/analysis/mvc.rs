@@ -1,0 +1,121 @@
+//! The MVC reference per muscle, one rule for `spinelab run` and
+//! `spinelab emg`: every MVC trial that serves a muscle is processed exactly
+//! like a task trial, [`emg::mvc_reference`] reads its envelope (the peak, or
+//! the best window of `emg.mvc.window_ms`), and the largest value over the
+//! trials is the reference. A muscle no MVC trial serves, or whose best
+//! reference is not positive, is refused.
+
+use crate::emg::{self, EmgDesign, Envelopes};
+use crate::outcome::MvcAudit;
+
+/// Why the references cannot be formed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MvcProblem {
+    /// No MVC trial serves this muscle.
+    Missing(String),
+    /// The best reference of a muscle is zero (or NaN).
+    Zero(MvcAudit),
+}
+
+/// The best reference so far of each muscle.
+#[derive(Debug, Clone)]
+pub struct MvcBest {
+    muscles: Vec<String>,
+    best: Vec<Option<MvcAudit>>,
+}
+
+impl MvcBest {
+    /// No MVC trial seen yet for `muscles`.
+    pub fn new(muscles: &[String]) -> MvcBest {
+        MvcBest {
+            muscles: muscles.to_vec(),
+            best: vec![None; muscles.len()],
+        }
+    }
+
+    /// Fold in one MVC trial: `served[k]` is the muscle of envelope channel `k`.
+    pub fn add(&mut self, trial: &str, served: &[String], e: &Envelopes, d: &EmgDesign) {
+        let env = &e.envelope;
+        for ((m, ch), pk) in served.iter().zip(&env.channels).zip(&e.peaks) {
+            let Some(k) = self.muscles.iter().position(|x| x == m) else {
+                continue;
+            };
+            let (value, time) = emg::mvc_reference(&ch.data, *pk, env.rate_hz, env.start_s, d);
+            if self.best[k].as_ref().is_none_or(|b| value > b.value_v) {
+                self.best[k] = Some(MvcAudit {
+                    muscle: m.clone(),
+                    value_v: value,
+                    trial: trial.to_string(),
+                    time_s: time,
+                });
+            }
+        }
+    }
+
+    /// The references in the order of the muscles, or the first problem.
+    pub fn finish(self) -> Result<Vec<MvcAudit>, MvcProblem> {
+        let mut out = Vec::with_capacity(self.best.len());
+        for (m, b) in self.muscles.into_iter().zip(self.best) {
+            let b = b.ok_or(MvcProblem::Missing(m))?;
+            if !(b.value_v > 0.0) {
+                return Err(MvcProblem::Zero(b));
+            }
+            out.push(b);
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::emg::EmgCfg;
+    use crate::model::{Channel, Signal};
+    use crate::units::Unit;
+
+    fn env(values: &[f64]) -> Envelopes {
+        let data = values.to_vec();
+        let (peak, i) = emg::peak(&data);
+        Envelopes {
+            filtered: None,
+            envelope: Signal {
+                rate_hz: 10.0,
+                start_s: 0.0,
+                channels: vec![Channel {
+                    name: "LES".into(),
+                    component: "LES".into(),
+                    unit: Unit::volt(),
+                    data,
+                }],
+            },
+            peaks: vec![(peak, i)],
+        }
+    }
+
+    #[test]
+    fn the_largest_over_trials_wins_and_missing_muscles_are_named() {
+        let d = EmgDesign::new(&EmgCfg::default(), 2000.0).unwrap();
+        let muscles = ["LES".to_string(), "RA".to_string()];
+        let mut b = MvcBest::new(&muscles);
+        b.add("mvc_a", &muscles[..1], &env(&[0.1, 0.3, 0.2]), &d);
+        b.add("mvc_b", &muscles[..1], &env(&[0.2, 0.25]), &d);
+        assert_eq!(b.clone().finish(), Err(MvcProblem::Missing("RA".into())));
+        let mut only = MvcBest::new(&muscles[..1]);
+        only.add("mvc_b", &muscles[..1], &env(&[0.2, 0.25]), &d);
+        only.add("mvc_a", &muscles[..1], &env(&[0.1, 0.3, 0.2]), &d);
+        let a = only.finish().unwrap();
+        assert_eq!(
+            (a[0].trial.as_str(), a[0].value_v, a[0].time_s),
+            ("mvc_a", 0.3, 0.1)
+        );
+    }
+
+    #[test]
+    fn a_zero_reference_is_refused() {
+        let d = EmgDesign::new(&EmgCfg::default(), 2000.0).unwrap();
+        let muscles = ["LES".to_string()];
+        let mut b = MvcBest::new(&muscles);
+        b.add("flat", &muscles, &env(&[0.0, 0.0]), &d);
+        assert!(matches!(b.finish(), Err(MvcProblem::Zero(a)) if a.trial == "flat"));
+    }
+}

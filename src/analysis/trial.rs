@@ -1,0 +1,348 @@
+//! One task trial through every stage: EMG, kinematics, dynamics, metrics and
+//! curves. Pure: takes the ingested trial, the session's MVC references and
+//! the planned filters, returns a [`TrialResult`].
+//!
+//! Windows: each metric is computed over the whole trial (the row without a
+//! cycle) and over every cycle found on the cycle angle (rows with the cycle
+//! number). A cycle's window is the samples from its onset to its end on each
+//! signal's own time base ([`cycles::window`]); the spectra and the quality
+//! flags are whole-trial only.
+
+use crate::dynamics::{self, gordon::Torques, integral_abs};
+use crate::emg::{self, EmgDesign, Quality};
+use crate::kinematics::{self, KinematicsOut, StandingRef, cycles};
+use crate::model::{Signal, Subject, Trial, Variable};
+use crate::outcome::{QcItem, QcRow, TrialCurves, TrialError, TrialResult, TrialSignals};
+use crate::pipeline::Pipeline;
+use crate::signal::butterworth::Sos;
+use crate::stats::metrics::MetricRow;
+
+/// The filters a trial needs, at its own rates.
+#[derive(Debug, Clone, Copy)]
+pub struct Designs<'a> {
+    /// EMG chain at the EMG rate.
+    pub emg: &'a EmgDesign,
+    /// Marker low-pass at the marker rate.
+    pub markers: &'a Sos,
+}
+
+/// The envelopes of the pipeline's muscles of a trial (band-passed too when
+/// `keep_filtered`, for the spectra and quality flags), and the indices of
+/// the muscles' channels in `signal`.
+pub fn emg_envelopes(
+    signal: &Signal,
+    muscles: &[String],
+    cfg: &emg::EmgCfg,
+    d: &EmgDesign,
+    keep_filtered: bool,
+) -> Result<(emg::Envelopes, Vec<usize>), emg::EmgError> {
+    let idx = emg::resolve_muscles(signal, muscles, cfg)?;
+    let e = emg::envelopes(signal, &idx, muscles, d, keep_filtered)?;
+    Ok((e, idx))
+}
+
+/// The joint names and torques of a trial, when the chain's points are usable.
+type JointTorques = Option<(Vec<String>, Torques)>;
+
+/// What the stages computed for one trial, before metrics are read off.
+struct Stages {
+    raw_idx: Vec<usize>,
+    filtered: Signal,
+    envelope: Signal,
+    pct: Signal,
+    above: Vec<usize>,
+    kin: KinematicsOut,
+    torques: JointTorques,
+}
+
+fn run_stages(
+    trial: &Trial,
+    subject: &Subject,
+    p: &Pipeline,
+    d: Designs<'_>,
+    mvc: &[f64],
+    zero: Option<&StandingRef>,
+) -> Result<Stages, TrialError> {
+    let signal = trial
+        .emg
+        .as_ref()
+        .ok_or(TrialError::Missing("EMG/analog section"))?;
+    let markers = trial
+        .markers
+        .as_ref()
+        .ok_or(TrialError::Missing("marker trajectories"))?;
+    let (e, raw_idx) = emg_envelopes(signal, &p.emg.muscles, &p.emg, d.emg, true)?;
+    let (filtered, envelope) = (e.filtered.expect("kept"), e.envelope);
+    let (pct, above) = emg::normalise(envelope.clone(), mvc);
+    let kin = kinematics::process_with(markers, p.kinematics(), d.markers, zero)?;
+    let torques = joint_torques(&kin, subject, p, trial.meta.load_kg)?;
+    Ok(Stages {
+        raw_idx,
+        filtered,
+        envelope,
+        pct,
+        above,
+        kin,
+        torques,
+    })
+}
+
+fn joint_torques(
+    kin: &KinematicsOut,
+    subject: &Subject,
+    p: &Pipeline,
+    load_kg: f64,
+) -> Result<JointTorques, TrialError> {
+    let usable = !p.chain.segment.is_empty()
+        && p.chain
+            .points
+            .iter()
+            .all(|pt| !kin.bad_markers.contains(pt));
+    if !usable {
+        return Ok(None);
+    }
+    let chain =
+        dynamics::build_chain(&p.chain, subject, &kin.planar, kin.standing_frames, load_kg)?;
+    let motion = dynamics::motion(&p.chain, &chain, &kin.planar)?;
+    Ok(Some((
+        chain.joints.clone(),
+        dynamics::torques(&chain, &motion),
+    )))
+}
+
+/// Run one task trial.
+pub fn process_trial(
+    trial: &Trial,
+    subject: &Subject,
+    p: &Pipeline,
+    d: Designs<'_>,
+    mvc: &[f64],
+    zero: Option<&StandingRef>,
+    want_signals: bool,
+) -> Result<TrialResult, TrialError> {
+    let s = run_stages(trial, subject, p, d, mvc, zero)?;
+    let meta = &trial.meta;
+    let mut metrics = Vec::new();
+    let rows = &mut |cycle: Option<u32>, v: Variable, value: f64| {
+        metrics.push(MetricRow::of(meta, cycle, &v, value));
+    };
+    window_metrics(&s, p, None, None, rows);
+    for (k, c) in s.kin.cycles.iter().enumerate() {
+        window_metrics(&s, p, Some(k as u32 + 1), Some(c), rows);
+    }
+    let qc = spectra_and_quality(trial, &s, p, rows);
+    Ok(TrialResult {
+        meta: meta.clone(),
+        metrics,
+        qc,
+        curves: curves_of(&s, p),
+        signals: want_signals.then(|| signals_of(&s, p)),
+    })
+}
+
+/// A sink of metric values: (cycle, variable, value).
+type Rows<'a> = &'a mut dyn FnMut(Option<u32>, Variable, f64);
+
+/// The metrics of one window: the whole trial (`c` = `None`) or one cycle.
+fn window_metrics(
+    s: &Stages,
+    p: &Pipeline,
+    cycle: Option<u32>,
+    c: Option<&cycles::Cycle>,
+    rows: Rows<'_>,
+) {
+    let (mr, ms, frames) = (
+        s.kin.planar.rate_hz,
+        s.kin.planar.start_s,
+        s.kin.planar.frames(),
+    );
+    let pct = &s.pct;
+    let (e_from, e_to) = c.map_or((0, pct.len()), |c| {
+        cycles::window(c, pct.rate_hz, pct.start_s, pct.len())
+    });
+    let (k_from, k_to) = c.map_or((0, frames), |c| cycles::window(c, mr, ms, frames));
+    if let Some(c) = c {
+        rows(cycle, Variable::CycleDuration, c.t_end - c.t_onset);
+    }
+    for (m, ch) in p.emg.muscles.iter().zip(&pct.channels) {
+        let (peak, t_peak, mean) =
+            emg::peak_and_mean(&ch.data, pct.rate_hz, pct.start_s, e_from, e_to);
+        rows(cycle, Variable::PeakPctMvc(m.clone()), peak);
+        rows(cycle, Variable::PeakTime(m.clone()), t_peak);
+        rows(cycle, Variable::MeanPctMvc(m.clone()), mean);
+    }
+    for a in &s.kin.angles {
+        let seg = &a.values[k_from.min(a.values.len())..k_to.min(a.values.len())];
+        let (min, max) = min_max(seg);
+        rows(cycle, Variable::PeakAngle(a.name.clone()), max);
+        if cycle.is_some() {
+            rows(cycle, Variable::RangeAngle(a.name.clone()), max - min);
+        }
+    }
+    for name in &s.kin.excluded_angles {
+        rows(cycle, Variable::PeakAngle(name.clone()), f64::NAN);
+    }
+    if let Some((joints, t)) = &s.torques {
+        for (j, tau) in joints.iter().zip(&t.tau) {
+            let (_, max) = min_max(&tau[k_from..k_to.min(tau.len())]);
+            rows(cycle, Variable::PeakTorque(j.clone()), max);
+        }
+        let clbl = integral_abs(&t.tau[0], mr, k_from, k_to);
+        rows(cycle, Variable::Clbl(joints[0].clone()), clbl);
+    }
+}
+
+fn min_max(x: &[f64]) -> (f64, f64) {
+    let max = x.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
+    let min = x.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+    (min, max)
+}
+
+/// The whole-trial spectra (as metrics) and the QC rows of a trial.
+fn spectra_and_quality(trial: &Trial, s: &Stages, p: &Pipeline, rows: Rows<'_>) -> Vec<QcRow> {
+    let signal = trial.emg.as_ref().expect("checked by run_stages");
+    let id = &trial.meta.id;
+    let mut qc = Vec::new();
+    for (k, m) in p.emg.muscles.iter().enumerate() {
+        let f = &s.filtered.channels[k].data;
+        let (mdf, mnf) = emg::spectral_frequencies(f, s.filtered.rate_hz, &p.emg);
+        rows(None, Variable::Mdf(m.clone()), mdf);
+        rows(None, Variable::Mnf(m.clone()), mnf);
+        let q = emg::quality(
+            &signal.channels[s.raw_idx[k]].data,
+            f,
+            signal.rate_hz,
+            &p.emg,
+        );
+        qc.extend(emg_flags(id, m, &q, s.above[k], p.emg.line_hz));
+    }
+    let row = |item, name: &str, value, flag, note: String| QcRow {
+        trial: id.clone(),
+        item,
+        name: name.to_string(),
+        value,
+        flag,
+        note,
+    };
+    for (name, n) in &s.kin.filled {
+        qc.push(row(
+            QcItem::FilledFrames,
+            name,
+            *n as f64,
+            false,
+            String::new(),
+        ));
+    }
+    for f in &s.kin.flags {
+        qc.push(row(QcItem::UnfilledGap, "", f64::NAN, true, f.clone()));
+    }
+    let n = s.kin.cycles.len() as f64;
+    qc.push(row(QcItem::Cycles, "", n, false, String::new()));
+    qc
+}
+
+/// The four EMG QC rows of one muscle, from a table of (item, value, flag,
+/// note when flagged).
+fn emg_flags(trial: &str, muscle: &str, q: &Quality, above: usize, line_hz: f64) -> Vec<QcRow> {
+    [
+        (QcItem::EmgSdV, q.sd_v, q.flat, "flat channel".to_string()),
+        (
+            QcItem::EmgClipFraction,
+            q.clip_fraction,
+            q.clipping,
+            "clipping".into(),
+        ),
+        (
+            QcItem::EmgLineRatio,
+            q.line_ratio,
+            q.line_noise,
+            format!("{line_hz} Hz line noise"),
+        ),
+        (
+            QcItem::Above100Pct,
+            above as f64,
+            above > 0,
+            "samples above 100 %MVC".into(),
+        ),
+    ]
+    .into_iter()
+    .map(|(item, value, flag, note)| QcRow {
+        trial: trial.to_string(),
+        item,
+        name: muscle.to_string(),
+        value,
+        flag,
+        note: if flag { note } else { String::new() },
+    })
+    .collect()
+}
+
+fn curves_of(s: &Stages, p: &Pipeline) -> TrialCurves {
+    let kin = &s.kin;
+    let (points, warp) = (p.cycles.points, p.cycles.warp);
+    let (mr, ms) = (kin.planar.rate_hz, kin.planar.start_s);
+    let mut variables = Vec::new();
+    let mut values = Vec::new();
+    let mut add = |v: Variable, x: &[f64], rate: f64, start: f64| {
+        variables.push(v);
+        values.push(
+            kin.cycles
+                .iter()
+                .map(|c| cycles::normalise(x, rate, start, c, points, warp))
+                .collect(),
+        );
+    };
+    for a in &kin.angles {
+        add(Variable::Angle(a.name.clone()), &a.values, mr, ms);
+    }
+    let pct = &s.pct;
+    for (m, ch) in p.emg.muscles.iter().zip(&pct.channels) {
+        add(
+            Variable::PctMvc(m.clone()),
+            &ch.data,
+            pct.rate_hz,
+            pct.start_s,
+        );
+    }
+    if let Some((joints, t)) = &s.torques {
+        for (j, tau) in joints.iter().zip(&t.tau) {
+            add(Variable::Torque(j.clone()), tau, mr, ms);
+        }
+    }
+    TrialCurves { variables, values }
+}
+
+fn signals_of(s: &Stages, p: &Pipeline) -> TrialSignals {
+    let kin = &s.kin;
+    let n = kin.planar.frames();
+    let time: Vec<f64> = (0..n)
+        .map(|f| kin.planar.start_s + f as f64 / kin.planar.rate_hz)
+        .collect();
+    let mut columns = vec![(Variable::Time, time.clone())];
+    for a in &kin.angles {
+        columns.push((Variable::Angle(a.name.clone()), a.values.clone()));
+    }
+    if let Some(idx) = p
+        .chain
+        .points
+        .iter()
+        .map(|pt| kin.planar.index(pt))
+        .collect::<Option<Vec<_>>>()
+    {
+        for (i, seg) in p.chain.segment.iter().enumerate() {
+            let q = kinematics::angles::segment_angle(&kin.planar, idx[i], idx[i + 1]);
+            columns.push((Variable::SegmentAngle(seg.name.clone()), q));
+        }
+    }
+    if let Some((joints, t)) = &s.torques {
+        for (j, tau) in joints.iter().zip(&t.tau) {
+            columns.push((Variable::Torque(j.clone()), tau.clone()));
+        }
+    }
+    let env = &s.envelope;
+    for (m, ch) in p.emg.muscles.iter().zip(&env.channels) {
+        let at = |&t: &f64| cycles::sample_at(&ch.data, env.rate_hz, env.start_s, t);
+        columns.push((Variable::Envelope(m.clone()), time.iter().map(at).collect()));
+    }
+    TrialSignals { columns }
+}

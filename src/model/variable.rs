@@ -1,0 +1,217 @@
+//! The names of what spinelab reports: one type for the metric, curve and
+//! signal names, so that the trial stage, the figures, the synthetic
+//! generator and the table patterns cannot spell them differently.
+//!
+//! | variable | text | unit |
+//! |---|---|---|
+//! | [`Variable::CycleDuration`] | `cycle_duration_s` | s |
+//! | [`Variable::PeakPctMvc`] | `peak_pct_mvc_<muscle>` | %MVC |
+//! | [`Variable::PeakTime`] | `peak_time_s_<muscle>` | s |
+//! | [`Variable::MeanPctMvc`] | `mean_pct_mvc_<muscle>` | %MVC |
+//! | [`Variable::Mdf`], [`Variable::Mnf`] | `mdf_hz_<muscle>`, `mnf_hz_<muscle>` | Hz |
+//! | [`Variable::PeakAngle`], [`Variable::RangeAngle`] | `peak_<angle>_deg`, `range_<angle>_deg` | deg |
+//! | [`Variable::PeakTorque`] | `peak_tau_<joint>_nm` | N m |
+//! | [`Variable::Clbl`] | `clbl_<joint>_nms` | N m s |
+//! | curves: [`Variable::Angle`], [`Variable::PctMvc`], [`Variable::Torque`] | `<angle>_deg`, `<muscle>_pct_mvc`, `tau_<joint>_nm` | deg, %MVC, N m |
+//! | signals: [`Variable::Time`], [`Variable::SegmentAngle`], [`Variable::Envelope`] | `time_s`, `q_<segment>_rad`, `<muscle>_envelope_v` | s, rad, V |
+//!
+//! [`FromStr`] reads the text back (metric names first, so `peak_trunk_deg` is
+//! the peak of the trunk angle, not a curve of an angle named `peak_trunk`).
+
+use std::fmt;
+use std::str::FromStr;
+
+/// A reported quantity of a muscle, angle, joint or segment.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Variable {
+    /// Duration of a cycle.
+    CycleDuration,
+    /// Peak of the %MVC envelope.
+    PeakPctMvc(String),
+    /// Time of that peak.
+    PeakTime(String),
+    /// Mean of the %MVC envelope.
+    MeanPctMvc(String),
+    /// Median power frequency.
+    Mdf(String),
+    /// Mean power frequency.
+    Mnf(String),
+    /// Peak of an angle.
+    PeakAngle(String),
+    /// Range (max − min) of an angle.
+    RangeAngle(String),
+    /// Peak joint torque.
+    PeakTorque(String),
+    /// Cumulative load: the integral of |τ| over time.
+    Clbl(String),
+    /// An angle curve.
+    Angle(String),
+    /// A %MVC curve.
+    PctMvc(String),
+    /// A joint torque curve.
+    Torque(String),
+    /// Time.
+    Time,
+    /// A segment's angle from the horizontal.
+    SegmentAngle(String),
+    /// The EMG envelope in volts.
+    Envelope(String),
+}
+
+use Variable as V;
+
+/// (prefix, suffix, constructor) of the named variables, in parse order:
+/// metrics before curves and signals.
+type Ctor = fn(String) -> Variable;
+const NAMED: [(&str, &str, Ctor); 14] = [
+    ("peak_pct_mvc_", "", V::PeakPctMvc),
+    ("peak_time_s_", "", V::PeakTime),
+    ("mean_pct_mvc_", "", V::MeanPctMvc),
+    ("mdf_hz_", "", V::Mdf),
+    ("mnf_hz_", "", V::Mnf),
+    ("peak_tau_", "_nm", V::PeakTorque),
+    ("clbl_", "_nms", V::Clbl),
+    ("peak_", "_deg", V::PeakAngle),
+    ("range_", "_deg", V::RangeAngle),
+    ("tau_", "_nm", V::Torque),
+    ("q_", "_rad", V::SegmentAngle),
+    ("", "_envelope_v", V::Envelope),
+    ("", "_pct_mvc", V::PctMvc),
+    ("", "_deg", V::Angle),
+];
+
+impl Variable {
+    /// The unit written beside the value.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            V::CycleDuration | V::PeakTime(_) | V::Time => "s",
+            V::PeakPctMvc(_) | V::MeanPctMvc(_) | V::PctMvc(_) => "%MVC",
+            V::Mdf(_) | V::Mnf(_) => "Hz",
+            V::PeakAngle(_) | V::RangeAngle(_) | V::Angle(_) => "deg",
+            V::PeakTorque(_) | V::Torque(_) => "N m",
+            V::Clbl(_) => "N m s",
+            V::SegmentAngle(_) => "rad",
+            V::Envelope(_) => "V",
+        }
+    }
+
+    /// The muscle, angle, joint or segment it is of (`None` for time and
+    /// cycle duration).
+    pub fn subject(&self) -> Option<&str> {
+        match self {
+            V::CycleDuration | V::Time => None,
+            V::PeakPctMvc(s)
+            | V::PeakTime(s)
+            | V::MeanPctMvc(s)
+            | V::Mdf(s)
+            | V::Mnf(s)
+            | V::PeakAngle(s)
+            | V::RangeAngle(s)
+            | V::PeakTorque(s)
+            | V::Clbl(s)
+            | V::Angle(s)
+            | V::PctMvc(s)
+            | V::Torque(s)
+            | V::SegmentAngle(s)
+            | V::Envelope(s) => Some(s),
+        }
+    }
+
+    fn affixes(&self) -> (&'static str, &'static str) {
+        let probe = self.subject().map(|_| {
+            NAMED
+                .iter()
+                .find(|(_, _, ctor)| {
+                    std::mem::discriminant(&ctor(String::new())) == std::mem::discriminant(self)
+                })
+                .map(|&(p, s, _)| (p, s))
+                .expect("every named variable has affixes")
+        });
+        probe.unwrap_or(("", ""))
+    }
+}
+
+impl fmt::Display for Variable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            V::CycleDuration => f.write_str("cycle_duration_s"),
+            V::Time => f.write_str("time_s"),
+            other => {
+                let (prefix, suffix) = other.affixes();
+                let name = other.subject().unwrap_or_default();
+                write!(f, "{prefix}{name}{suffix}")
+            }
+        }
+    }
+}
+
+/// A name that is not one of the [`Variable`]s.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "`{0}` is not a spinelab variable name (e.g. peak_pct_mvc_LES, peak_trunk_deg, peak_tau_L5_nm)"
+)]
+pub struct UnknownVariable(pub String);
+
+impl FromStr for Variable {
+    type Err = UnknownVariable;
+    fn from_str(s: &str) -> Result<Variable, UnknownVariable> {
+        match s {
+            "cycle_duration_s" => return Ok(V::CycleDuration),
+            "time_s" => return Ok(V::Time),
+            _ => {}
+        }
+        for (prefix, suffix, ctor) in NAMED {
+            if let Some(name) = s
+                .strip_prefix(prefix)
+                .and_then(|r| r.strip_suffix(suffix))
+                .filter(|n| !n.is_empty())
+            {
+                return Ok(ctor(name.to_string()));
+            }
+        }
+        Err(UnknownVariable(s.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn all(name: &str) -> Vec<Variable> {
+        let mut v: Vec<Variable> = NAMED.iter().map(|(_, _, c)| c(name.into())).collect();
+        v.push(V::CycleDuration);
+        v.push(V::Time);
+        v
+    }
+
+    #[test]
+    fn names_are_the_published_ones() {
+        assert_eq!(V::PeakPctMvc("LES".into()).to_string(), "peak_pct_mvc_LES");
+        assert_eq!(V::PeakTorque("L5".into()).to_string(), "peak_tau_L5_nm");
+        assert_eq!(V::Clbl("L5".into()).to_string(), "clbl_L5_nms");
+        assert_eq!(V::PeakAngle("trunk".into()).to_string(), "peak_trunk_deg");
+        assert_eq!(V::PctMvc("RA".into()).to_string(), "RA_pct_mvc");
+        assert_eq!(V::Envelope("RA".into()).to_string(), "RA_envelope_v");
+        assert_eq!(V::SegmentAngle("lumbar".into()).to_string(), "q_lumbar_rad");
+        assert_eq!(V::Mdf("TES".into()).unit(), "Hz");
+    }
+
+    #[test]
+    fn every_variable_reads_back_as_itself() {
+        for name in ["LES", "trunk", "L5", "thorax_hat", "a_deg", "x"] {
+            for v in all(name) {
+                let text = v.to_string();
+                assert_eq!(text.parse::<Variable>(), Ok(v.clone()), "{text}");
+            }
+        }
+    }
+
+    #[test]
+    fn metric_names_win_over_curve_names() {
+        assert_eq!("peak_trunk_deg".parse(), Ok(V::PeakAngle("trunk".into())));
+        assert_eq!("peak_tau_L5_nm".parse(), Ok(V::PeakTorque("L5".into())));
+        assert_eq!("tau_L5_nm".parse(), Ok(V::Torque("L5".into())));
+        assert!("_deg".parse::<Variable>().is_err());
+        assert!("elbow".parse::<Variable>().is_err());
+    }
+}

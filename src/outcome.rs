@@ -1,0 +1,314 @@
+//! What an analysis produces, as data of its own (as hyperfine keeps its
+//! results apart from its exporters): the analysis layer builds these values,
+//! `report` renders them to bytes, `run` writes the bytes. Nothing here reads
+//! or writes a file.
+//!
+//! Names are types: a metric or curve is a [`Variable`], a QC entry a
+//! [`QcItem`], a failure carries its typed [`Cause`]; paths inside an error
+//! are made relative to the session folder only when a failure is rendered
+//! ([`Failure::message`]).
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::config::ConfigError;
+use crate::model::{Subject, TrialMeta, Variable};
+use crate::signal::butterworth::DesignError;
+use crate::stats::metrics::MetricRow;
+use crate::stats::table::StatsTable;
+use crate::{dynamics, emg, ingest, kinematics};
+
+/// Why one trial (or the MVC or static trial of a session) could not be
+/// processed, whatever file it came from.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TrialError {
+    /// EMG stage.
+    #[error("EMG: {0}")]
+    Emg(#[from] emg::EmgError),
+    /// The EMG filters cannot be designed at the file's rate, or an MVC
+    /// reference cannot be formed.
+    #[error("{0}")]
+    EmgSetup(emg::EmgError),
+    /// The marker low-pass cannot be designed at the file's rate.
+    #[error("`markers.lowpass_hz` at {rate_hz} Hz: {source}")]
+    MarkerDesign {
+        /// The marker rate.
+        rate_hz: f64,
+        /// Why.
+        source: DesignError,
+    },
+    /// Kinematics stage.
+    #[error("kinematics: {0}")]
+    Kinematics(#[from] kinematics::KinError),
+    /// The kinematics of the static trial.
+    #[error("static trial: {0}")]
+    Static(kinematics::KinError),
+    /// Dynamics stage.
+    #[error("dynamics: {0}")]
+    Dynamics(#[from] dynamics::DynError),
+    /// The file lacks a stream the pipeline needs.
+    #[error("the file has no {0}")]
+    Missing(&'static str),
+    /// An MVC or static trial lacks the stream it is for.
+    #[error("the {role} trial has no {what}")]
+    MissingIn {
+        /// `MVC` or `static`.
+        role: &'static str,
+        /// What it lacks.
+        what: &'static str,
+    },
+}
+
+/// Why a trial or a whole session failed.
+#[derive(Debug, thiserror::Error)]
+pub enum Cause {
+    /// `session.toml`, or another configuration file.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// An input file that cannot be read (it names itself).
+    #[error(transparent)]
+    Ingest(#[from] ingest::IngestError),
+    /// A stage failed on the data of `file`.
+    #[error("{}: {source}", file.display())]
+    Stage {
+        /// The input file (or `session.toml` for a session-wide problem).
+        file: PathBuf,
+        /// Why.
+        source: TrialError,
+    },
+}
+
+impl Cause {
+    /// A stage error on `file`.
+    pub fn stage(file: &Path, source: impl Into<TrialError>) -> Cause {
+        Cause::Stage {
+            file: file.to_path_buf(),
+            source: source.into(),
+        }
+    }
+}
+
+/// A trial or session that failed, and why.
+#[derive(Debug, Clone)]
+pub struct Failure {
+    /// Session (subject id or folder name).
+    pub session: String,
+    /// Trial id, empty when the whole session failed.
+    pub trial: String,
+    /// The session folder, as given (paths under it are shortened on output).
+    pub folder: PathBuf,
+    /// Why.
+    pub error: Arc<Cause>,
+}
+
+impl Failure {
+    /// The error, one line, as the console shows it (paths as given).
+    pub fn full(&self) -> String {
+        self.error.to_string()
+    }
+
+    /// The error with the paths under the session folder made relative to it
+    /// (tables, QC files and provenance carry no absolute paths).
+    pub fn message(&self) -> String {
+        let full = self.full();
+        let folder = self.folder.to_string_lossy();
+        if folder.is_empty() {
+            return full;
+        }
+        let prefix = format!("{}/", folder.trim_end_matches('/'));
+        full.replace(&prefix, "")
+    }
+}
+
+/// What a QC row is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum QcItem {
+    /// Point-frames of a marker filled by the spline.
+    FilledFrames,
+    /// A gap longer than `markers.max_gap_frames` (flag mode).
+    UnfilledGap,
+    /// Number of cycles found.
+    Cycles,
+    /// SD of the raw EMG (flat channel flag).
+    EmgSdV,
+    /// Fraction of samples at the rails (clipping flag).
+    EmgClipFraction,
+    /// Share of the power at the mains harmonics (line-noise flag).
+    EmgLineRatio,
+    /// Samples above 100 %MVC.
+    Above100Pct,
+    /// The trial failed.
+    Failed,
+}
+
+impl QcItem {
+    /// The name in `qc.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            QcItem::FilledFrames => "filled_frames",
+            QcItem::UnfilledGap => "unfilled_gap",
+            QcItem::Cycles => "cycles",
+            QcItem::EmgSdV => "emg_sd_v",
+            QcItem::EmgClipFraction => "emg_clip_fraction",
+            QcItem::EmgLineRatio => "emg_line_ratio",
+            QcItem::Above100Pct => "above_100_pct",
+            QcItem::Failed => "failed",
+        }
+    }
+}
+
+impl fmt::Display for QcItem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A QC entry of `qc.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QcRow {
+    /// Trial id.
+    pub trial: String,
+    /// What.
+    pub item: QcItem,
+    /// Marker, muscle or joint.
+    pub name: String,
+    /// Its value.
+    pub value: f64,
+    /// Flagged?
+    pub flag: bool,
+    /// Words.
+    pub note: String,
+}
+
+/// Normalised curves of one trial: `values[variable][cycle][point]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialCurves {
+    /// The variables (`lumbar_deg`, `LES_pct_mvc`, `tau_L5_nm`).
+    pub variables: Vec<Variable>,
+    /// Per variable, per cycle, the normalised curve.
+    pub values: Vec<Vec<Vec<f64>>>,
+}
+
+/// Full-rate signals of one trial at the marker rate (`--signals`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialSignals {
+    /// Columns in output order, `time_s` first.
+    pub columns: Vec<(Variable, Vec<f64>)>,
+}
+
+/// Everything a task trial produces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialResult {
+    /// The trial.
+    pub meta: TrialMeta,
+    /// Rows of `trials.csv`.
+    pub metrics: Vec<MetricRow>,
+    /// Rows of `qc.csv`.
+    pub qc: Vec<QcRow>,
+    /// 101-point curves.
+    pub curves: TrialCurves,
+    /// Full-rate signals, when asked for.
+    pub signals: Option<TrialSignals>,
+}
+
+/// The MVC reference of one muscle, with where it came from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MvcAudit {
+    /// Muscle.
+    pub muscle: String,
+    /// Reference envelope value, V.
+    pub value_v: f64,
+    /// MVC trial that gave it.
+    pub trial: String,
+    /// Time of the peak (or window centre) in that trial, s.
+    pub time_s: f64,
+}
+
+/// An input file of a session and the sha256 of the bytes that were parsed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Input {
+    /// Relative to the session folder.
+    pub file: PathBuf,
+    /// Lower-case hex.
+    pub sha256: String,
+}
+
+/// A processed session.
+#[derive(Debug, Clone)]
+pub struct SessionResult {
+    /// The subject.
+    pub subject: Subject,
+    /// The session folder, as given.
+    pub folder: PathBuf,
+    /// The successful task trials, in protocol order.
+    pub trials: Vec<TrialResult>,
+    /// MVC audit, one entry per muscle.
+    pub mvc: Vec<MvcAudit>,
+    /// Failed trials.
+    pub failures: Vec<Failure>,
+    /// Input files with their sha256: session.toml, MVC, task, static trials.
+    pub inputs: Vec<Input>,
+}
+
+impl SessionResult {
+    /// Every metric row of the session, trial by trial.
+    pub fn metrics(&self) -> impl Iterator<Item = &MetricRow> {
+        self.trials.iter().flat_map(|t| &t.metrics)
+    }
+
+    /// Every QC row of the session, trial by trial.
+    pub fn qc(&self) -> impl Iterator<Item = &QcRow> {
+        self.trials.iter().flat_map(|t| &t.qc)
+    }
+}
+
+/// A processed study.
+#[derive(Debug)]
+pub struct StudyResult {
+    /// Processed sessions, in folder order.
+    pub sessions: Vec<SessionResult>,
+    /// Every failure: trials of processed sessions, then whole sessions.
+    pub failures: Vec<Failure>,
+    /// The statistics tables.
+    pub tables: Vec<StatsTable>,
+}
+
+impl StudyResult {
+    /// Number of task trials processed.
+    pub fn trials(&self) -> usize {
+        self.sessions.iter().map(|s| s.trials.len()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_relative_to_the_session_folder() {
+        let f = Failure {
+            session: "S01".into(),
+            trial: "exo_8kg_1".into(),
+            folder: PathBuf::from("/data/study/S01"),
+            error: Arc::new(Cause::stage(
+                Path::new("/data/study/S01/exo_8kg_1.csv"),
+                TrialError::Missing("marker trajectories"),
+            )),
+        };
+        assert_eq!(
+            f.full(),
+            "/data/study/S01/exo_8kg_1.csv: the file has no marker trajectories"
+        );
+        assert_eq!(
+            f.message(),
+            "exo_8kg_1.csv: the file has no marker trajectories"
+        );
+    }
+
+    #[test]
+    fn qc_items_have_their_file_names() {
+        assert_eq!(QcItem::FilledFrames.to_string(), "filled_frames");
+        assert_eq!(QcItem::Above100Pct.to_string(), "above_100_pct");
+    }
+}

@@ -1,0 +1,139 @@
+//! File access of a run: every input is read once, its sha256 taken from the
+//! bytes that are then parsed; every output is written through a temporary
+//! file and a rename.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
+
+use sha2::{Digest, Sha256};
+
+use super::RunError;
+use crate::analysis::{Parts, Source};
+use crate::ingest::{self, ErrorKind, IngestCfg, IngestError};
+use crate::outcome::Input;
+
+/// Lower-case hex sha256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Read a whole file, the error naming it.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, IngestError> {
+    std::fs::read(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))
+}
+
+/// The files of one session folder, read on demand, each once, with the
+/// sha256 of what was read kept for the provenance.
+#[derive(Debug)]
+pub struct SessionFiles<'a> {
+    dir: &'a Path,
+    cfg: &'a IngestCfg,
+    hashes: Mutex<BTreeMap<PathBuf, String>>,
+}
+
+impl<'a> SessionFiles<'a> {
+    /// Serve the files of `dir`.
+    pub fn new(dir: &'a Path, cfg: &'a IngestCfg) -> SessionFiles<'a> {
+        SessionFiles {
+            dir,
+            cfg,
+            hashes: Mutex::default(),
+        }
+    }
+
+    /// Record the hash of a file read elsewhere (`session.toml`).
+    pub fn record(&self, file: &Path, bytes: &[u8]) {
+        self.hashes
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .insert(file.to_path_buf(), sha256_hex(bytes));
+    }
+
+    /// The inputs in the given order, those that were read.
+    pub fn inputs<'f>(&self, order: impl IntoIterator<Item = &'f Path>) -> Vec<Input> {
+        let hashes = self.hashes.lock().unwrap_or_else(PoisonError::into_inner);
+        order
+            .into_iter()
+            .filter_map(|f| {
+                hashes.get(f).map(|h| Input {
+                    file: f.to_path_buf(),
+                    sha256: h.clone(),
+                })
+            })
+            .collect()
+    }
+}
+
+impl Source for SessionFiles<'_> {
+    fn read(&self, file: &Path) -> Result<Parts, IngestError> {
+        let path = self.dir.join(file);
+        let bytes = read_bytes(&path)?;
+        self.record(file, &bytes);
+        ingest::parse_parts(&path, &bytes, self.cfg)
+    }
+}
+
+/// Write `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    let io = |source| RunError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(io)?;
+    }
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        RunError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}
+
+/// Write files (paths relative to `dir`).
+pub fn write_files(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), RunError> {
+    for (path, bytes) in files {
+        write_atomic(&dir.join(path), bytes)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sha256_of_known_text() {
+        // FIPS 180-2, appendix B.1
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+
+    #[test]
+    fn a_file_read_through_the_source_is_hashed_once_as_read() {
+        let dir = std::env::temp_dir().join(format!("spinelab-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("t.csv"), "time,a\n0,1\n0.5,2\n").unwrap();
+        let cfg = IngestCfg::default();
+        let files = SessionFiles::new(&dir, &cfg);
+        let (signal, _) = files.read(Path::new("t.csv")).unwrap();
+        assert_eq!(signal.unwrap().channels[0].data, vec![1.0, 2.0]);
+        let inputs = files.inputs([Path::new("t.csv"), Path::new("never.csv")]);
+        assert_eq!(inputs.len(), 1);
+        assert_eq!(inputs[0].sha256, sha256_hex(b"time,a\n0,1\n0.5,2\n"));
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}

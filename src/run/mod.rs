@@ -1,0 +1,302 @@
+//! The runner: the only layer that reads input folders and writes outputs.
+//!
+//! ```text
+//! <out>/provenance.json               version, resolved pipeline, input sha256s, MVC audit, QC counts
+//! <out>/sessions/<subject>/trials.csv long metrics
+//! <out>/sessions/<subject>/mvc.csv    MVC reference per muscle with its source
+//! <out>/sessions/<subject>/qc.csv     gaps filled, flags, warnings
+//! <out>/sessions/<subject>/curves/<trial>.csv   101-point curves per cycle
+//! <out>/sessions/<subject>/signals/<trial>.csv  full-rate signals (--signals)
+//! <out>/tables/*.csv, *.md, metrics.parquet
+//! <out>/figures/*.svg
+//! <out>/METHODS.md
+//! ```
+//! A run is: plan (study.toml, every session.toml, the duplicate-subject
+//! check) → load and analyse the sessions in parallel (each input read once,
+//! hashed as read) → the statistics → render (pure, [`crate::report`]) →
+//! write. Every file is written to a temporary name and renamed into place,
+//! and only once everything has been computed, so a failure leaves no
+//! half-written table. Results are collected in a fixed order, so outputs are
+//! byte-identical across runs and thread counts (no timestamps, no absolute
+//! paths).
+
+pub mod convert;
+pub mod emg_tool;
+pub mod files;
+pub mod plan;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+pub use files::{write_atomic, write_files};
+pub use plan::{load_study, resolve_pipeline, session_dirs};
+
+use crate::analysis::{self, Planner};
+use crate::config::ConfigError;
+use crate::ingest::IngestError;
+use crate::outcome::{Cause, Failure, SessionResult, StudyResult};
+use crate::pipeline::Pipeline;
+use crate::report::{self, OutputFile};
+use crate::stats::metrics::{self, MetricRow, MetricsError};
+use crate::stats::table::StatsTable;
+use files::SessionFiles;
+use plan::Planned;
+
+/// Why a run could not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A configuration file.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// An input file.
+    #[error(transparent)]
+    Ingest(#[from] IngestError),
+    /// A session that cannot be analysed (`spinelab process`).
+    #[error(transparent)]
+    Session(#[from] Cause),
+    /// Writing an output.
+    #[error("{}: cannot write: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A metrics file.
+    #[error(transparent)]
+    Metrics(#[from] MetricsError),
+    /// Rendering the outputs.
+    #[error(transparent)]
+    Report(#[from] report::ReportError),
+    /// No sessions found.
+    #[error("{}: no session folders (subfolders with a session.toml)", .0.display())]
+    NoSessions(PathBuf),
+    /// Some sessions or trials failed; the rest were written.
+    #[error("{0}")]
+    Incomplete(String),
+}
+
+impl RunError {
+    /// Bad input (a file or configuration that cannot be used), as opposed to a
+    /// failure of the machine.
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, RunError::Io { .. } | RunError::Report(_))
+    }
+}
+
+/// What a run reports as it goes (the command line shows a bar or lines; the
+/// library itself prints nothing).
+pub trait Progress: Sync {
+    /// `total` sessions are about to be processed.
+    fn start(&self, total: usize);
+    /// A session is done; `detail` says how it went.
+    fn session(&self, name: &str, detail: &str);
+    /// Everything is done.
+    fn finish(&self);
+}
+
+/// No progress output.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Quiet;
+
+impl Progress for Quiet {
+    fn start(&self, _: usize) {}
+    fn session(&self, _: &str, _: &str) {}
+    fn finish(&self) {}
+}
+
+/// Options of a run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Also write full-rate signals.
+    pub signals: bool,
+    /// Base folder that input paths in the provenance are made relative to.
+    pub base: Option<PathBuf>,
+}
+
+/// Load and analyse one planned session (nothing is written).
+fn analyse(
+    planned: Planned,
+    p: &Pipeline,
+    planner: &Planner,
+    signals: bool,
+) -> Result<SessionResult, Cause> {
+    let session = planned.session?;
+    let files = SessionFiles::new(&session.dir, &p.ingest);
+    let mut result = analysis::analyse_session(&session, p, planner, &files, signals)?;
+    let toml = Path::new("session.toml");
+    let mut order: Vec<&Path> = vec![toml];
+    order.extend(
+        session
+            .mvc
+            .iter()
+            .chain(&session.trials)
+            .map(|t| t.file.as_path()),
+    );
+    order.extend(session.static_trial.as_deref());
+    if let Some(sha) = planned.toml_sha256 {
+        result.inputs.push(crate::outcome::Input {
+            file: toml.to_path_buf(),
+            sha256: sha,
+        });
+    }
+    result
+        .inputs
+        .extend(files.inputs(order.into_iter().skip(1)));
+    Ok(result)
+}
+
+/// Analyse every session of a study, in parallel; failed sessions become
+/// failures, in folder order after the failed trials of the others.
+fn analyse_study(
+    plans: Vec<Planned>,
+    p: &Pipeline,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> (Vec<SessionResult>, Vec<Failure>) {
+    let planner = Planner::new(&p.emg, &p.markers);
+    progress.start(plans.len());
+    let results: Vec<(String, PathBuf, Result<SessionResult, Cause>)> = plans
+        .into_par_iter()
+        .map(|pl| {
+            let (name, dir) = (pl.name(), pl.dir.clone());
+            let r = analyse(pl, p, &planner, opts.signals);
+            let detail = match &r {
+                Ok(s) => format!("{} trials, {} failed", s.trials.len(), s.failures.len()),
+                Err(e) => format!("failed: {e}"),
+            };
+            progress.session(&name, &detail);
+            (name, dir, r)
+        })
+        .collect();
+    progress.finish();
+    let mut sessions = Vec::new();
+    let mut failures = Vec::new();
+    for (name, dir, r) in results {
+        match r {
+            Ok(s) => {
+                failures.extend(s.failures.iter().cloned());
+                sessions.push(s);
+            }
+            Err(e) => failures.push(Failure {
+                session: name,
+                trial: String::new(),
+                folder: dir,
+                error: Arc::new(e),
+            }),
+        }
+    }
+    (sessions, failures)
+}
+
+/// The statistics tables of the long metrics.
+pub fn study_tables(rows: &[MetricRow], p: &Pipeline) -> Result<Vec<StatsTable>, RunError> {
+    let means = crate::stats::aggregate::subject_means(rows).map_err(report::ReportError::from)?;
+    Ok(crate::stats::table::build_tables(&means, &p.stats))
+}
+
+fn write_all(out: &Path, files: &[OutputFile]) -> Result<(), RunError> {
+    for f in files {
+        write_atomic(&out.join(&f.path), &f.bytes)?;
+    }
+    Ok(())
+}
+
+/// Process every session of a study and write everything; failures of single
+/// sessions or trials are collected, the rest is written.
+pub fn run_study(
+    study: &Path,
+    p: &Pipeline,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<StudyResult, RunError> {
+    let plans = plan::plan_study(study, p)?;
+    let (sessions, failures) = analyse_study(plans, p, opts, progress);
+    let rows: Vec<MetricRow> = sessions.iter().flat_map(|s| s.metrics().cloned()).collect();
+    let tables = study_tables(&rows, p)?;
+    let result = StudyResult {
+        sessions,
+        failures,
+        tables,
+    };
+    let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
+    let files = report::render_study(&result, &rows, p, &base)?;
+    write_all(&opts.out, &files)?;
+    Ok(result)
+}
+
+/// `spinelab stats OUT`: regenerate `OUT/tables/` from `OUT/sessions/*/trials.csv`.
+pub fn stats_from_out(out: &Path, p: &Pipeline) -> Result<Vec<StatsTable>, RunError> {
+    let dir = out.join("sessions");
+    let mut found: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map_err(|e| IngestError::file(&dir, crate::ingest::ErrorKind::Io(e)))?
+        .filter_map(Result::ok)
+        .map(|e| e.path().join("trials.csv"))
+        .filter(|p| p.is_file())
+        .collect();
+    found.sort();
+    if found.is_empty() {
+        return Err(RunError::NoSessions(dir));
+    }
+    let mut rows = Vec::new();
+    for f in &found {
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| IngestError::file(f, crate::ingest::ErrorKind::Io(e)))?;
+        rows.extend(metrics::parse_csv(&text, f)?);
+    }
+    let tables = study_tables(&rows, p)?;
+    write_all(out, &report::render_tables(&tables, &rows, p)?)?;
+    Ok(tables)
+}
+
+/// `spinelab process SESSION`: one session's files and its provenance.
+pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<SessionResult, RunError> {
+    let planner = Planner::new(&p.emg, &p.markers);
+    let s = analyse(plan::plan_session(dir, p), p, &planner, opts.signals)?;
+    let base = opts.base.clone().unwrap_or_else(|| {
+        dir.parent()
+            .map_or_else(|| dir.to_path_buf(), Path::to_path_buf)
+    });
+    write_all(&opts.out, &report::render_process(&s, p, &base))?;
+    Ok(s)
+}
+
+/// A summary line of the failures of a run, or `None`.
+pub fn failure_summary(failures: &[Failure]) -> Option<String> {
+    if failures.is_empty() {
+        return None;
+    }
+    let mut s = format!("{} failure(s):", failures.len());
+    for f in failures {
+        if f.trial.is_empty() {
+            s.push_str(&format!("\n  session {}: {}", f.session, f.full()));
+        } else {
+            s.push_str(&format!("\n  {} / {}: {}", f.session, f.trial, f.full()));
+        }
+    }
+    Some(s)
+}
+
+/// `spinelab demo`: synthesise a study into `dir/study`, run it into `dir/out`.
+pub fn demo(
+    dir: &Path,
+    opts: &crate::synth::SynthOptions,
+    progress: &dyn Progress,
+) -> Result<(StudyResult, PathBuf), RunError> {
+    let study = dir.join("study");
+    let out = dir.join("out");
+    let s = crate::synth::synthesize(opts);
+    write_files(&study, &s.files)?;
+    let p = Pipeline::default();
+    let run = RunOptions {
+        out: out.clone(),
+        signals: false,
+        base: Some(study.clone()),
+    };
+    let r = run_study(&study, &p, &run, progress)?;
+    Ok((r, out))
+}

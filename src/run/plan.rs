@@ -1,0 +1,150 @@
+//! The plan of a run, made before any trial is processed: the pipeline
+//! (given, or `study.toml`'s, or the default), the session folders, and every
+//! `session.toml` read and resolved, so that a duplicate subject id is found
+//! before the work starts, naming both folders.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::RunError;
+use super::files::{read_bytes, sha256_hex};
+use crate::config::ConfigError;
+use crate::ingest::{self, IngestError, session};
+use crate::model::Session;
+use crate::outcome::Cause;
+use crate::pipeline::Pipeline;
+
+/// `study.toml`.
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    /// Study name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Default pipeline file, relative to the study folder.
+    #[serde(default)]
+    pub pipeline: Option<PathBuf>,
+}
+
+/// Read `study.toml` if present.
+pub fn load_study(dir: &Path) -> Result<StudyFile, ConfigError> {
+    let path = dir.join("study.toml");
+    if !path.is_file() {
+        return Ok(StudyFile::default());
+    }
+    let text = std::fs::read_to_string(&path).map_err(|source| ConfigError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    toml::from_str(&text).map_err(|e| ConfigError::from_toml(&path, &text, &e))
+}
+
+/// The pipeline of a run: the given file, else the study's `study.toml`
+/// `pipeline`, else the default (`pipelines/lumbar-exo.toml`'s values).
+pub fn resolve_pipeline(given: Option<&Path>, study: Option<&Path>) -> Result<Pipeline, RunError> {
+    if let Some(path) = given {
+        return Ok(Pipeline::from_file(path)?);
+    }
+    if let Some(dir) = study {
+        let s = load_study(dir)?;
+        if let Some(p) = s.pipeline {
+            return Ok(Pipeline::from_file(&dir.join(p))?);
+        }
+    }
+    Ok(Pipeline::default())
+}
+
+/// Session folders of a study: subfolders with a `session.toml`, sorted.
+pub fn session_dirs(study: &Path) -> Result<Vec<PathBuf>, RunError> {
+    let entries =
+        std::fs::read_dir(study).map_err(|e| IngestError::file(study, ingest::ErrorKind::Io(e)))?;
+    let mut dirs: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.join("session.toml").is_file())
+        .collect();
+    dirs.sort();
+    if dirs.is_empty() {
+        return Err(RunError::NoSessions(study.to_path_buf()));
+    }
+    Ok(dirs)
+}
+
+/// A session folder whose `session.toml` was read.
+#[derive(Debug)]
+pub struct Planned {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The resolved session, or why it cannot be.
+    pub session: Result<Session, Cause>,
+    /// The bytes of `session.toml` that were parsed (for their hash).
+    pub toml_sha256: Option<String>,
+}
+
+impl Planned {
+    /// The folder's name.
+    pub fn name(&self) -> String {
+        folder_name(&self.dir)
+    }
+}
+
+/// The last component of a folder, for messages.
+pub fn folder_name(dir: &Path) -> String {
+    dir.file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+}
+
+/// Read and resolve the `session.toml` of a folder (read once, hashed).
+pub fn plan_session(dir: &Path, p: &Pipeline) -> Planned {
+    let path = dir.join("session.toml");
+    let read = read_bytes(&path).map_err(Cause::from).and_then(|bytes| {
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let s = session::parse_session(&text, dir, &path, &p.session_rules())?;
+        Ok((s, sha256_hex(&bytes)))
+    });
+    match read {
+        Ok((s, sha)) => Planned {
+            dir: dir.to_path_buf(),
+            session: Ok(s),
+            toml_sha256: Some(sha),
+        },
+        Err(e) => Planned {
+            dir: dir.to_path_buf(),
+            session: Err(e),
+            toml_sha256: None,
+        },
+    }
+}
+
+/// Every session of a study, planned; a subject id used by two folders is an
+/// error naming both, before anything is processed.
+pub fn plan_study(study: &Path, p: &Pipeline) -> Result<Vec<Planned>, RunError> {
+    let plans: Vec<Planned> = session_dirs(study)?
+        .iter()
+        .map(|d| plan_session(d, p))
+        .collect();
+    let mut ids: Vec<(&str, &Path)> = plans
+        .iter()
+        .filter_map(|pl| {
+            pl.session
+                .as_ref()
+                .ok()
+                .map(|s| (s.subject.id.as_str(), pl.dir.as_path()))
+        })
+        .collect();
+    ids.sort();
+    if let Some(w) = ids.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(RunError::Config(ConfigError::invalid(
+            study,
+            "subject",
+            format!(
+                "subject id `{}` is used by two session folders ({} and {})",
+                w[0].0,
+                folder_name(w[0].1),
+                folder_name(w[1].1)
+            ),
+        )));
+    }
+    Ok(plans)
+}
