@@ -318,7 +318,7 @@ fn cmd_process(
 
 fn cmd_stats(out: &Path, pipeline: Option<&Path>) -> anyhow::Result<()> {
     let p = match pipeline {
-        Some(path) => Pipeline::from_file(path)?,
+        Some(path) => run::read_pipeline(path)?,
         None => recorded_pipeline(out)?,
     };
     let tables = run::stats_from_out(out, &p)?;

@@ -99,15 +99,6 @@ pub const SEED_MARKERS: [&str; 11] = [
 ];
 
 impl Pipeline {
-    /// Read, parse strictly and validate a pipeline file.
-    pub fn from_file(path: &Path) -> Result<Pipeline, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Pipeline::from_toml(&text, path)
-    }
-
     /// Parse strictly and validate pipeline text; `path` is used in messages.
     pub fn from_toml(text: &str, path: &Path) -> Result<Pipeline, ConfigError> {
         let p: Pipeline =

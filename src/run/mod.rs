@@ -31,7 +31,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 pub use files::{write_atomic, write_files};
-pub use plan::{load_study, resolve_pipeline, session_dirs};
+pub use plan::{load_study, read_pipeline, resolve_pipeline, session_dirs};
 
 use crate::analysis::{self, Planner};
 use crate::config::ConfigError;

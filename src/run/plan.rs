@@ -40,16 +40,25 @@ pub fn load_study(dir: &Path) -> Result<StudyFile, ConfigError> {
     toml::from_str(&text).map_err(|e| ConfigError::from_toml(&path, &text, &e))
 }
 
+/// Read, parse strictly and validate a pipeline file.
+pub fn read_pipeline(path: &Path) -> Result<Pipeline, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Pipeline::from_toml(&text, path)
+}
+
 /// The pipeline of a run: the given file, else the study's `study.toml`
 /// `pipeline`, else the default (`pipelines/lumbar-exo.toml`'s values).
 pub fn resolve_pipeline(given: Option<&Path>, study: Option<&Path>) -> Result<Pipeline, RunError> {
     if let Some(path) = given {
-        return Ok(Pipeline::from_file(path)?);
+        return Ok(read_pipeline(path)?);
     }
     if let Some(dir) = study {
         let s = load_study(dir)?;
         if let Some(p) = s.pipeline {
-            return Ok(Pipeline::from_file(&dir.join(p))?);
+            return Ok(read_pipeline(&dir.join(p))?);
         }
     }
     Ok(Pipeline::default())

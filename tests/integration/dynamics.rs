@@ -8,7 +8,6 @@ use nalgebra::{DMatrix, DVector};
 use spinelab::dynamics::gordon::{ChainMotion, PointForce, Segment, inverse_dynamics, mass_matrix};
 use spinelab::kinematics;
 use spinelab::model::{Markers, Subject};
-use spinelab::pipeline::Pipeline;
 use spinelab::signal::butterworth::{Band, butter};
 
 use crate::common::{Lcg, root};
@@ -460,7 +459,7 @@ fn note_inertial_and_velocity_parts_of_an_80_degree_stoop_in_2_s() {
 
 #[test]
 fn e_marker_path_recovers_the_l5_torque() {
-    let p = Pipeline::from_file(&root().join("pipelines/gordon-spine.toml")).unwrap();
+    let p = spinelab::run::read_pipeline(&root().join("pipelines/gordon-spine.toml")).unwrap();
     let segs = seed002();
     let rate = 200.0;
     let frames = 1200;

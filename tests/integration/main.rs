@@ -6,6 +6,7 @@
 //! - `bad_input`: malformed files fail with a message that names the place.
 //! - `c3d`: the C3D reader against py-c3d, across encodings and against the
 //!   Nexus CSV export of the same trial.
+//! - `layers`: the one-way imports of ARCHITECTURE.md, read off the source.
 
 mod bad_input;
 mod c3d;
@@ -13,6 +14,7 @@ mod common;
 mod dynamics;
 mod handmade_stats;
 mod kinematics;
+mod layers;
 mod mcap;
 mod pipeline_e2e;
 mod properties;
