@@ -80,6 +80,7 @@ pub fn read(path: &Path, opts: &TidyOptions) -> Result<Tidy, IngestError> {
     read_from(BufReader::with_capacity(1 << 16, file), path, opts)
 }
 
+#[derive(Debug, Clone, Copy)]
 enum Role {
     Time(f64),
     Channel(usize, f64),
@@ -104,138 +105,182 @@ pub fn read_from<R: BufRead>(
         }
     };
     let header_line = lines.line_no();
-    let width = width_without_padding(&header);
-    let mut roles = Vec::with_capacity(width);
-    let mut channel_names: Vec<String> = Vec::new();
-    let mut channel_units: Vec<Unit> = Vec::new();
-    let mut marker_index: BTreeMap<String, usize> = BTreeMap::new();
-    let mut marker_names: Vec<String> = Vec::new();
-    let mut marker_axes: Vec<[Option<usize>; 3]> = Vec::new();
-    let mut seen: BTreeMap<String, usize> = BTreeMap::new();
-    let mut has_time = false;
-    for (j, h) in header.iter().take(width).enumerate() {
-        let (name, unit_text) = split_unit(h);
-        if name.is_empty() {
-            return Err(IngestError::at(
-                path,
-                header_line,
-                j + 1,
-                ErrorKind::Unnamed { column: j + 1 },
-            ));
+    let layout = Layout::of(&header, path, header_line, opts)?;
+    let mut cols = Columns::new(&layout);
+    while let Some(l) = lines.next_line().map_err(io)? {
+        if !is_blank(l.text, d) {
+            cols.row(&l, d, &layout, &header, path)?;
         }
-        if let Some(&first) = seen.get(&name) {
-            return Err(IngestError::at(
-                path,
-                header_line,
-                j + 1,
-                ErrorKind::DuplicateName {
+    }
+    assemble(layout, cols, path, header_line, opts)
+}
+
+/// What each column of the header is.
+struct Layout {
+    width: usize,
+    roles: Vec<Role>,
+    has_time: bool,
+    channel_names: Vec<String>,
+    channel_units: Vec<Unit>,
+    marker_names: Vec<String>,
+    marker_axes: Vec<[Option<usize>; 3]>,
+}
+
+impl Layout {
+    /// Read the header: names (unique, non-empty), units, the time column,
+    /// markers from their `_x`/`_y`/`_z` triples (all three required).
+    fn of(
+        header: &[String],
+        path: &Path,
+        line: usize,
+        opts: &TidyOptions,
+    ) -> Result<Layout, IngestError> {
+        let width = width_without_padding(header);
+        let mut l = Layout {
+            width,
+            roles: Vec::with_capacity(width),
+            has_time: false,
+            channel_names: Vec::new(),
+            channel_units: Vec::new(),
+            marker_names: Vec::new(),
+            marker_axes: Vec::new(),
+        };
+        let mut seen: BTreeMap<String, usize> = BTreeMap::new();
+        for (j, h) in header.iter().take(width).enumerate() {
+            let at = |kind| IngestError::at(path, line, j + 1, kind);
+            let (name, unit_text) = split_unit(h);
+            if name.is_empty() {
+                return Err(at(ErrorKind::Unnamed { column: j + 1 }));
+            }
+            if let Some(&first) = seen.get(&name) {
+                return Err(at(ErrorKind::DuplicateName {
                     name,
                     first_column: first,
-                },
-            ));
+                }));
+            }
+            seen.insert(name.clone(), j + 1);
+            l.add_column(j, name, unit_text, opts).map_err(at)?;
         }
-        seen.insert(name.clone(), j + 1);
+        l.check_markers_complete(path, line)?;
+        Ok(l)
+    }
+
+    /// The role of column `j`, named `name` with the declared unit `unit_text`.
+    fn add_column(
+        &mut self,
+        j: usize,
+        name: String,
+        unit_text: Option<String>,
+        opts: &TidyOptions,
+    ) -> Result<(), ErrorKind> {
         let unit = match &unit_text {
-            Some(u) => Some(parse_unit(u).ok_or_else(|| {
-                IngestError::at(
-                    path,
-                    header_line,
-                    j + 1,
-                    ErrorKind::UnknownUnit {
-                        unit: u.clone(),
-                        column: name.clone(),
-                        expected: "m, cm, mm, V, mV, uV".into(),
-                    },
-                )
+            Some(u) => Some(parse_unit(u).ok_or_else(|| ErrorKind::UnknownUnit {
+                unit: u.clone(),
+                column: name.clone(),
+                expected: "m, cm, mm, V, mV, uV".into(),
             })?),
             None => None,
         };
         let lower = name.to_ascii_lowercase();
-        if !has_time && (lower == "time" || lower == "t") {
+        if !self.has_time && (lower == "time" || lower == "t") {
             let factor = match unit_text.as_deref() {
                 None | Some("s") => 1.0,
                 Some("ms") => 1e-3,
                 Some(u) => {
-                    return Err(IngestError::at(
-                        path,
-                        header_line,
-                        j + 1,
-                        ErrorKind::UnknownUnit {
-                            unit: u.to_string(),
-                            column: name,
-                            expected: "s, ms".into(),
-                        },
-                    ));
+                    return Err(ErrorKind::UnknownUnit {
+                        unit: u.to_string(),
+                        column: name,
+                        expected: "s, ms".into(),
+                    });
                 }
             };
-            has_time = true;
-            roles.push(Role::Time(factor));
-            continue;
+            self.has_time = true;
+            self.roles.push(Role::Time(factor));
+            return Ok(());
         }
         let axis = ["_x", "_y", "_z"]
             .iter()
             .position(|suffix| lower.ends_with(suffix) && lower.len() > 2);
-        if let Some(axis) = axis {
-            let unit = unit.unwrap_or_else(|| opts.marker_unit.clone());
-            if unit.quantity != Quantity::Length {
-                return Err(IngestError::at(
-                    path,
-                    header_line,
-                    j + 1,
-                    ErrorKind::WrongUnit {
-                        unit: unit.declared,
-                        column: name,
-                        expected: "length (m, cm, mm)",
-                    },
-                ));
-            }
-            let marker = name[..name.len() - 2].to_string();
-            let m = *marker_index.entry(marker.clone()).or_insert_with(|| {
-                marker_names.push(marker);
-                marker_axes.push([None; 3]);
-                marker_names.len() - 1
-            });
-            marker_axes[m][axis] = Some(j);
-            roles.push(Role::Marker(m, axis, unit.to_si));
-        } else {
+        let Some(axis) = axis else {
             let unit = unit.unwrap_or_else(|| opts.channel_unit.clone());
-            roles.push(Role::Channel(channel_names.len(), unit.to_si));
-            channel_names.push(name);
-            channel_units.push(unit);
+            self.roles
+                .push(Role::Channel(self.channel_names.len(), unit.to_si));
+            self.channel_names.push(name);
+            self.channel_units.push(unit);
+            return Ok(());
+        };
+        let unit = unit.unwrap_or_else(|| opts.marker_unit.clone());
+        if unit.quantity != Quantity::Length {
+            return Err(ErrorKind::WrongUnit {
+                unit: unit.declared,
+                column: name,
+                expected: "length (m, cm, mm)",
+            });
         }
+        let marker = name[..name.len() - 2].to_string();
+        let m = match self.marker_names.iter().position(|n| *n == marker) {
+            Some(m) => m,
+            None => {
+                self.marker_names.push(marker);
+                self.marker_axes.push([None; 3]);
+                self.marker_names.len() - 1
+            }
+        };
+        self.marker_axes[m][axis] = Some(j);
+        self.roles.push(Role::Marker(m, axis, unit.to_si));
+        Ok(())
     }
-    for (m, axes) in marker_axes.iter().enumerate() {
-        for (k, a) in axes.iter().enumerate() {
-            if a.is_none() {
+
+    fn check_markers_complete(&self, path: &Path, line: usize) -> Result<(), IngestError> {
+        for (m, axes) in self.marker_axes.iter().enumerate() {
+            if let Some(k) = axes.iter().position(Option::is_none) {
+                let marker = self.marker_names[m].clone();
+                let missing = format!("{marker}{}", ["_x", "_y", "_z"][k]);
                 return Err(IngestError::at_line(
                     path,
-                    header_line,
-                    ErrorKind::PartialMarker {
-                        marker: marker_names[m].clone(),
-                        missing: format!("{}{}", marker_names[m], ["_x", "_y", "_z"][k]),
-                    },
+                    line,
+                    ErrorKind::PartialMarker { marker, missing },
                 ));
             }
+        }
+        Ok(())
+    }
+}
+
+/// The values read so far, by role.
+struct Columns {
+    time: Vec<f64>,
+    time_lines: Vec<usize>,
+    chans: Vec<Vec<f64>>,
+    marks: Vec<Vec<[f64; 3]>>,
+}
+
+impl Columns {
+    fn new(l: &Layout) -> Columns {
+        Columns {
+            time: Vec::new(),
+            time_lines: Vec::new(),
+            chans: vec![Vec::new(); l.channel_names.len()],
+            marks: vec![Vec::new(); l.marker_names.len()],
         }
     }
 
-    let decimal_comma = d == b';';
-    let mut time: Vec<f64> = Vec::new();
-    let mut chans: Vec<Vec<f64>> = vec![Vec::new(); channel_names.len()];
-    let mut marks: Vec<Vec<[f64; 3]>> = vec![Vec::new(); marker_names.len()];
-    let mut time_lines: Vec<usize> = Vec::new();
-    while let Some(l) = lines.next_line().map_err(io)? {
-        let line = l.text;
-        if is_blank(line, d) {
-            continue;
-        }
-        let line_no = l.no;
-        let last = !l.has_newline;
+    /// One data row: every cell parsed into its column (an empty cell is a
+    /// gap, NaN, except in the time column), no cell beyond the header.
+    fn row(
+        &mut self,
+        l: &crate::ingest::lines::Line<'_>,
+        d: u8,
+        layout: &Layout,
+        header: &[String],
+        path: &Path,
+    ) -> Result<(), IngestError> {
+        let (line_no, width) = (l.no, layout.width);
         let mut col = 0usize;
-        for m in marks.iter_mut() {
+        for m in self.marks.iter_mut() {
             m.push([f64::NAN; 3]);
         }
-        for raw in line.split(|&b| b == d) {
+        for raw in l.text.split(|&b| b == d) {
             let cell = trim(raw);
             if col >= width {
                 if !cell.is_empty() {
@@ -247,78 +292,96 @@ pub fn read_from<R: BufRead>(
             let v = if cell.is_empty() {
                 f64::NAN
             } else {
-                parse_f64(cell, decimal_comma).ok_or_else(|| {
+                parse_f64(cell, d == b';').ok_or_else(|| {
                     IngestError::non_numeric(path, line_no, col + 1, cell, header[col].clone())
                 })?
             };
-            match roles[col] {
-                Role::Time(f) => {
-                    if v.is_nan() {
-                        return Err(IngestError::at(
-                            path,
-                            line_no,
-                            col + 1,
-                            ErrorKind::NonNumeric {
-                                found: String::new(),
-                                column: header[col].clone(),
-                            },
-                        ));
-                    }
-                    time.push(v * f);
-                    time_lines.push(line_no);
-                }
-                Role::Channel(c, f) => chans[c].push(v * f),
-                Role::Marker(m, a, f) => {
-                    if let Some(p) = marks[m].last_mut() {
-                        p[a] = v * f;
-                    }
-                }
-            }
+            self.put(layout.roles[col], v, line_no).map_err(|kind| {
+                IngestError::at(path, line_no, col + 1, kind(header[col].clone()))
+            })?;
             col += 1;
         }
         if col < width {
-            return Err(IngestError::too_short(path, line_no, col, width, last));
+            return Err(IngestError::too_short(
+                path,
+                line_no,
+                col,
+                width,
+                !l.has_newline,
+            ));
         }
+        Ok(())
     }
-    let rows = if has_time {
-        time.len()
+
+    /// Store one value; a missing time is refused (the error is made with the
+    /// column's name by the caller).
+    fn put(&mut self, role: Role, v: f64, line_no: usize) -> Result<(), fn(String) -> ErrorKind> {
+        match role {
+            Role::Time(f) => {
+                if v.is_nan() {
+                    return Err(|column| ErrorKind::NonNumeric {
+                        found: String::new(),
+                        column,
+                    });
+                }
+                self.time.push(v * f);
+                self.time_lines.push(line_no);
+            }
+            Role::Channel(c, f) => self.chans[c].push(v * f),
+            Role::Marker(m, a, f) => {
+                if let Some(p) = self.marks[m].last_mut() {
+                    p[a] = v * f;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The rate and start (from the time column, or `opts.rate_hz`), and the
+/// channels and markers in the trial model.
+fn assemble(
+    l: Layout,
+    c: Columns,
+    path: &Path,
+    header_line: usize,
+    opts: &TidyOptions,
+) -> Result<Tidy, IngestError> {
+    let rows = if l.has_time {
+        c.time.len()
     } else {
-        chans
+        c.chans
             .first()
             .map(Vec::len)
-            .or(marks.first().map(Vec::len))
+            .or(c.marks.first().map(Vec::len))
             .unwrap_or(0)
     };
     if rows == 0 {
+        let section = "table".into();
         return Err(IngestError::at_line(
             path,
             header_line,
-            ErrorKind::NoData {
-                section: "table".into(),
-            },
+            ErrorKind::NoData { section },
         ));
     }
-    let (rate_hz, start_s) = match (opts.rate_hz, has_time) {
-        (Some(r), true) => (r, time[0]),
+    let (rate_hz, start_s) = match (opts.rate_hz, l.has_time) {
+        (Some(r), true) => (r, c.time[0]),
         (Some(r), false) => (r, 0.0),
-        (None, true) => (estimate_rate(path, &time, &time_lines)?, time[0]),
+        (None, true) => (estimate_rate(path, &c.time, &c.time_lines)?, c.time[0]),
         (None, false) => return Err(IngestError::file(path, ErrorKind::NoTime)),
     };
     if !(rate_hz > 0.0 && rate_hz.is_finite()) {
-        return Err(IngestError::file(
-            path,
-            ErrorKind::BadRate {
-                found: rate_hz.to_string(),
-            },
-        ));
+        let found = rate_hz.to_string();
+        return Err(IngestError::file(path, ErrorKind::BadRate { found }));
     }
-    let signal = (!channel_names.is_empty()).then(|| Signal {
+    let signal = (!l.channel_names.is_empty()).then(|| Signal {
         rate_hz,
         start_s,
-        channels: channel_names
+        channels: l
+            .channel_names
             .iter()
-            .zip(channel_units)
-            .zip(chans)
+            .zip(l.channel_units)
+            .zip(c.chans)
             .map(|((n, unit), data)| Channel {
                 name: n.clone(),
                 component: n.clone(),
@@ -327,18 +390,18 @@ pub fn read_from<R: BufRead>(
             })
             .collect(),
     });
-    let markers = (!marker_names.is_empty()).then(|| Markers {
+    let markers = (!l.marker_names.is_empty()).then(|| Markers {
         rate_hz,
         first_frame: 1 + (start_s * rate_hz).round() as i64,
         start_s,
-        names: marker_names,
-        positions: marks,
+        names: l.marker_names,
+        positions: c.marks,
     });
     Ok(Tidy {
-        time: has_time.then_some(time),
+        time: l.has_time.then_some(c.time),
         signal,
         markers,
-        channel_names,
+        channel_names: l.channel_names,
     })
 }
 

@@ -164,33 +164,47 @@ fn dims(body: &mut Vec<u8>, n: usize) {
     }
 }
 
+/// The frame layout of the file: rate, frames, first frame, analog samples
+/// per frame, and the counts.
+#[derive(Debug, Clone, Copy)]
+struct Shape {
+    rate: f64,
+    frames: usize,
+    first: i64,
+    last: i64,
+    spf: usize,
+    n_points: usize,
+    channels: usize,
+}
+
 /// The bytes of a C3D file holding `markers` and `signal`.
 pub fn to_c3d(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Vec<u8>, WriteError> {
     let signal = signal.filter(|s| !s.channels.is_empty());
     let markers = markers.filter(|m| !m.names.is_empty());
+    let shape = shape(signal, markers)?;
+    check_limits(&shape, markers)?;
+    let labels = analog_labels(signal);
+    if let Some(l) = labels.iter().find(|l| l.len() > 255) {
+        return Err(limit("an analog label's length", l.len(), "255 bytes"));
+    }
+    let (params, data_block) = parameters(&shape, signal, markers, labels)?;
+    let mut out = header(&shape, data_block);
+    out.extend_from_slice(&params);
+    write_frames(&mut out, &shape, signal, markers);
+    let len = out.len().div_ceil(512) * 512;
+    out.resize(len, 0);
+    Ok(out)
+}
+
+/// The frame layout: the markers' rate and frames, the analogs an integer
+/// number of samples per frame; analogs alone are one sample per frame.
+fn shape(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Shape, WriteError> {
     let (rate, frames, first, spf) = match (markers, signal) {
         (None, None) => return Err(WriteError::Empty),
         (Some(m), s) => {
             let spf = match s {
                 None => 0,
-                Some(s) => {
-                    let k = s.rate_hz / m.rate_hz;
-                    if (k - k.round()).abs() > 1e-9 || k.round() < 1.0 {
-                        return Err(WriteError::Rates {
-                            analog_hz: s.rate_hz,
-                            marker_hz: m.rate_hz,
-                        });
-                    }
-                    let k = k.round() as usize;
-                    if s.len() != m.frames() * k {
-                        return Err(WriteError::Lengths {
-                            samples: s.len(),
-                            frames: m.frames(),
-                            per_frame: k,
-                        });
-                    }
-                    k
-                }
+                Some(s) => samples_per_frame(s, m)?,
             };
             (m.rate_hz, m.frames(), m.first_frame, spf)
         }
@@ -201,78 +215,127 @@ pub fn to_c3d(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Vec<
             1,
         ),
     };
-    let n_points = markers.map_or(0, |m| m.names.len());
-    let channels = signal.map_or(0, |s| s.channels.len());
-    let last = first + frames as i64 - 1;
-    if !(1..=65535).contains(&first) {
-        return Err(limit("the first frame", first, "1 to 65535"));
+    Ok(Shape {
+        rate,
+        frames,
+        first,
+        last: first + frames as i64 - 1,
+        spf,
+        n_points: markers.map_or(0, |m| m.names.len()),
+        channels: signal.map_or(0, |s| s.channels.len()),
+    })
+}
+
+fn samples_per_frame(s: &Signal, m: &Markers) -> Result<usize, WriteError> {
+    let k = s.rate_hz / m.rate_hz;
+    if (k - k.round()).abs() > 1e-9 || k.round() < 1.0 {
+        return Err(WriteError::Rates {
+            analog_hz: s.rate_hz,
+            marker_hz: m.rate_hz,
+        });
     }
-    if n_points > 65535 / 4 {
-        return Err(limit("the marker count", n_points, "16383"));
+    let k = k.round() as usize;
+    if s.len() != m.frames() * k {
+        return Err(WriteError::Lengths {
+            samples: s.len(),
+            frames: m.frames(),
+            per_frame: k,
+        });
     }
-    if channels * spf > 65535 || spf > 65535 {
-        return Err(limit(
-            "the analog samples per frame",
-            channels * spf,
-            "65535",
-        ));
+    Ok(k)
+}
+
+/// What the 16-bit header words and 255-byte names can hold.
+fn check_limits(sh: &Shape, markers: Option<&Markers>) -> Result<(), WriteError> {
+    if !(1..=65535).contains(&sh.first) {
+        return Err(limit("the first frame", sh.first, "1 to 65535"));
     }
-    if last > u32::MAX as i64 {
-        return Err(limit("the last frame", last, "2^32 - 1"));
+    if sh.n_points > 65535 / 4 {
+        return Err(limit("the marker count", sh.n_points, "16383"));
+    }
+    if sh.channels * sh.spf > 65535 || sh.spf > 65535 {
+        let what = "the analog samples per frame";
+        return Err(limit(what, sh.channels * sh.spf, "65535"));
+    }
+    if sh.last > u32::MAX as i64 {
+        return Err(limit("the last frame", sh.last, "2^32 - 1"));
     }
     for n in markers.iter().flat_map(|m| &m.names) {
         if n.len() > 255 {
             return Err(limit("a marker name's length", n.len(), "255 bytes"));
         }
     }
-    let labels: Vec<String> = signal
-        .map(|s| {
-            s.channels
-                .iter()
-                .map(|c| {
-                    let device = c
-                        .name
-                        .strip_suffix(&c.component)
-                        .map(|d| d.trim_end_matches([' ', '-']))
-                        .unwrap_or("");
-                    if device.is_empty() || c.component.contains('.') {
-                        c.name.clone()
-                    } else {
-                        format!("{device}.{}", c.component)
-                    }
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    if let Some(l) = labels.iter().find(|l| l.len() > 255) {
-        return Err(limit("an analog label's length", l.len(), "255 bytes"));
-    }
+    Ok(())
+}
 
+/// ANALOG:LABELS: `device.component` where the name is a device and a
+/// component (as Nexus labels them), else the name itself.
+fn analog_labels(signal: Option<&Signal>) -> Vec<String> {
+    let label = |c: &crate::model::Channel| {
+        let device = c
+            .name
+            .strip_suffix(&c.component)
+            .map(|d| d.trim_end_matches([' ', '-']))
+            .unwrap_or("");
+        if device.is_empty() || c.component.contains('.') {
+            c.name.clone()
+        } else {
+            format!("{device}.{}", c.component)
+        }
+    };
+    signal
+        .map(|s| s.channels.iter().map(label).collect())
+        .unwrap_or_default()
+}
+
+/// The parameter section and the block where the data start.
+fn parameters(
+    sh: &Shape,
+    signal: Option<&Signal>,
+    markers: Option<&Markers>,
+    labels: Vec<String>,
+) -> Result<(Vec<u8>, usize), WriteError> {
     let mut sec = Section::new();
     sec.group(1, "POINT");
     sec.group(2, "ANALOG");
     sec.group(3, "TRIAL");
-    let header_last = last.min(65535) as u16;
-    sec.param(1, "USED", &Data::Int(vec![n_points as u16 as i16]));
+    sec.param(1, "USED", &Data::Int(vec![sh.n_points as u16 as i16]));
     sec.param(1, "SCALE", &Data::Float(vec![-1.0]));
-    sec.param(1, "RATE", &Data::Float(vec![rate as f32]));
-    sec.param(
-        1,
-        "FRAMES",
-        &Data::Int(vec![frames.min(65535) as u16 as i16]),
-    );
+    sec.param(1, "RATE", &Data::Float(vec![sh.rate as f32]));
+    let frames = Data::Int(vec![sh.frames.min(65535) as u16 as i16]);
+    sec.param(1, "FRAMES", &frames);
     sec.param(1, "UNITS", &Data::Text(vec!["mm".into()]));
     if let Some(m) = markers {
         sec.list(1, "LABELS", Data::Text(m.names.clone()));
         sec.list(1, "DESCRIPTIONS", Data::Text(m.names.clone()));
     }
+    analog_parameters(&mut sec, sh, signal, labels);
+    let split = |f: i64| {
+        vec![
+            (f & 0xffff) as u16 as i16,
+            ((f >> 16) & 0xffff) as u16 as i16,
+        ]
+    };
+    sec.param(3, "ACTUAL_START_FIELD", &Data::Int(split(sh.first)));
+    sec.param(3, "ACTUAL_END_FIELD", &Data::Int(split(sh.last)));
+    // DATA_START goes last: its value depends on the section's length
+    sec.param(1, "DATA_START", &Data::Int(vec![0]));
+    let at = sec.bytes.len() - 3;
+    let (mut params, blocks) = sec.finish();
+    let data_block = 2 + blocks;
+    if data_block > 65535 {
+        return Err(limit("the parameter section", blocks, "65533 blocks"));
+    }
+    params[at..at + 2].copy_from_slice(&(data_block as u16).to_le_bytes());
+    Ok((params, data_block))
+}
+
+fn analog_parameters(sec: &mut Section, sh: &Shape, signal: Option<&Signal>, labels: Vec<String>) {
+    let channels = sh.channels;
     sec.param(2, "USED", &Data::Int(vec![channels as u16 as i16]));
     sec.param(2, "GEN_SCALE", &Data::Float(vec![1.0]));
-    sec.param(
-        2,
-        "RATE",
-        &Data::Float(vec![(rate * spf.max(1) as f64) as f32]),
-    );
+    let rate = (sh.rate * sh.spf.max(1) as f64) as f32;
+    sec.param(2, "RATE", &Data::Float(vec![rate]));
     if let Some(s) = signal {
         sec.list(2, "LABELS", Data::Text(labels));
         let names = s.channels.iter().map(|c| c.name.clone()).collect();
@@ -286,70 +349,56 @@ pub fn to_c3d(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Vec<
         sec.list(2, "SCALE", Data::Float(vec![1.0; channels]));
         sec.list(2, "OFFSET", Data::Int(vec![0; channels]));
     }
-    let split = |f: i64| {
-        vec![
-            (f & 0xffff) as u16 as i16,
-            ((f >> 16) & 0xffff) as u16 as i16,
-        ]
-    };
-    sec.param(3, "ACTUAL_START_FIELD", &Data::Int(split(first)));
-    sec.param(3, "ACTUAL_END_FIELD", &Data::Int(split(last)));
-    // DATA_START goes last: its value depends on the section's length
-    sec.param(1, "DATA_START", &Data::Int(vec![0]));
-    let at = sec.bytes.len() - 3;
-    let (mut params, blocks) = sec.finish();
-    let data_block = 2 + blocks;
-    if data_block > 65535 {
-        return Err(limit("the parameter section", blocks, "65533 blocks"));
-    }
-    params[at..at + 2].copy_from_slice(&(data_block as u16).to_le_bytes());
+}
 
+/// The 512-byte header (Intel, float storage: scale −1).
+fn header(sh: &Shape, data_block: usize) -> Vec<u8> {
     let mut out = vec![0u8; 512];
     out[0] = 2;
     out[1] = 0x50;
     let words: [(usize, u16); 6] = [
-        (2, n_points as u16),
-        (4, (channels * spf) as u16),
-        (6, first as u16),
-        (8, header_last),
+        (2, sh.n_points as u16),
+        (4, (sh.channels * sh.spf) as u16),
+        (6, sh.first as u16),
+        (8, sh.last.min(65535) as u16),
         (16, data_block as u16),
-        (18, spf as u16),
+        (18, sh.spf as u16),
     ];
     for (at, w) in words {
         out[at..at + 2].copy_from_slice(&w.to_le_bytes());
     }
     out[12..16].copy_from_slice(&(-1.0f32).to_le_bytes());
-    out[20..24].copy_from_slice(&(rate as f32).to_le_bytes());
-    out.extend_from_slice(&params);
-    let frame_words = 4 * n_points + channels * spf;
-    out.reserve(frames * frame_words * 4 + 512);
+    out[20..24].copy_from_slice(&(sh.rate as f32).to_le_bytes());
+    out
+}
+
+/// Frame by frame: each point's x, y, z in mm and its residual (−1 and zeros
+/// for a gap), then the analog samples of the frame, channel by channel.
+fn write_frames(out: &mut Vec<u8>, sh: &Shape, signal: Option<&Signal>, markers: Option<&Markers>) {
+    let frame_words = 4 * sh.n_points + sh.channels * sh.spf;
+    out.reserve(sh.frames * frame_words * 4 + 512);
     let mut put = |v: f32| out.extend_from_slice(&v.to_le_bytes());
-    for f in 0..frames {
-        if let Some(m) = markers {
-            for p in &m.positions {
-                let [x, y, z] = p[f];
-                if x.is_nan() || y.is_nan() || z.is_nan() {
-                    for v in [0.0, 0.0, 0.0, -1.0] {
-                        put(v);
-                    }
-                } else {
-                    for v in [x * 1e3, y * 1e3, z * 1e3, 0.0] {
-                        put(v as f32);
-                    }
+    for f in 0..sh.frames {
+        for p in markers.iter().flat_map(|m| &m.positions) {
+            let [x, y, z] = p[f];
+            if x.is_nan() || y.is_nan() || z.is_nan() {
+                for v in [0.0, 0.0, 0.0, -1.0] {
+                    put(v);
+                }
+            } else {
+                for v in [x * 1e3, y * 1e3, z * 1e3, 0.0] {
+                    put(v as f32);
                 }
             }
         }
         if let Some(s) = signal {
-            for k in 0..spf {
+            for k in 0..sh.spf {
                 for c in &s.channels {
-                    put(c.data[f * spf + k] as f32);
+                    put(c.data[f * sh.spf + k] as f32);
                 }
             }
         }
     }
-    let len = out.len().div_ceil(512) * 512;
-    out.resize(len, 0);
-    Ok(out)
 }
 
 #[cfg(test)]
