@@ -288,6 +288,7 @@ fn main() {
                 out: out.clone(),
                 signals: false,
                 base: None,
+                strict: false,
             };
             let r = runner::run_study(&study, &p, &opts, &Quiet).unwrap();
             assert!(r.failures.is_empty());
@@ -342,11 +343,11 @@ fn main() {
         }
         let mcap = dir.join("trial_16ch_40m_600s.mcap");
         if !mcap.is_file() {
-            spinelab::run::convert::convert(&csv, &mcap, &Default::default()).unwrap();
+            spinelab::run::convert::convert(&csv, &mcap, &Default::default(), true).unwrap();
         }
         let c3d = dir.join("trial_16ch_40m_600s.c3d");
         if !c3d.is_file() {
-            spinelab::run::convert::convert(&csv, &c3d, &Default::default()).unwrap();
+            spinelab::run::convert::convert(&csv, &c3d, &Default::default(), true).unwrap();
         }
         let cfg = Default::default();
         for (name, path) in [

@@ -37,12 +37,17 @@ enum Command {
         /// Pipeline file (default: study.toml's `pipeline`, else lumbar-exo).
         #[arg(long)]
         pipeline: Option<PathBuf>,
-        /// Output folder.
+        /// Output folder: replaced as a whole by this run's outputs (a folder
+        /// holding anything but spinelab outputs is refused).
         #[arg(long, default_value = "spinelab-out")]
         out: PathBuf,
         /// Also write full-rate signals per trial (sessions/<id>/signals/).
         #[arg(long)]
         signals: bool,
+        /// Treat every warning (an unused file, a folder without session.toml,
+        /// a table pattern that matches nothing) as an error.
+        #[arg(long)]
+        strict: bool,
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
@@ -51,15 +56,22 @@ enum Command {
     Process {
         /// Session folder with a session.toml.
         session: PathBuf,
-        /// Pipeline file (default: lumbar-exo).
+        /// Pipeline file (default: the study.toml `pipeline` of the folder
+        /// above the session, as `run` would use, else lumbar-exo).
         #[arg(long)]
         pipeline: Option<PathBuf>,
-        /// Output folder.
+        /// Output folder; OUT/sessions/<subject>/ is replaced as a whole.
         #[arg(long, default_value = "spinelab-out")]
         out: PathBuf,
         /// Also write full-rate signals per trial.
         #[arg(long)]
         signals: bool,
+        /// Treat every warning (an unused file) as an error.
+        #[arg(long)]
+        strict: bool,
+        /// No summary line.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Regenerate OUT/tables/ from OUT/sessions/*/trials.csv alone.
     Stats {
@@ -115,16 +127,23 @@ enum Command {
     Convert {
         /// A Vicon Nexus CSV export, a tidy CSV, a C3D or an MCAP file.
         input: PathBuf,
-        /// The file to write: C3D when it ends in `.c3d`, else MCAP.
+        /// The file to write: `.mcap` (the spinelab JSON profile) or `.c3d`;
+        /// any other extension is refused, and so is the input itself.
         output: PathBuf,
         /// Keep `Subject:` prefixes of marker names.
         #[arg(long)]
         keep_prefix: bool,
+        /// Replace OUTPUT if it exists.
+        #[arg(long)]
+        force: bool,
     },
     /// Write a synthetic study with known truth (truth.json).
     Synth {
-        /// Folder to write the study into.
+        /// Folder to write the study into (new or empty, unless --force).
         dir: PathBuf,
+        /// Write into DIR even if it is not empty (files of the same names are replaced).
+        #[arg(long)]
+        force: bool,
         /// File format of the trials: Vicon Nexus CSV, MCAP (JSON profile) or C3D.
         #[arg(long, value_enum, default_value_t = TrialFormat::Csv)]
         format: TrialFormat,
@@ -155,8 +174,12 @@ enum Command {
     },
     /// Synthesise an 8-subject study, run it, print the main table.
     Demo {
-        /// Where to put the study and the outputs (default: a temporary folder).
+        /// Where to put the study and the outputs (default: a new temporary
+        /// folder; a given one must be new or empty, unless --force).
         dir: Option<PathBuf>,
+        /// Write into DIR even if it is not empty.
+        #[arg(long)]
+        force: bool,
         /// Random seed of the synthetic study.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -194,14 +217,33 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             pipeline,
             out,
             signals,
+            strict,
             quiet,
-        } => cmd_run(&study, pipeline.as_deref(), out, signals, quiet),
+        } => {
+            let opts = RunOptions {
+                out,
+                signals,
+                base: None,
+                strict,
+            };
+            cmd_run(&study, pipeline.as_deref(), &opts, quiet)
+        }
         Command::Process {
             session,
             pipeline,
             out,
             signals,
-        } => cmd_process(&session, pipeline.as_deref(), out, signals),
+            strict,
+            quiet,
+        } => {
+            let opts = RunOptions {
+                out,
+                signals,
+                base: None,
+                strict,
+            };
+            cmd_process(&session, pipeline.as_deref(), &opts, quiet)
+        }
         Command::Stats { out, pipeline } => cmd_stats(&out, pipeline.as_deref()),
         Command::Emg {
             input,
@@ -231,9 +273,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             input,
             output,
             keep_prefix,
-        } => cmd_convert(&input, &output, keep_prefix),
+            force,
+        } => cmd_convert(&input, &output, keep_prefix, force),
         Command::Synth {
             dir,
+            force,
             format,
             subjects,
             seed,
@@ -255,9 +299,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 single_mvc,
                 ..Default::default()
             };
-            cmd_synth(&dir, format, &opts)
+            cmd_synth(&dir, format, &opts, force)
         }
-        Command::Demo { dir, seed } => cmd_demo(dir, seed),
+        Command::Demo { dir, seed, force } => cmd_demo(dir, seed, force),
     }
 }
 
@@ -269,50 +313,51 @@ fn incomplete(failures: &[spinelab::outcome::Failure]) -> anyhow::Result<()> {
     }
 }
 
+fn warn(warnings: &[spinelab::outcome::Warning]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
 fn cmd_run(
     study: &Path,
     pipeline: Option<&Path>,
-    out: PathBuf,
-    signals: bool,
+    opts: &RunOptions,
     quiet: bool,
 ) -> anyhow::Result<()> {
     let p = run::resolve_pipeline(pipeline, Some(study))?;
-    let opts = RunOptions {
-        out: out.clone(),
-        signals,
-        base: None,
-    };
     let terminal = progress::Terminal::default();
     let shown: &dyn Progress = if quiet { &Quiet } else { &terminal };
-    let r = run::run_study(study, &p, &opts, shown)?;
-    eprintln!(
-        "spinelab: {} sessions, {} trials; outputs in {}",
-        r.sessions.len(),
-        r.trials(),
-        out.display()
-    );
+    let r = run::run_study(study, &p, opts, shown)?;
+    warn(&r.warnings);
+    if !quiet {
+        eprintln!(
+            "spinelab: {} sessions, {} trials; outputs in {}",
+            r.sessions.len(),
+            r.trials(),
+            opts.out.display()
+        );
+    }
     incomplete(&r.failures)
 }
 
 fn cmd_process(
     session: &Path,
     pipeline: Option<&Path>,
-    out: PathBuf,
-    signals: bool,
+    opts: &RunOptions,
+    quiet: bool,
 ) -> anyhow::Result<()> {
-    let p = run::resolve_pipeline(pipeline, None)?;
-    let opts = RunOptions {
-        out: out.clone(),
-        signals,
-        base: None,
-    };
-    let s = run::run_session(session, &p, &opts)?;
-    eprintln!(
-        "spinelab: {}: {} trials; outputs in {}",
-        s.subject.id,
-        s.trials.len(),
-        out.join("sessions").join(&s.subject.id).display()
-    );
+    let p = run::resolve_pipeline(pipeline, session.parent())?;
+    let s = run::run_session(session, &p, opts)?;
+    warn(&s.warnings);
+    if !quiet {
+        eprintln!(
+            "spinelab: {}: {} trials; outputs in {}",
+            s.subject.id,
+            s.trials.len(),
+            opts.out.join("sessions").join(&s.subject.id).display()
+        );
+    }
     incomplete(&s.failures)
 }
 
@@ -353,8 +398,8 @@ fn cmd_inspect(file: &Path, json: bool, keep_prefix: bool) -> anyhow::Result<()>
     Ok(())
 }
 
-fn cmd_convert(input: &Path, output: &Path, keep_prefix: bool) -> anyhow::Result<()> {
-    let c = run::convert::convert(input, output, &ingest_cfg(keep_prefix))?;
+fn cmd_convert(input: &Path, output: &Path, keep_prefix: bool, force: bool) -> anyhow::Result<()> {
+    let c = run::convert::convert(input, output, &ingest_cfg(keep_prefix), force)?;
     let part = |what: &str, p: Option<(usize, usize)>, unit: &str| {
         p.map(|(n, k)| format!("{n} {what} x {k} {unit}"))
     };
@@ -377,6 +422,7 @@ fn cmd_synth(
     dir: &Path,
     format: TrialFormat,
     opts: &spinelab::synth::SynthOptions,
+    force: bool,
 ) -> anyhow::Result<()> {
     let mut s = spinelab::synth::synthesize(opts);
     match format {
@@ -384,7 +430,7 @@ fn cmd_synth(
         TrialFormat::Mcap => s.files = run::convert::study_to_mcap(s.files)?,
         TrialFormat::C3d => s.files = run::convert::study_to_c3d(s.files)?,
     }
-    run::write_files(dir, &s.files)?;
+    run::synth(dir, &s.files, force)?;
     eprintln!(
         "spinelab: {} files written to {} (truth in truth.json)",
         s.files.len(),
@@ -393,7 +439,7 @@ fn cmd_synth(
     Ok(())
 }
 
-fn cmd_demo(dir: Option<PathBuf>, seed: u64) -> anyhow::Result<()> {
+fn cmd_demo(dir: Option<PathBuf>, seed: u64, force: bool) -> anyhow::Result<()> {
     let dir = dir.unwrap_or_else(|| {
         std::env::temp_dir().join(format!("spinelab-demo-{}", std::process::id()))
     });
@@ -402,7 +448,7 @@ fn cmd_demo(dir: Option<PathBuf>, seed: u64) -> anyhow::Result<()> {
         ..Default::default()
     };
     let start = std::time::Instant::now();
-    let (r, out) = run::demo(&dir, &opts, &progress::Terminal::default())?;
+    let (r, out) = run::demo(&dir, &opts, &progress::Terminal::default(), force)?;
     let elapsed = start.elapsed();
     if let Some(t) = r.tables.first() {
         let main_table = out.join("tables").join(format!("{}.md", t.name));

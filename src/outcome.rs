@@ -89,6 +89,60 @@ impl Cause {
     }
 }
 
+/// Something a run left out or could not use, reported on the console and in
+/// `provenance.json` (and an error with `--strict`): nothing is skipped
+/// without a word.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Warning {
+    /// A subfolder of the study without a `session.toml`.
+    NoSessionFile {
+        /// The folder's name.
+        folder: String,
+        /// A file that looks like a misnamed `session.toml`.
+        near_miss: Option<String>,
+    },
+    /// A file of a session folder that is no trial, MVC or static trial.
+    UnusedFile {
+        /// Session folder name.
+        session: String,
+        /// The file, relative to it.
+        file: PathBuf,
+    },
+    /// A metric pattern of a statistics table that matches no metric.
+    UnmatchedPattern {
+        /// The table.
+        table: String,
+        /// The pattern.
+        pattern: String,
+    },
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Warning::NoSessionFile { folder, near_miss } => {
+                write!(
+                    f,
+                    "folder `{folder}` has no session.toml and is not a session"
+                )?;
+                if let Some(n) = near_miss {
+                    write!(f, " (it has `{n}`: rename it to session.toml)")?;
+                }
+                Ok(())
+            }
+            Warning::UnusedFile { session, file } => write!(
+                f,
+                "{session}: `{}` is not used (it matches no trial, MVC or static rule of session.toml or session.trial_pattern)",
+                file.display()
+            ),
+            Warning::UnmatchedPattern { table, pattern } => write!(
+                f,
+                "table `{table}`: metric pattern `{pattern}` matches no metric (rows and Holm family without it)"
+            ),
+        }
+    }
+}
+
 /// A trial or session that failed, and why.
 #[derive(Debug, Clone)]
 pub struct Failure {
@@ -249,6 +303,8 @@ pub struct SessionResult {
     pub failures: Vec<Failure>,
     /// Input files with their sha256: session.toml, MVC, task, static trials.
     pub inputs: Vec<Input>,
+    /// What the session left out.
+    pub warnings: Vec<Warning>,
 }
 
 impl SessionResult {
@@ -272,6 +328,8 @@ pub struct StudyResult {
     pub failures: Vec<Failure>,
     /// The statistics tables.
     pub tables: Vec<StatsTable>,
+    /// What the run left out, in order.
+    pub warnings: Vec<Warning>,
 }
 
 impl StudyResult {

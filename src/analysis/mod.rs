@@ -73,6 +73,7 @@ pub fn analyse_session(
         mvc,
         failures: Vec::new(),
         inputs: Vec::new(),
+        warnings: Vec::new(),
     };
     for (meta, r) in results {
         match r {

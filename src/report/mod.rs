@@ -64,7 +64,7 @@ pub fn render_study(
     ));
     files.push(OutputFile::new(
         "provenance.json",
-        provenance::provenance(p, &r.sessions, &r.failures, base),
+        provenance::provenance(p, &r.sessions, &r.failures, &r.warnings, base),
     ));
     Ok(files)
 }
@@ -104,7 +104,7 @@ pub fn render_process(s: &SessionResult, p: &Pipeline, base: &Path) -> Vec<Outpu
     let sessions = std::slice::from_ref(s);
     files.push(OutputFile::new(
         session::folder(s).join("provenance.json"),
-        provenance::provenance(p, sessions, &s.failures, base),
+        provenance::provenance(p, sessions, &s.failures, &s.warnings, base),
     ));
     files
 }

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 
-use crate::outcome::{Failure, QcItem, SessionResult};
+use crate::outcome::{Failure, QcItem, SessionResult, Warning};
 use crate::pipeline::Pipeline;
 
 fn rel(path: &Path, base: &Path) -> String {
@@ -21,6 +21,7 @@ pub fn provenance(
     p: &Pipeline,
     sessions: &[SessionResult],
     failures: &[Failure],
+    warnings: &[Warning],
     base: &Path,
 ) -> String {
     let pipeline = serde_json::to_value(p).expect("a pipeline serialises");
@@ -59,6 +60,7 @@ pub fn provenance(
         "inputs": inputs,
         "subjects": subjects,
         "failures": failures,
+        "warnings": warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
     });
     let mut s = serde_json::to_string_pretty(&doc).expect("JSON serialises");
     s.push('\n');

@@ -44,21 +44,50 @@ pub fn to_mcap(
     Ok(out.into_inner())
 }
 
-/// True when `path` names a C3D file (else MCAP is written).
-fn is_c3d(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
+/// The formats `convert` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// The spinelab JSON profile of MCAP.
+    Mcap,
+    /// C3D (Intel, float samples, points in mm).
+    C3d,
 }
 
-/// Convert one file, to C3D when `output` ends in `.c3d`, else to MCAP; the
-/// output is written atomically.
-pub fn convert(input: &Path, output: &Path, cfg: &IngestCfg) -> Result<Converted, RunError> {
+impl Target {
+    /// The format an output name asks for: `.mcap` or `.c3d` (any case);
+    /// anything else is refused rather than guessed.
+    pub fn of(output: &Path) -> Result<Target, RunError> {
+        let ext = output
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("mcap") => Ok(Target::Mcap),
+            Some("c3d") => Ok(Target::C3d),
+            _ => Err(RunError::Refused {
+                path: output.to_path_buf(),
+                why: "the output format is taken from its extension: `.mcap` or `.c3d`".into(),
+            }),
+        }
+    }
+}
+
+/// Convert one file to the format its output name asks for ([`Target::of`]);
+/// the output is written atomically. An existing output is refused unless
+/// `force`, and the output may never be the input itself.
+pub fn convert(
+    input: &Path,
+    output: &Path,
+    cfg: &IngestCfg,
+    force: bool,
+) -> Result<Converted, RunError> {
+    let target = Target::of(output)?;
+    super::files::check_output_file(output, Some(input), force)?;
     let (signal, markers) = ingest::read_parts(input, cfg)?;
     let source = input
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let bytes = if is_c3d(output) {
+    let bytes = if target == Target::C3d {
         c3d_write::to_c3d(signal.as_ref(), markers.as_ref()).map_err(|e| {
             RunError::Ingest(IngestError::file(
                 input,

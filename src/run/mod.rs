@@ -36,7 +36,7 @@ pub use plan::{load_study, read_pipeline, resolve_pipeline, session_dirs};
 use crate::analysis::{self, Planner};
 use crate::config::ConfigError;
 use crate::ingest::IngestError;
-use crate::outcome::{Cause, Failure, SessionResult, StudyResult};
+use crate::outcome::{Cause, Failure, SessionResult, StudyResult, Warning};
 use crate::pipeline::Pipeline;
 use crate::report::{self, OutputFile};
 use crate::stats::metrics::{self, MetricRow, MetricsError};
@@ -70,6 +70,17 @@ pub enum RunError {
     /// Rendering the outputs.
     #[error(transparent)]
     Report(#[from] report::ReportError),
+    /// An output that would overwrite data or cannot be written as asked.
+    #[error("{}: {why}", path.display())]
+    Refused {
+        /// The output.
+        path: PathBuf,
+        /// Why, and what to do.
+        why: String,
+    },
+    /// `--strict`: the run would leave something out.
+    #[error("{}", .0.iter().map(|w| format!("--strict: {w}")).collect::<Vec<_>>().join("\n"))]
+    Strict(Vec<Warning>),
     /// No sessions found.
     #[error("{}: no session folders (subfolders with a session.toml)", .0.display())]
     NoSessions(PathBuf),
@@ -116,6 +127,16 @@ pub struct RunOptions {
     pub signals: bool,
     /// Base folder that input paths in the provenance are made relative to.
     pub base: Option<PathBuf>,
+    /// Refuse to leave anything out: every warning is an error.
+    pub strict: bool,
+}
+
+/// `Err` with every warning under `--strict`.
+fn strict(warnings: &[Warning], opts: &RunOptions) -> Result<(), RunError> {
+    if opts.strict && !warnings.is_empty() {
+        return Err(RunError::Strict(warnings.to_vec()));
+    }
+    Ok(())
 }
 
 /// Load and analyse one planned session (nothing is written).
@@ -128,25 +149,18 @@ fn analyse(
     let session = planned.session?;
     let files = SessionFiles::new(&session.dir, &p.ingest);
     let mut result = analysis::analyse_session(&session, p, planner, &files, signals)?;
-    let toml = Path::new("session.toml");
-    let mut order: Vec<&Path> = vec![toml];
-    order.extend(
-        session
-            .mvc
-            .iter()
-            .chain(&session.trials)
-            .map(|t| t.file.as_path()),
-    );
-    order.extend(session.static_trial.as_deref());
-    if let Some(sha) = planned.toml_sha256 {
-        result.inputs.push(crate::outcome::Input {
-            file: toml.to_path_buf(),
-            sha256: sha,
-        });
+    if let Some(sha256) = planned.toml_sha256 {
+        let file = PathBuf::from("session.toml");
+        result.inputs.push(crate::outcome::Input { file, sha256 });
     }
-    result
-        .inputs
-        .extend(files.inputs(order.into_iter().skip(1)));
+    let read_order = session
+        .mvc
+        .iter()
+        .chain(&session.trials)
+        .map(|t| t.file.as_path())
+        .chain(session.static_trial.as_deref());
+    result.inputs.extend(files.inputs(read_order));
+    result.warnings = plan::unused_files(&session);
     Ok(result)
 }
 
@@ -193,17 +207,21 @@ fn analyse_study(
     (sessions, failures)
 }
 
-/// The statistics tables of the long metrics.
-pub fn study_tables(rows: &[MetricRow], p: &Pipeline) -> Result<Vec<StatsTable>, RunError> {
+/// The statistics tables of the long metrics, and a warning for each metric
+/// pattern that matches nothing.
+pub fn study_tables(
+    rows: &[MetricRow],
+    p: &Pipeline,
+) -> Result<(Vec<StatsTable>, Vec<Warning>), RunError> {
     let means = crate::stats::aggregate::subject_means(rows).map_err(report::ReportError::from)?;
-    Ok(crate::stats::table::build_tables(&means, &p.stats))
-}
-
-fn write_all(out: &Path, files: &[OutputFile]) -> Result<(), RunError> {
-    for f in files {
-        write_atomic(&out.join(&f.path), &f.bytes)?;
-    }
-    Ok(())
+    let unmatched = crate::stats::table::unmatched_patterns(&means, &p.stats)
+        .into_iter()
+        .map(|(table, pattern)| Warning::UnmatchedPattern { table, pattern })
+        .collect();
+    Ok((
+        crate::stats::table::build_tables(&means, &p.stats),
+        unmatched,
+    ))
 }
 
 /// Process every session of a study and write everything; failures of single
@@ -214,18 +232,37 @@ pub fn run_study(
     opts: &RunOptions,
     progress: &dyn Progress,
 ) -> Result<StudyResult, RunError> {
-    let plans = plan::plan_study(study, p)?;
-    let (sessions, failures) = analyse_study(plans, p, opts, progress);
+    files::check_output_dir(&opts.out)?;
+    let plan = plan::plan_study(study, p)?;
+    strict(&plan.warnings, opts)?;
+    let mut warnings: Vec<Warning> = plan
+        .warnings
+        .into_iter()
+        .filter(|w| matches!(w, Warning::NoSessionFile { .. }))
+        .collect();
+    let (sessions, failures) = analyse_study(plan.sessions, p, opts, progress);
+    if sessions.is_empty() {
+        // nothing to report: the previous outputs stay as they were
+        let summary = failure_summary(&failures).unwrap_or_default();
+        return Err(RunError::Incomplete(format!(
+            "every session failed; {} left unchanged\n{summary}",
+            opts.out.display()
+        )));
+    }
     let rows: Vec<MetricRow> = sessions.iter().flat_map(|s| s.metrics().cloned()).collect();
-    let tables = study_tables(&rows, p)?;
+    let (tables, unmatched) = study_tables(&rows, p)?;
+    warnings.extend(sessions.iter().flat_map(|s| s.warnings.iter().cloned()));
+    warnings.extend(unmatched);
+    strict(&warnings, opts)?;
     let result = StudyResult {
         sessions,
         failures,
         tables,
+        warnings,
     };
     let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
     let files = report::render_study(&result, &rows, p, &base)?;
-    write_all(&opts.out, &files)?;
+    files::replace_dir(&opts.out, &files)?;
     Ok(result)
 }
 
@@ -248,8 +285,13 @@ pub fn stats_from_out(out: &Path, p: &Pipeline) -> Result<Vec<StatsTable>, RunEr
             .map_err(|e| IngestError::file(f, crate::ingest::ErrorKind::Io(e)))?;
         rows.extend(metrics::parse_csv(&text, f)?);
     }
-    let tables = study_tables(&rows, p)?;
-    write_all(out, &report::render_tables(&tables, &rows, p)?)?;
+    let (tables, _) = study_tables(&rows, p)?;
+    let files = report::render_tables(&tables, &rows, p)?;
+    let in_tables: Vec<OutputFile> = files
+        .into_iter()
+        .map(|f| OutputFile::new(f.path.strip_prefix("tables").unwrap_or(&f.path), f.bytes))
+        .collect();
+    files::replace_dir(&out.join("tables"), &in_tables)?;
     Ok(tables)
 }
 
@@ -257,11 +299,17 @@ pub fn stats_from_out(out: &Path, p: &Pipeline) -> Result<Vec<StatsTable>, RunEr
 pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<SessionResult, RunError> {
     let planner = Planner::new(&p.emg, &p.markers);
     let s = analyse(plan::plan_session(dir, p), p, &planner, opts.signals)?;
+    strict(&s.warnings, opts)?;
     let base = opts.base.clone().unwrap_or_else(|| {
         dir.parent()
             .map_or_else(|| dir.to_path_buf(), Path::to_path_buf)
     });
-    write_all(&opts.out, &report::render_process(&s, p, &base))?;
+    let folder = report::session::folder(&s);
+    let in_folder: Vec<OutputFile> = report::render_process(&s, p, &base)
+        .into_iter()
+        .map(|f| OutputFile::new(f.path.strip_prefix(&folder).unwrap_or(&f.path), f.bytes))
+        .collect();
+    files::replace_dir(&opts.out.join(&folder), &in_folder)?;
     Ok(s)
 }
 
@@ -281,12 +329,22 @@ pub fn failure_summary(failures: &[Failure]) -> Option<String> {
     Some(s)
 }
 
-/// `spinelab demo`: synthesise a study into `dir/study`, run it into `dir/out`.
+/// `spinelab synth DIR`: write a synthetic study; `DIR` must be new or empty
+/// unless `force`.
+pub fn synth(dir: &Path, files: &[(PathBuf, Vec<u8>)], force: bool) -> Result<(), RunError> {
+    files::check_target_dir(dir, force)?;
+    write_files(dir, files)
+}
+
+/// `spinelab demo`: synthesise a study into `dir/study`, run it into `dir/out`;
+/// `dir` must be new or empty unless `force`.
 pub fn demo(
     dir: &Path,
     opts: &crate::synth::SynthOptions,
     progress: &dyn Progress,
+    force: bool,
 ) -> Result<(StudyResult, PathBuf), RunError> {
+    files::check_target_dir(dir, force)?;
     let study = dir.join("study");
     let out = dir.join("out");
     let s = crate::synth::synthesize(opts);
@@ -296,6 +354,7 @@ pub fn demo(
         out: out.clone(),
         signals: false,
         base: Some(study.clone()),
+        strict: false,
     };
     let r = run_study(&study, &p, &run, progress)?;
     Ok((r, out))

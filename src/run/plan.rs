@@ -12,7 +12,7 @@ use super::files::{read_bytes, sha256_hex};
 use crate::config::ConfigError;
 use crate::ingest::{self, IngestError, session};
 use crate::model::Session;
-use crate::outcome::Cause;
+use crate::outcome::{Cause, Warning};
 use crate::pipeline::Pipeline;
 
 /// `study.toml`.
@@ -80,6 +80,80 @@ pub fn session_dirs(study: &Path) -> Result<Vec<PathBuf>, RunError> {
     Ok(dirs)
 }
 
+/// The subfolders of a study that are not sessions (hidden ones aside), each
+/// with a file that looks like a misnamed `session.toml` if it has one.
+pub fn not_sessions(study: &Path) -> Vec<Warning> {
+    let Ok(entries) = std::fs::read_dir(study) else {
+        return Vec::new();
+    };
+    let mut out: Vec<Warning> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|d| d.is_dir() && !d.join("session.toml").is_file())
+        .filter(|d| !folder_name(d).starts_with('.'))
+        .map(|d| Warning::NoSessionFile {
+            folder: folder_name(&d),
+            near_miss: near_miss(&d),
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// A file named like `session.toml` but not quite (`Session.toml`,
+/// `session.tml`, `session.toml.txt`).
+fn near_miss(dir: &Path) -> Option<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| {
+            let l = n.to_ascii_lowercase();
+            l.starts_with("session")
+                && (l.contains(".tom") || l.contains(".tml") || l.ends_with(".toml"))
+        })
+        .collect();
+    names.sort();
+    names.into_iter().next()
+}
+
+/// The entries of a session folder that the session does not use (hidden
+/// files aside): an entry is used when a trial, MVC or static file, or
+/// `session.toml`, is it or lies under it.
+pub fn unused_files(s: &Session) -> Vec<Warning> {
+    let used: Vec<&Path> = s
+        .trials
+        .iter()
+        .chain(&s.mvc)
+        .map(|t| t.file.as_path())
+        .chain(s.static_trial.as_deref())
+        .chain([Path::new("session.toml")])
+        .collect();
+    let Ok(entries) = std::fs::read_dir(&s.dir) else {
+        return Vec::new();
+    };
+    let mut names: Vec<String> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .filter(|n| {
+            !used.iter().any(|u| {
+                u.components()
+                    .next()
+                    .is_some_and(|c| c.as_os_str() == n.as_str())
+            })
+        })
+        .collect();
+    names.sort();
+    names
+        .into_iter()
+        .map(|n| Warning::UnusedFile {
+            session: folder_name(&s.dir),
+            file: PathBuf::from(n),
+        })
+        .collect()
+}
+
 /// A session folder whose `session.toml` was read.
 #[derive(Debug)]
 pub struct Planned {
@@ -126,9 +200,18 @@ pub fn plan_session(dir: &Path, p: &Pipeline) -> Planned {
     }
 }
 
-/// Every session of a study, planned; a subject id used by two folders is an
-/// error naming both, before anything is processed.
-pub fn plan_study(study: &Path, p: &Pipeline) -> Result<Vec<Planned>, RunError> {
+/// The sessions of a study and what the study folder holds besides them.
+#[derive(Debug)]
+pub struct StudyPlan {
+    /// The session folders, in order.
+    pub sessions: Vec<Planned>,
+    /// Folders that are not sessions, and files the sessions do not use.
+    pub warnings: Vec<Warning>,
+}
+
+/// Every session of a study, planned, with what it leaves out; a subject id
+/// used by two folders is an error naming both, before anything is processed.
+pub fn plan_study(study: &Path, p: &Pipeline) -> Result<StudyPlan, RunError> {
     let plans: Vec<Planned> = session_dirs(study)?
         .iter()
         .map(|d| plan_session(d, p))
@@ -155,5 +238,14 @@ pub fn plan_study(study: &Path, p: &Pipeline) -> Result<Vec<Planned>, RunError> 
             ),
         )));
     }
-    Ok(plans)
+    let mut warnings = not_sessions(study);
+    for pl in &plans {
+        if let Ok(s) = &pl.session {
+            warnings.extend(unused_files(s));
+        }
+    }
+    Ok(StudyPlan {
+        sessions: plans,
+        warnings,
+    })
 }

@@ -226,7 +226,23 @@ pub fn build_table(table: &TableCfg, means: &[SubjectMean], cfg: &StatsCfg) -> S
     }
 }
 
-/// All tables of the pipeline (empty tables are dropped).
+/// The (table, pattern) pairs whose pattern matches no variable of the means
+/// (a table none of whose patterns match is left out of the outputs; the
+/// caller reports both).
+pub fn unmatched_patterns(means: &[SubjectMean], cfg: &StatsCfg) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for t in &cfg.table {
+        for p in &t.metrics {
+            if !means.iter().any(|m| matches_pattern(p, &m.variable)) {
+                out.push((t.name.clone(), p.clone()));
+            }
+        }
+    }
+    out
+}
+
+/// All tables of the pipeline (empty tables are dropped: see
+/// [`unmatched_patterns`]).
 pub fn build_tables(means: &[SubjectMean], cfg: &StatsCfg) -> Vec<StatsTable> {
     cfg.table
         .iter()

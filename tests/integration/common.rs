@@ -160,6 +160,7 @@ pub fn run_quiet(src: &std::path::Path, out: &std::path::Path) {
         out: out.to_path_buf(),
         signals: false,
         base: None,
+        strict: false,
     };
     let r = run_study(src, &Pipeline::default(), &opts, &spinelab::run::Quiet).unwrap();
     assert!(r.failures.is_empty(), "{:?}", r.failures);

@@ -6,6 +6,7 @@
 //! - `bad_input`: malformed files fail with a message that names the place.
 //! - `c3d`: the C3D reader against py-c3d, across encodings and against the
 //!   Nexus CSV export of the same trial.
+//! - `no_silent`: skipped inputs, stale outputs and overwrites are never silent.
 //! - `layers`: the one-way imports of ARCHITECTURE.md, read off the source.
 
 mod bad_input;
@@ -16,6 +17,7 @@ mod handmade_stats;
 mod kinematics;
 mod layers;
 mod mcap;
+mod no_silent;
 mod pipeline_e2e;
 mod properties;
 mod real_files;

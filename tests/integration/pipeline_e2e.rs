@@ -48,6 +48,7 @@ fn run_into(out: &Path, threads: usize) -> spinelab::outcome::StudyResult {
         out: out.to_path_buf(),
         signals: false,
         base: Some(fixture()),
+        strict: true,
     };
     pool.install(|| {
         run_study(
@@ -293,6 +294,7 @@ fn a_failing_session_does_not_stop_the_others() {
         out: out.clone(),
         signals: false,
         base: None,
+        strict: false,
     };
     let r = run_study(&study, &Pipeline::default(), &opts, &spinelab::run::Quiet).unwrap();
     assert_eq!(r.sessions.len(), 2, "S03 fails as a whole");
