@@ -108,6 +108,23 @@ pub enum Warning {
         /// The file, relative to it.
         file: PathBuf,
     },
+    /// Muscles an MVC trial names that the pipeline does not analyse.
+    IgnoredMvcMuscles {
+        /// Session (subject id).
+        session: String,
+        /// The MVC trial, relative to the session folder.
+        file: PathBuf,
+        /// The muscles left out.
+        muscles: Vec<String>,
+    },
+    /// Muscles without an MVC trial: their %MVC metrics and curves are left
+    /// out; every other metric of the session is kept.
+    NoMvc {
+        /// Session (subject id).
+        session: String,
+        /// The muscles.
+        muscles: Vec<String>,
+    },
     /// A metric pattern of a statistics table that matches no metric.
     UnmatchedPattern {
         /// The table.
@@ -134,6 +151,28 @@ impl fmt::Display for Warning {
                 f,
                 "{session}: `{}` is not used (it matches no trial, MVC or static rule of session.toml or session.trial_pattern)",
                 file.display()
+            ),
+            Warning::IgnoredMvcMuscles {
+                session,
+                file,
+                muscles,
+            } => write!(
+                f,
+                "{session}: `{}` is an MVC trial of {}, not in emg.muscles: ignored{}",
+                file.display(),
+                muscles.join(", "),
+                if muscles.len() > 1 { " (all)" } else { "" }
+            ),
+            Warning::NoMvc { session, muscles } => write!(
+                f,
+                "{session}: no MVC trial for {} {}: %MVC metrics and curves of {} left out (kinematics, torques, peak times and spectra kept)",
+                if muscles.len() == 1 {
+                    "muscle"
+                } else {
+                    "muscles"
+                },
+                muscles.join(", "),
+                if muscles.len() == 1 { "it" } else { "them" }
             ),
             Warning::UnmatchedPattern { table, pattern } => write!(
                 f,

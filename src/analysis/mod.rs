@@ -22,7 +22,7 @@ use crate::emg::EmgError;
 use crate::ingest::IngestError;
 use crate::kinematics::{self, StandingRef};
 use crate::model::{Markers, Session, Signal, TrialKind, TrialMeta};
-use crate::outcome::{Cause, Failure, MvcAudit, SessionResult, TrialError, TrialResult};
+use crate::outcome::{Cause, Failure, MvcAudit, SessionResult, TrialError, TrialResult, Warning};
 use crate::pipeline::Pipeline;
 use mvc::{MvcBest, MvcProblem};
 use trial::{Designs, emg_envelopes, process_trial};
@@ -46,8 +46,11 @@ pub fn analyse_session(
     source: &dyn Source,
     want_signals: bool,
 ) -> Result<SessionResult, Cause> {
-    let mvc = mvc_references(session, p, planner, source)?;
-    let refs: Vec<f64> = mvc.iter().map(|a| a.value_v).collect();
+    let References { audit, warnings } = mvc_references(session, p, planner, source)?;
+    let refs: Vec<Option<f64>> = audit
+        .iter()
+        .map(|a| a.as_ref().map(|a| a.value_v))
+        .collect();
     let zero = static_reference(session, p, planner, source)?;
     let results: Vec<(&TrialMeta, Result<TrialResult, Cause>)> = session
         .trials
@@ -70,10 +73,10 @@ pub fn analyse_session(
         subject: session.subject.clone(),
         folder: session.dir.clone(),
         trials: Vec::new(),
-        mvc,
+        mvc: audit.into_iter().flatten().collect(),
         failures: Vec::new(),
         inputs: Vec::new(),
-        warnings: Vec::new(),
+        warnings,
     };
     for (meta, r) in results {
         match r {
@@ -95,7 +98,7 @@ fn one_trial(
     p: &Pipeline,
     planner: &Planner,
     source: &dyn Source,
-    refs: &[f64],
+    refs: &[Option<f64>],
     zero: Option<&StandingRef>,
     want_signals: bool,
 ) -> Result<TrialResult, Cause> {
@@ -125,43 +128,46 @@ fn one_trial(
     process_trial(&trial, &session.subject, p, d, refs, zero, want_signals).map_err(stage)
 }
 
-/// One reference per muscle from the session's MVC trials.
+/// The MVC references of a session, one per muscle of the pipeline (`None`
+/// for a muscle no MVC trial serves), and what was left out.
+struct References {
+    audit: Vec<Option<MvcAudit>>,
+    warnings: Vec<Warning>,
+}
+
+/// One reference per muscle from the session's MVC trials. Muscles an MVC
+/// trial names that the pipeline does not analyse are left out, and a muscle
+/// without MVC loses only its %MVC values (both said in warnings); a
+/// reference that is not positive fails the session.
 fn mvc_references(
     session: &Session,
     p: &Pipeline,
     planner: &Planner,
     source: &dyn Source,
-) -> Result<Vec<MvcAudit>, Cause> {
+) -> Result<References, Cause> {
+    let sid = &session.subject.id;
     let mut best = MvcBest::new(&p.emg.muscles);
+    let mut warnings = Vec::new();
     for meta in &session.mvc {
         let TrialKind::Mvc { muscles } = &meta.kind else {
             continue;
         };
-        let file = session.dir.join(&meta.file);
-        let emg_err = |e: EmgError| Cause::stage(&file, TrialError::EmgSetup(e));
-        let (signal, _) = source.read(&meta.file)?;
-        let signal = signal.ok_or_else(|| {
-            Cause::stage(
-                &file,
-                TrialError::MissingIn {
-                    role: "MVC",
-                    what: "EMG/analog section",
-                },
-            )
-        })?;
-        let d = planner.emg(signal.rate_hz).map_err(emg_err)?;
-        let (e, _) = emg_envelopes(&signal, muscles, &p.emg, &d, false).map_err(emg_err)?;
-        best.add(&meta.id, muscles, &e, &d);
-    }
-    let sid = &session.subject.id;
-    best.finish().map_err(|problem| match problem {
-        MvcProblem::Missing(muscle) => Cause::stage(
-            &session.dir.join("session.toml"),
-            TrialError::EmgSetup(EmgError::NoMvc {
+        let (known, unknown): (Vec<String>, Vec<String>) = muscles
+            .iter()
+            .cloned()
+            .partition(|m| p.emg.muscles.contains(m));
+        if !unknown.is_empty() {
+            warnings.push(Warning::IgnoredMvcMuscles {
                 session: sid.clone(),
-                muscle,
-            }),
-        ),
+                file: meta.file.clone(),
+                muscles: unknown,
+            });
+        }
+        if !known.is_empty() {
+            mvc_trial(session, meta, &known, p, planner, source, &mut best)?;
+        }
+    }
+    let audit = best.finish_partial().map_err(|problem| match problem {
         MvcProblem::Zero(b) => Cause::stage(
             &session.dir.join(&b.trial),
             TrialError::EmgSetup(EmgError::ZeroReference {
@@ -171,7 +177,51 @@ fn mvc_references(
                 value: b.value_v,
             }),
         ),
-    })
+        MvcProblem::Missing(_) => unreachable!("finish_partial keeps missing muscles"),
+    })?;
+    let missing: Vec<String> = p
+        .emg
+        .muscles
+        .iter()
+        .zip(&audit)
+        .filter(|(_, a)| a.is_none())
+        .map(|(m, _)| m.clone())
+        .collect();
+    if !missing.is_empty() {
+        warnings.push(Warning::NoMvc {
+            session: sid.clone(),
+            muscles: missing,
+        });
+    }
+    Ok(References { audit, warnings })
+}
+
+/// Fold one MVC trial (its `muscles` of the pipeline) into `best`.
+fn mvc_trial(
+    session: &Session,
+    meta: &TrialMeta,
+    muscles: &[String],
+    p: &Pipeline,
+    planner: &Planner,
+    source: &dyn Source,
+    best: &mut MvcBest,
+) -> Result<(), Cause> {
+    let file = session.dir.join(&meta.file);
+    let emg_err = |e: EmgError| Cause::stage(&file, TrialError::EmgSetup(e));
+    let (signal, _) = source.read(&meta.file)?;
+    let signal = signal.ok_or_else(|| {
+        Cause::stage(
+            &file,
+            TrialError::MissingIn {
+                role: "MVC",
+                what: "EMG/analog section",
+            },
+        )
+    })?;
+    let d = planner.emg(signal.rate_hz).map_err(emg_err)?;
+    let (e, _) = emg_envelopes(&signal, muscles, &p.emg, &d, false).map_err(emg_err)?;
+    best.add(&meta.id, muscles, &e, &d);
+    Ok(())
 }
 
 /// The standing reference of the session's static trial, if it has one.

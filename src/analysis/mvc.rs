@@ -52,17 +52,27 @@ impl MvcBest {
         }
     }
 
-    /// The references in the order of the muscles, or the first problem.
-    pub fn finish(self) -> Result<Vec<MvcAudit>, MvcProblem> {
-        let mut out = Vec::with_capacity(self.best.len());
-        for (m, b) in self.muscles.into_iter().zip(self.best) {
-            let b = b.ok_or(MvcProblem::Missing(m))?;
+    /// The references in the order of the muscles, `None` for a muscle no
+    /// MVC trial served; a reference that is not positive is refused.
+    pub fn finish_partial(self) -> Result<Vec<Option<MvcAudit>>, MvcProblem> {
+        for b in self.best.iter().flatten() {
             if !(b.value_v > 0.0) {
-                return Err(MvcProblem::Zero(b));
+                return Err(MvcProblem::Zero(b.clone()));
             }
-            out.push(b);
         }
-        Ok(out)
+        Ok(self.best)
+    }
+
+    /// The references in the order of the muscles, or the first problem (a
+    /// muscle without MVC included).
+    pub fn finish(self) -> Result<Vec<MvcAudit>, MvcProblem> {
+        let muscles = self.muscles.clone();
+        let best = self.finish_partial()?;
+        muscles
+            .into_iter()
+            .zip(best)
+            .map(|(m, b)| b.ok_or(MvcProblem::Missing(m)))
+            .collect()
     }
 }
 

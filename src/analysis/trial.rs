@@ -7,6 +7,10 @@
 //! number). A cycle's window is the samples from its onset to its end on each
 //! signal's own time base ([`cycles::window`]); the spectra and the quality
 //! flags are whole-trial only.
+//!
+//! A muscle without an MVC reference (`None` in `mvc`) has no %MVC metrics,
+//! curve or above-100 % flag; its peak time (read off the envelope, which
+//! peaks where its %MVC would), spectra and quality flags are kept.
 
 use crate::dynamics::{self, gordon::Torques, integral_abs};
 use crate::emg::{self, EmgDesign, Quality};
@@ -51,6 +55,7 @@ struct Stages {
     envelope: Signal,
     pct: Signal,
     above: Vec<usize>,
+    has_mvc: Vec<bool>,
     kin: KinematicsOut,
     torques: JointTorques,
 }
@@ -60,7 +65,7 @@ fn run_stages(
     subject: &Subject,
     p: &Pipeline,
     d: Designs<'_>,
-    mvc: &[f64],
+    mvc: &[Option<f64>],
     zero: Option<&StandingRef>,
 ) -> Result<Stages, TrialError> {
     let signal = trial
@@ -73,7 +78,9 @@ fn run_stages(
         .ok_or(TrialError::Missing("marker trajectories"))?;
     let (e, raw_idx) = emg_envelopes(signal, &p.emg.muscles, &p.emg, d.emg, true)?;
     let (filtered, envelope) = (e.filtered.expect("kept"), e.envelope);
-    let (pct, above) = emg::normalise(envelope.clone(), mvc);
+    let refs: Vec<f64> = mvc.iter().map(|r| r.unwrap_or(f64::NAN)).collect();
+    let (pct, above) = emg::normalise(envelope.clone(), &refs);
+    let has_mvc = mvc.iter().map(Option::is_some).collect();
     let kin = kinematics::process_with(markers, p.kinematics(), d.markers, zero)?;
     let torques = joint_torques(&kin, subject, p, trial.meta.load_kg)?;
     Ok(Stages {
@@ -82,6 +89,7 @@ fn run_stages(
         envelope,
         pct,
         above,
+        has_mvc,
         kin,
         torques,
     })
@@ -116,7 +124,7 @@ pub fn process_trial(
     subject: &Subject,
     p: &Pipeline,
     d: Designs<'_>,
-    mvc: &[f64],
+    mvc: &[Option<f64>],
     zero: Option<&StandingRef>,
     want_signals: bool,
 ) -> Result<TrialResult, TrialError> {
@@ -164,12 +172,19 @@ fn window_metrics(
     if let Some(c) = c {
         rows(cycle, Variable::CycleDuration, c.t_end - c.t_onset);
     }
-    for (m, ch) in p.emg.muscles.iter().zip(&pct.channels) {
-        let (peak, t_peak, mean) =
-            emg::peak_and_mean(&ch.data, pct.rate_hz, pct.start_s, e_from, e_to);
-        rows(cycle, Variable::PeakPctMvc(m.clone()), peak);
-        rows(cycle, Variable::PeakTime(m.clone()), t_peak);
-        rows(cycle, Variable::MeanPctMvc(m.clone()), mean);
+    for (k, (m, ch)) in p.emg.muscles.iter().zip(&pct.channels).enumerate() {
+        if s.has_mvc[k] {
+            let (peak, t_peak, mean) =
+                emg::peak_and_mean(&ch.data, pct.rate_hz, pct.start_s, e_from, e_to);
+            rows(cycle, Variable::PeakPctMvc(m.clone()), peak);
+            rows(cycle, Variable::PeakTime(m.clone()), t_peak);
+            rows(cycle, Variable::MeanPctMvc(m.clone()), mean);
+        } else {
+            let env = &s.envelope;
+            let data = &env.channels[k].data;
+            let (_, t_peak, _) = emg::peak_and_mean(data, env.rate_hz, env.start_s, e_from, e_to);
+            rows(cycle, Variable::PeakTime(m.clone()), t_peak);
+        }
     }
     for a in &s.kin.angles {
         let seg = &a.values[k_from.min(a.values.len())..k_to.min(a.values.len())];
@@ -214,7 +229,8 @@ fn spectra_and_quality(trial: &Trial, s: &Stages, p: &Pipeline, rows: Rows<'_>) 
             signal.rate_hz,
             &p.emg,
         );
-        qc.extend(emg_flags(id, m, &q, s.above[k], p.emg.line_hz));
+        let above = s.has_mvc[k].then_some(s.above[k]);
+        qc.extend(emg_flags(id, m, &q, above, p.emg.line_hz));
     }
     let row = |item, name: &str, value, flag, note: String| QcRow {
         trial: id.clone(),
@@ -241,9 +257,23 @@ fn spectra_and_quality(trial: &Trial, s: &Stages, p: &Pipeline, rows: Rows<'_>) 
     qc
 }
 
-/// The four EMG QC rows of one muscle, from a table of (item, value, flag,
-/// note when flagged).
-fn emg_flags(trial: &str, muscle: &str, q: &Quality, above: usize, line_hz: f64) -> Vec<QcRow> {
+/// The EMG QC rows of one muscle (the above-100 % count only with an MVC
+/// reference), from a table of (item, value, flag, note when flagged).
+fn emg_flags(
+    trial: &str,
+    muscle: &str,
+    q: &Quality,
+    above: Option<usize>,
+    line_hz: f64,
+) -> Vec<QcRow> {
+    let above = above.map(|n| {
+        (
+            QcItem::Above100Pct,
+            n as f64,
+            n > 0,
+            "samples above 100 %MVC".to_string(),
+        )
+    });
     [
         (QcItem::EmgSdV, q.sd_v, q.flat, "flat channel".to_string()),
         (
@@ -258,14 +288,9 @@ fn emg_flags(trial: &str, muscle: &str, q: &Quality, above: usize, line_hz: f64)
             q.line_noise,
             format!("{line_hz} Hz line noise"),
         ),
-        (
-            QcItem::Above100Pct,
-            above as f64,
-            above > 0,
-            "samples above 100 %MVC".into(),
-        ),
     ]
     .into_iter()
+    .chain(above)
     .map(|(item, value, flag, note)| QcRow {
         trial: trial.to_string(),
         item,

@@ -283,10 +283,12 @@ fn mvc_trial(
     subject: &str,
     file: PathBuf,
     muscles: Vec<String>,
-    known: &[String],
+    _known: &[String],
 ) -> Result<TrialMeta, String> {
-    if let Some(m) = muscles.iter().find(|m| !known.contains(m)) {
-        return Err(format!("unknown muscle `{m}` (the pipeline has {known:?})"));
+    // muscles the pipeline does not analyse stay listed: the analysis leaves
+    // them out with a warning instead of failing the session
+    if muscles.is_empty() {
+        return Err("an MVC trial must name at least one muscle".into());
     }
     Ok(TrialMeta {
         subject: subject.to_string(),
@@ -601,8 +603,21 @@ mod tests {
         );
         let e = parse_session(&text, &dir, &dir.join("session.toml"), &p).unwrap_err();
         assert!(e.to_string().contains("duplicate trial"), "{e}");
+        // a muscle the pipeline does not analyse is kept for the analysis to
+        // leave out with a warning; an empty list is an error
         let text = format!(
             "{base}{}[[mvc]]\nfile = \"m.csv\"\nmuscles = [\"BIC\"]\n",
+            t("a.csv")
+        );
+        let s = parse_session(&text, &dir, &dir.join("session.toml"), &p).unwrap();
+        assert_eq!(
+            s.mvc[0].kind,
+            TrialKind::Mvc {
+                muscles: vec!["BIC".into()]
+            }
+        );
+        let text = format!(
+            "{base}{}[[mvc]]\nfile = \"m.csv\"\nmuscles = []\n",
             t("a.csv")
         );
         let e = parse_session(&text, &dir, &dir.join("session.toml"), &p).unwrap_err();

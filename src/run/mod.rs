@@ -160,7 +160,7 @@ fn analyse(
         .map(|t| t.file.as_path())
         .chain(session.static_trial.as_deref());
     result.inputs.extend(files.inputs(read_order));
-    result.warnings = plan::unused_files(&session);
+    result.warnings.splice(0..0, plan::unused_files(&session));
     Ok(result)
 }
 

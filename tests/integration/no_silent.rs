@@ -49,6 +49,8 @@ fn skipped_inputs_are_warned_about_and_refused_with_strict() {
         study.join("S02/Session.toml"),
     )
     .unwrap();
+    let mvc = std::fs::read(study.join("S03/mvc_all.csv")).unwrap();
+    std::fs::write(study.join("S03/mvc_BIC.csv"), mvc).unwrap();
     let pipeline = study.join("p.toml");
     std::fs::write(
         &pipeline,
@@ -74,6 +76,10 @@ fn skipped_inputs_are_warned_about_and_refused_with_strict() {
     );
     assert!(
         err.contains("pattern `peak_trunk_degs` matches no metric"),
+        "{err}"
+    );
+    assert!(
+        err.contains("S03: `mvc_BIC.csv` is an MVC trial of BIC, not in emg.muscles: ignored"),
         "{err}"
     );
     let prov = std::fs::read_to_string(out.join("provenance.json")).unwrap();
@@ -116,12 +122,9 @@ fn an_output_folder_holds_exactly_one_run() {
     // a run in which every session fails leaves the previous outputs as they were
     let before = study_files(&out);
     for s in ["S01", "S02", "S03"] {
-        for f in std::fs::read_dir(study.join(s)).unwrap() {
-            let p = f.unwrap().path();
-            if p.file_name().unwrap().to_string_lossy().starts_with("mvc") {
-                std::fs::remove_file(p).unwrap();
-            }
-        }
+        let toml = study.join(s).join("session.toml");
+        let text = std::fs::read_to_string(&toml).unwrap();
+        std::fs::write(&toml, text.replace("mass_kg = ", "mass_kg = -")).unwrap();
     }
     let o = spinelab(&["run", "-q", "--out"], &[&out, &study]);
     assert_ne!(o.status.code(), Some(0));

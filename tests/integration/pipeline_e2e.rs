@@ -297,8 +297,12 @@ fn a_failing_session_does_not_stop_the_others() {
         strict: false,
     };
     let r = run_study(&study, &Pipeline::default(), &opts, &spinelab::run::Quiet).unwrap();
-    assert_eq!(r.sessions.len(), 2, "S03 fails as a whole");
-    assert_eq!(r.failures.len(), 2);
+    assert_eq!(
+        r.sessions.len(),
+        3,
+        "S03, without MVC, keeps its other metrics"
+    );
+    assert_eq!(r.failures.len(), 1);
     assert!(
         r.failures
             .iter()
@@ -306,16 +310,18 @@ fn a_failing_session_does_not_stop_the_others() {
         "{:?}",
         r.failures
     );
+    // every muscle without MVC is named, and only %MVC values are left out
+    let w: Vec<String> = r.warnings.iter().map(ToString::to_string).collect();
     assert!(
-        r.failures
-            .iter()
-            .any(|f| f.session == "S03" && f.full().contains("no MVC trial for muscle")),
-        "{:?}",
-        r.failures
+        w.iter()
+            .any(|w| w.starts_with("S03: no MVC trial for muscles TES, LES, RA")),
+        "{w:?}"
     );
+    let s03 = std::fs::read_to_string(out.join("sessions/S03/trials.csv")).unwrap();
+    assert!(s03.contains(",peak_trunk_deg,") && s03.contains(",peak_tau_L5_nm,"));
+    assert!(s03.contains(",peak_time_s_LES,") && s03.contains(",mdf_hz_LES,"));
+    assert!(!s03.contains("pct_mvc"), "{s03}");
     assert!(out.join("sessions/S01/trials.csv").is_file());
-    assert!(out.join("tables/emg_peak.csv").is_file());
-    assert!(!out.join("sessions/S03").exists());
     std::fs::remove_dir_all(&out).unwrap();
     std::fs::remove_dir_all(&study).unwrap();
 }
