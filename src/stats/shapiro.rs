@@ -107,24 +107,8 @@ fn alnorm_upper(x: f64) -> f64 {
     if upper { temp } else { 1.0 - temp }
 }
 
-/// Shapiro–Wilk test. NaN for n < 3 or zero range; n > 5000 is computed but
-/// outside the range the p-value approximation was fitted on.
-pub fn shapiro(x: &[f64]) -> ShapiroResult {
-    let n = x.len();
-    let nan = ShapiroResult {
-        w: f64::NAN,
-        p_value: f64::NAN,
-    };
-    if n < 3 || x.iter().any(|v| !v.is_finite()) {
-        return nan;
-    }
-    let mut y: Vec<f64> = x.to_vec();
-    y.sort_by(f64::total_cmp);
-    // shift by a central value: W is shift invariant, the arithmetic is better
-    let shift = x[n / 2];
-    for v in y.iter_mut() {
-        *v -= shift;
-    }
+/// The AS R94 coefficients a_1..a_{n/2} of the ordered sample (n >= 3).
+fn coefficients(n: usize) -> Vec<f64> {
     let nn2 = n / 2;
     let an = n as f64;
     let mut a = vec![0.0; nn2];
@@ -158,11 +142,14 @@ pub fn shapiro(x: &[f64]) -> ShapiroResult {
             *ai *= -1.0 / fac;
         }
     }
-    let range = y[n - 1] - y[0];
-    if range < SMALL {
-        return nan;
-    }
-    // W as the squared correlation of the data with the coefficients
+    a
+}
+
+/// W as the squared correlation of the sorted, shifted data `y` with the
+/// coefficients `a`; returns (W, 1 − W).
+fn w_statistic(y: &[f64], a: &[f64], range: f64) -> (f64, f64) {
+    let n = y.len();
+    let an = n as f64;
     let coef = |i: usize, j: usize| -> f64 {
         if i == j {
             0.0
@@ -196,7 +183,13 @@ pub fn shapiro(x: &[f64]) -> ShapiroResult {
     }
     let ssassx = (ssa * ssx).sqrt();
     let w1 = (ssassx - sax) * (ssassx + sax) / (ssa * ssx);
-    let w = 1.0 - w1;
+    (1.0 - w1, w1)
+}
+
+/// The p-value of W for sample size n (exact for n = 3, Royston's
+/// approximations otherwise), given `w1` = 1 − W as computed.
+fn w_p_value(n: usize, w: f64, w1: f64) -> ShapiroResult {
+    let an = n as f64;
     if n == 3 {
         if w < 0.75 {
             return ShapiroResult {
@@ -223,6 +216,33 @@ pub fn shapiro(x: &[f64]) -> ShapiroResult {
         w,
         p_value: alnorm_upper((yy - m) / s),
     }
+}
+
+/// Shapiro–Wilk test. NaN for n < 3 or zero range; n > 5000 is computed but
+/// outside the range the p-value approximation was fitted on.
+pub fn shapiro(x: &[f64]) -> ShapiroResult {
+    let n = x.len();
+    let nan = ShapiroResult {
+        w: f64::NAN,
+        p_value: f64::NAN,
+    };
+    if n < 3 || x.iter().any(|v| !v.is_finite()) {
+        return nan;
+    }
+    let mut y: Vec<f64> = x.to_vec();
+    y.sort_by(f64::total_cmp);
+    // shift by a central value: W is shift invariant, the arithmetic is better
+    let shift = x[n / 2];
+    for v in y.iter_mut() {
+        *v -= shift;
+    }
+    let a = coefficients(n);
+    let range = y[n - 1] - y[0];
+    if range < SMALL {
+        return nan;
+    }
+    let (w, w1) = w_statistic(&y, &a, range);
+    w_p_value(n, w, w1)
 }
 
 #[cfg(test)]

@@ -46,6 +46,100 @@ fn exact_counts(n: usize) -> Vec<f64> {
     c
 }
 
+/// Rank sums (W+, W−) of the positive and the negative non-zero differences.
+fn rank_sums(nonzero: &[f64], ranks: &[f64]) -> (f64, f64) {
+    let r_plus: f64 = nonzero
+        .iter()
+        .zip(ranks)
+        .filter(|(v, _)| **v > 0.0)
+        .map(|(_, r)| r)
+        .sum();
+    let r_minus: f64 = nonzero
+        .iter()
+        .zip(ranks)
+        .filter(|(v, _)| **v < 0.0)
+        .map(|(_, r)| r)
+        .sum();
+    (r_plus, r_minus)
+}
+
+/// The null distribution scipy's `auto` picks for `n_total` pairs.
+fn choose_method(n_total: usize, has_ties: bool, n_zero: usize) -> WilcoxonMethod {
+    if n_total > 50 {
+        WilcoxonMethod::Normal
+    } else if !has_ties && n_zero == 0 {
+        WilcoxonMethod::Exact
+    } else if n_total <= 13 {
+        WilcoxonMethod::Permutation
+    } else {
+        WilcoxonMethod::Normal
+    }
+}
+
+/// Two-sided p of W+ = `r_plus` from the exact distribution for n ranks.
+fn exact_p(n: usize, r_plus: f64) -> f64 {
+    let counts = exact_counts(n);
+    let total = 2f64.powi(n as i32);
+    let pmf: Vec<f64> = counts.iter().map(|c| c / total).collect();
+    let mean = n as f64 * (n as f64 + 1.0) / 4.0;
+    let cdf = |k: usize| -> f64 {
+        if (k as f64) <= mean {
+            pmf[..=k.min(pmf.len() - 1)].iter().sum()
+        } else {
+            1.0 - pmf[(k + 1).min(pmf.len())..].iter().sum::<f64>()
+        }
+    };
+    let sf = |k: usize| -> f64 {
+        if (k as f64) <= mean {
+            pmf[k.min(pmf.len())..].iter().sum()
+        } else {
+            1.0 - pmf[..k].iter().sum::<f64>()
+        }
+    };
+    let lo = sf(r_plus.floor() as usize);
+    let hi = cdf(r_plus.ceil() as usize);
+    (2.0 * lo.min(hi)).clamp(0.0, 1.0)
+}
+
+/// Two-sided p of W+ = `r_plus` over every sign assignment of the (tied) ranks.
+fn permutation_p(ranks: &[f64], r_plus: f64) -> f64 {
+    // every sign assignment of the non-zero differences; zeros only
+    // duplicate assignments and cancel in the proportions
+    let n = ranks.len();
+    let gamma = (r_plus * f64::EPSILON * 100.0).abs();
+    let total = 1usize << n;
+    let (mut le, mut ge) = (0usize, 0usize);
+    for mask in 0..total {
+        let s: f64 = (0..n)
+            .filter(|&i| mask >> i & 1 == 1)
+            .map(|i| ranks[i])
+            .sum();
+        if s <= r_plus + gamma {
+            le += 1;
+        }
+        if s >= r_plus - gamma {
+            ge += 1;
+        }
+    }
+    let p_less = le as f64 / total as f64;
+    let p_greater = ge as f64 / total as f64;
+    (2.0 * p_less.min(p_greater)).clamp(0.0, 1.0)
+}
+
+/// Two-sided p of W+ = `r_plus` by the normal approximation with tie correction.
+fn normal_p(n: usize, ties: &[usize], r_plus: f64) -> f64 {
+    let nf = n as f64;
+    let mn = nf * (nf + 1.0) * 0.25;
+    let tie: f64 = ties.iter().map(|&t| (t * t * t - t) as f64).sum();
+    let se = ((nf * (nf + 1.0) * (2.0 * nf + 1.0) - tie / 2.0) / 24.0).sqrt();
+    let z = (r_plus - mn) / se;
+    if z.is_nan() {
+        f64::NAN
+    } else {
+        (2.0 * norm_cdf(-z.abs())).min(1.0)
+    }
+}
+
 /// Wilcoxon signed-rank test of the differences `d` (e.g. exo - no exo).
 pub fn wilcoxon(d: &[f64]) -> WilcoxonResult {
     let n_total = d.len();
@@ -66,87 +160,14 @@ pub fn wilcoxon(d: &[f64]) -> WilcoxonResult {
     }
     let abs: Vec<f64> = nonzero.iter().map(|v| v.abs()).collect();
     let (ranks, ties) = average_ranks(&abs);
-    let r_plus: f64 = nonzero
-        .iter()
-        .zip(&ranks)
-        .filter(|(v, _)| **v > 0.0)
-        .map(|(_, r)| r)
-        .sum();
-    let r_minus: f64 = nonzero
-        .iter()
-        .zip(&ranks)
-        .filter(|(v, _)| **v < 0.0)
-        .map(|(_, r)| r)
-        .sum();
+    let (r_plus, r_minus) = rank_sums(&nonzero, &ranks);
     let statistic = r_plus.min(r_minus);
     let has_ties = ties.iter().any(|&t| t > 1);
-    let method = if n_total > 50 {
-        WilcoxonMethod::Normal
-    } else if !has_ties && n_zero == 0 {
-        WilcoxonMethod::Exact
-    } else if n_total <= 13 {
-        WilcoxonMethod::Permutation
-    } else {
-        WilcoxonMethod::Normal
-    };
+    let method = choose_method(n_total, has_ties, n_zero);
     let p_value = match method {
-        WilcoxonMethod::Exact => {
-            let counts = exact_counts(n);
-            let total = 2f64.powi(n as i32);
-            let pmf: Vec<f64> = counts.iter().map(|c| c / total).collect();
-            let mean = n as f64 * (n as f64 + 1.0) / 4.0;
-            let cdf = |k: usize| -> f64 {
-                if (k as f64) <= mean {
-                    pmf[..=k.min(pmf.len() - 1)].iter().sum()
-                } else {
-                    1.0 - pmf[(k + 1).min(pmf.len())..].iter().sum::<f64>()
-                }
-            };
-            let sf = |k: usize| -> f64 {
-                if (k as f64) <= mean {
-                    pmf[k.min(pmf.len())..].iter().sum()
-                } else {
-                    1.0 - pmf[..k].iter().sum::<f64>()
-                }
-            };
-            let lo = sf(r_plus.floor() as usize);
-            let hi = cdf(r_plus.ceil() as usize);
-            (2.0 * lo.min(hi)).clamp(0.0, 1.0)
-        }
-        WilcoxonMethod::Permutation => {
-            // every sign assignment of the non-zero differences; zeros only
-            // duplicate assignments and cancel in the proportions
-            let gamma = (r_plus * f64::EPSILON * 100.0).abs();
-            let total = 1usize << n;
-            let (mut le, mut ge) = (0usize, 0usize);
-            for mask in 0..total {
-                let s: f64 = (0..n)
-                    .filter(|&i| mask >> i & 1 == 1)
-                    .map(|i| ranks[i])
-                    .sum();
-                if s <= r_plus + gamma {
-                    le += 1;
-                }
-                if s >= r_plus - gamma {
-                    ge += 1;
-                }
-            }
-            let p_less = le as f64 / total as f64;
-            let p_greater = ge as f64 / total as f64;
-            (2.0 * p_less.min(p_greater)).clamp(0.0, 1.0)
-        }
-        WilcoxonMethod::Normal => {
-            let nf = n as f64;
-            let mn = nf * (nf + 1.0) * 0.25;
-            let tie: f64 = ties.iter().map(|&t| (t * t * t - t) as f64).sum();
-            let se = ((nf * (nf + 1.0) * (2.0 * nf + 1.0) - tie / 2.0) / 24.0).sqrt();
-            let z = (r_plus - mn) / se;
-            if z.is_nan() {
-                f64::NAN
-            } else {
-                (2.0 * norm_cdf(-z.abs())).min(1.0)
-            }
-        }
+        WilcoxonMethod::Exact => exact_p(n, r_plus),
+        WilcoxonMethod::Permutation => permutation_p(&ranks, r_plus),
+        WilcoxonMethod::Normal => normal_p(n, &ties, r_plus),
     };
     WilcoxonResult {
         statistic: if n == 0 { 0.0 } else { statistic },
