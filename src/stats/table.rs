@@ -79,13 +79,18 @@ pub struct StatsTable {
     pub rows: Vec<ComparisonRow>,
 }
 
-/// Compare exo vs no exo for one variable and load.
-pub fn compare(
-    variable: &str,
-    load_kg: f64,
-    means: &[&SubjectMean],
-    cfg: &StatsCfg,
-) -> ComparisonRow {
+/// The paired values of one comparison and the subjects left out.
+struct Pairs {
+    /// Exo value per paired subject, in subject order.
+    exo: Vec<f64>,
+    /// No-exo value per paired subject, in subject order.
+    noexo: Vec<f64>,
+    /// Subjects without both conditions.
+    excluded: Vec<String>,
+}
+
+/// Pairs the exo and no-exo means by subject (sorted, unique subjects).
+fn pair_by_subject(means: &[&SubjectMean]) -> Pairs {
     let mut subjects: Vec<&str> = means.iter().map(|m| m.subject.as_str()).collect();
     subjects.sort();
     subjects.dedup();
@@ -107,26 +112,28 @@ pub fn compare(
             _ => excluded.push(s.to_string()),
         }
     }
-    let n = exo.len();
-    let diff: Vec<f64> = exo.iter().zip(&noexo).map(|(a, b)| a - b).collect();
+    Pairs {
+        exo,
+        noexo,
+        excluded,
+    }
+}
+
+/// Notes on too few pairs or constant differences.
+fn degeneracy_notes(n: usize, diff: &[f64]) -> Vec<String> {
     let mut notes = Vec::new();
     if n < 3 {
         notes.push(format!("n = {n} < 3: normality not tested"));
     }
-    if n >= 2 && sd(&diff) == 0.0 {
+    if n >= 2 && sd(diff) == 0.0 {
         notes.push("all differences equal: t undefined or infinite".into());
     }
-    let t = if n >= 1 {
-        ttest::paired_t(&exo, &noexo, cfg.ci_level)
-    } else {
-        ttest::paired_t(&[], &[], cfg.ci_level)
-    };
-    let shapiro_p_diff = if n >= 3 {
-        shapiro::shapiro(&diff).p_value
-    } else {
-        f64::NAN
-    };
-    let wilcoxon_p = wilcoxon::wilcoxon(&diff).p_value;
+    notes
+}
+
+/// The test to read (`wilcoxon` when Shapiro–Wilk rejects normality of the
+/// differences at α, else `t`), noting the rejection in `notes`.
+fn choose_test(shapiro_p_diff: f64, cfg: &StatsCfg, notes: &mut Vec<String>) -> &'static str {
     let test_used = if shapiro_p_diff < cfg.alpha {
         "wilcoxon"
     } else {
@@ -138,6 +145,36 @@ pub fn compare(
             shapiro_p_diff, cfg.alpha
         ));
     }
+    test_used
+}
+
+/// Compare exo vs no exo for one variable and load.
+pub fn compare(
+    variable: &str,
+    load_kg: f64,
+    means: &[&SubjectMean],
+    cfg: &StatsCfg,
+) -> ComparisonRow {
+    let Pairs {
+        exo,
+        noexo,
+        excluded,
+    } = pair_by_subject(means);
+    let n = exo.len();
+    let diff: Vec<f64> = exo.iter().zip(&noexo).map(|(a, b)| a - b).collect();
+    let mut notes = degeneracy_notes(n, &diff);
+    let t = if n >= 1 {
+        ttest::paired_t(&exo, &noexo, cfg.ci_level)
+    } else {
+        ttest::paired_t(&[], &[], cfg.ci_level)
+    };
+    let shapiro_p_diff = if n >= 3 {
+        shapiro::shapiro(&diff).p_value
+    } else {
+        f64::NAN
+    };
+    let wilcoxon_p = wilcoxon::wilcoxon(&diff).p_value;
+    let test_used = choose_test(shapiro_p_diff, cfg, &mut notes);
     let unit = means.first().map_or_else(String::new, |m| m.unit.clone());
     let (mean_exo, mean_noexo) = (mean(&exo), mean(&noexo));
     let ks_p = |x: &[f64]| {
