@@ -298,15 +298,10 @@ fn poly2(r1: C, r2: C) -> [f64; 3] {
     [one.re, (-r2 + -r1).re, (r1 * r2).re]
 }
 
-fn zpk2sos(z: Vec<C>, p: Vec<C>, k: f64) -> Sos {
-    if z.is_empty() && p.is_empty() {
-        return Sos {
-            sections: vec![[k, 0.0, 0.0, 1.0, 0.0, 0.0]],
-        };
-    }
+/// Pads zeros and poles with zeros at the origin to equal, even counts;
+/// returns them with the number of sections.
+fn pad_to_sections(mut z: Vec<C>, mut p: Vec<C>) -> (Vec<C>, Vec<C>, usize) {
     let zero = C::new(0.0, 0.0);
-    let mut p = p;
-    let mut z = z;
     while p.len() < z.len() {
         p.push(zero);
     }
@@ -318,76 +313,88 @@ fn zpk2sos(z: Vec<C>, p: Vec<C>, k: f64) -> Sos {
         p.push(zero);
         z.push(zero);
     }
-    let mut z = cplxreal(&z);
-    let mut p = cplxreal(&p);
-    let mut ps = Vec::with_capacity(n_sections);
-    let mut zs = Vec::with_capacity(n_sections);
-    for _ in 0..n_sections {
-        // the pole closest to the unit circle
-        let mut i1 = 0;
-        for (i, v) in p.iter().enumerate() {
-            if (1.0 - v.norm()).abs() < (1.0 - p[i1].norm()).abs() {
-                i1 = i;
-            }
+    (z, p, n_sections)
+}
+
+/// Index of the pole closest to the unit circle (the first on a tie).
+fn closest_to_circle(p: &[C]) -> usize {
+    let mut i1 = 0;
+    for (i, v) in p.iter().enumerate() {
+        if (1.0 - v.norm()).abs() < (1.0 - p[i1].norm()).abs() {
+            i1 = i;
         }
-        let p1 = p.remove(i1);
-        let n_real_p = p.iter().filter(|c| real(c)).count();
-        let (p2, z1, z2);
-        if real(&p1) && n_real_p == 0 {
-            // the last real pole: a first-order section
-            let j = nearest(&z, p1, Which::Real);
-            z1 = z.remove(j);
-            p2 = zero;
-            z2 = zero;
-        } else if p.len() + 1 == z.len()
-            && !real(&p1)
-            && n_real_p == 1
-            && z.iter().filter(|c| real(c)).count() == 1
-        {
-            // one real pole and one real zero left: pair p1 with complex zeros
-            let j = nearest(&z, p1, Which::Complex);
-            z1 = z.remove(j);
-            p2 = p1.conj();
-            z2 = z1.conj();
-        } else {
-            if real(&p1) {
-                let mut best: Option<usize> = None;
-                for (i, v) in p.iter().enumerate() {
-                    if real(v)
-                        && best.is_none_or(|b| (v.norm() - 1.0).abs() < (p[b].norm() - 1.0).abs())
-                    {
-                        best = Some(i);
-                    }
-                }
-                p2 = p.remove(best.expect("a real pole remains"));
-            } else {
-                p2 = p1.conj();
-            }
-            if z.is_empty() {
-                z1 = zero;
-                z2 = zero;
-            } else {
-                let j = nearest(&z, p1, Which::Any);
-                let zz = z.remove(j);
-                z1 = zz;
-                if !real(&zz) {
-                    z2 = zz.conj();
-                } else if !z.is_empty() {
-                    let j2 = nearest(&z, p1, Which::Real);
-                    z2 = z.remove(j2);
-                } else {
-                    z2 = zero;
-                }
-            }
-        }
-        ps.push((p1, p2));
-        zs.push((z1, z2));
     }
-    ps.reverse();
-    zs.reverse();
+    i1
+}
+
+/// Removes and returns the partner of pole `p1`: its conjugate if complex,
+/// else the remaining real pole closest to the unit circle.
+fn take_partner_pole(p: &mut Vec<C>, p1: C) -> C {
+    if real(&p1) {
+        let mut best: Option<usize> = None;
+        for (i, v) in p.iter().enumerate() {
+            if real(v) && best.is_none_or(|b| (v.norm() - 1.0).abs() < (p[b].norm() - 1.0).abs()) {
+                best = Some(i);
+            }
+        }
+        p.remove(best.expect("a real pole remains"))
+    } else {
+        p1.conj()
+    }
+}
+
+/// Removes and returns the zeros nearest to pole `p1` for a second-order
+/// section: a conjugate pair, two real zeros, or zeros at the origin.
+fn take_nearest_zeros(z: &mut Vec<C>, p1: C) -> (C, C) {
+    let zero = C::new(0.0, 0.0);
+    if z.is_empty() {
+        return (zero, zero);
+    }
+    let j = nearest(z, p1, Which::Any);
+    let zz = z.remove(j);
+    let z2 = if !real(&zz) {
+        zz.conj()
+    } else if !z.is_empty() {
+        let j2 = nearest(z, p1, Which::Real);
+        z.remove(j2)
+    } else {
+        zero
+    };
+    (zz, z2)
+}
+
+/// Removes the next section's poles and zeros from `p` and `z`:
+/// ((p1, p2), (z1, z2)) with p1 the pole closest to the unit circle.
+fn take_section(z: &mut Vec<C>, p: &mut Vec<C>) -> ((C, C), (C, C)) {
+    let zero = C::new(0.0, 0.0);
+    let i1 = closest_to_circle(p);
+    let p1 = p.remove(i1);
+    let n_real_p = p.iter().filter(|c| real(c)).count();
+    if real(&p1) && n_real_p == 0 {
+        // the last real pole: a first-order section
+        let j = nearest(z, p1, Which::Real);
+        let z1 = z.remove(j);
+        ((p1, zero), (z1, zero))
+    } else if p.len() + 1 == z.len()
+        && !real(&p1)
+        && n_real_p == 1
+        && z.iter().filter(|c| real(c)).count() == 1
+    {
+        // one real pole and one real zero left: pair p1 with complex zeros
+        let j = nearest(z, p1, Which::Complex);
+        let z1 = z.remove(j);
+        ((p1, p1.conj()), (z1, z1.conj()))
+    } else {
+        let p2 = take_partner_pole(p, p1);
+        ((p1, p2), take_nearest_zeros(z, p1))
+    }
+}
+
+/// Section coefficients from pole and zero pairs, the gain `k` in the first.
+fn sections_from_pairs(ps: &[(C, C)], zs: &[(C, C)], k: f64) -> Sos {
     let sections = ps
         .iter()
-        .zip(&zs)
+        .zip(zs)
         .enumerate()
         .map(|(i, (&(p1, p2), &(z1, z2)))| {
             let g = if i == 0 { k } else { 1.0 };
@@ -397,6 +404,29 @@ fn zpk2sos(z: Vec<C>, p: Vec<C>, k: f64) -> Sos {
         })
         .collect();
     Sos { sections }
+}
+
+/// Pairs poles and zeros into second-order sections (step 5 of the module
+/// doc), the poles closest to the unit circle last.
+fn zpk2sos(z: Vec<C>, p: Vec<C>, k: f64) -> Sos {
+    if z.is_empty() && p.is_empty() {
+        return Sos {
+            sections: vec![[k, 0.0, 0.0, 1.0, 0.0, 0.0]],
+        };
+    }
+    let (z, p, n_sections) = pad_to_sections(z, p);
+    let mut z = cplxreal(&z);
+    let mut p = cplxreal(&p);
+    let mut ps = Vec::with_capacity(n_sections);
+    let mut zs = Vec::with_capacity(n_sections);
+    for _ in 0..n_sections {
+        let (pp, zz) = take_section(&mut z, &mut p);
+        ps.push(pp);
+        zs.push(zz);
+    }
+    ps.reverse();
+    zs.reverse();
+    sections_from_pairs(&ps, &zs, k)
 }
 
 #[cfg(test)]
