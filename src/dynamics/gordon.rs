@@ -94,59 +94,110 @@ fn distal_mass_and_gamma(segs: &[Segment]) -> (Vec<f64>, Vec<f64>) {
     (s, gamma)
 }
 
+/// The frame-independent terms of the chain's equations of motion.
+struct ChainTerms<'a> {
+    /// The segments, proximal to distal.
+    segs: &'a [Segment],
+    /// γ_i = l_i S_i + m_i ρ_i.
+    gamma: Vec<f64>,
+    /// M_ii.
+    diag: Vec<f64>,
+}
+
+impl<'a> ChainTerms<'a> {
+    /// S_i, γ_i and M_ii of the chain.
+    fn new(segs: &'a [Segment]) -> Self {
+        let (s, gamma) = distal_mass_and_gamma(segs);
+        let diag = (0..segs.len())
+            .map(|i| mass_diagonal(&segs[i], s[i]))
+            .collect();
+        ChainTerms { segs, gamma, diag }
+    }
+
+    /// a_ij = l_min(i,j) γ_max(i,j).
+    fn a(&self, i: usize, j: usize) -> f64 {
+        self.segs[i.min(j)].length * self.gamma[i.max(j)]
+    }
+}
+
+/// Row i of M q̈ and of C q̇² at frame `f`, for the angles `q` of that frame.
+fn inertial_and_velocity(
+    c: &ChainTerms,
+    m: &ChainMotion,
+    q: &[f64],
+    i: usize,
+    f: usize,
+) -> (f64, f64) {
+    let mut mi = 0.0;
+    let mut ci = 0.0;
+    for j in 0..q.len() {
+        let qdd = m.qdd[j][f];
+        if i == j {
+            mi += c.diag[i] * qdd;
+        } else {
+            let d = q[i] - q[j];
+            mi += c.a(i, j) * d.cos() * qdd;
+            ci += c.a(i, j) * d.sin() * m.qd[j][f] * m.qd[j][f];
+        }
+    }
+    (mi, ci)
+}
+
+/// E_i at frame `f`: the tip force `[fx, fy]` plus the point forces on
+/// coordinate i, given cos q and sin q of that frame.
+fn external_moment(
+    segs: &[Segment],
+    m: &ChainMotion,
+    [fx, fy]: [f64; 2],
+    (cq, sq): (&[f64], &[f64]),
+    i: usize,
+    f: usize,
+) -> f64 {
+    let mut e = segs[i].length * (fy * cq[i] - fx * sq[i]);
+    for pf in &m.point_forces {
+        let [px, py] = pf.force[f];
+        if i < pf.segment {
+            e += segs[i].length * (-sq[i] * px + cq[i] * py);
+        } else if i == pf.segment {
+            // a n_i - b u_i
+            let dx = -pf.along * sq[i] - pf.normal * cq[i];
+            let dy = pf.along * cq[i] - pf.normal * sq[i];
+            e += dx * px + dy * py;
+        }
+    }
+    e
+}
+
+/// Fills `generalised` with the generalised forces of frame `f`:
+/// [M q̈, C q̇², −G, −E].
+fn generalised_forces(c: &ChainTerms, m: &ChainMotion, f: usize, generalised: &mut [Vec<f64>; 4]) {
+    let n = c.segs.len();
+    let q: Vec<f64> = (0..n).map(|i| m.q[i][f]).collect();
+    let (cq, sq): (Vec<f64>, Vec<f64>) = q.iter().map(|v| (v.cos(), v.sin())).unzip();
+    let [gx, gy] = m.g_eff[f];
+    let tip = m.tip_force[f];
+    for i in 0..n {
+        let (mi, ci) = inertial_and_velocity(c, m, &q, i, f);
+        let g = c.gamma[i] * (-gx * sq[i] + gy * cq[i]);
+        let e = external_moment(c.segs, m, tip, (&cq, &sq), i, f);
+        generalised[0][i] = mi;
+        generalised[1][i] = ci;
+        generalised[2][i] = -g;
+        generalised[3][i] = -e;
+    }
+}
+
 /// Inverse dynamics over all frames.
 pub fn inverse_dynamics(segs: &[Segment], m: &ChainMotion) -> Torques {
     let n = segs.len();
     let frames = m.g_eff.len();
-    let (s, gamma) = distal_mass_and_gamma(segs);
-    let a = |i: usize, j: usize| segs[i.min(j)].length * gamma[i.max(j)];
-    let diag: Vec<f64> = (0..n)
-        .map(|i| {
-            segs[i].inertia
-                + segs[i].mass * segs[i].com * segs[i].com
-                + segs[i].length * segs[i].length * s[i]
-        })
-        .collect();
+    let c = ChainTerms::new(segs);
     let zeros = || vec![vec![0.0; frames]; n];
     let (mut inertial, mut velocity, mut gravity, mut external) =
         (zeros(), zeros(), zeros(), zeros());
     let mut generalised = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
     for f in 0..frames {
-        let q: Vec<f64> = (0..n).map(|i| m.q[i][f]).collect();
-        let (cq, sq): (Vec<f64>, Vec<f64>) = q.iter().map(|v| (v.cos(), v.sin())).unzip();
-        let [gx, gy] = m.g_eff[f];
-        let [fx, fy] = m.tip_force[f];
-        for i in 0..n {
-            let mut mi = 0.0;
-            let mut ci = 0.0;
-            for j in 0..n {
-                let qdd = m.qdd[j][f];
-                if i == j {
-                    mi += diag[i] * qdd;
-                } else {
-                    let d = q[i] - q[j];
-                    mi += a(i, j) * d.cos() * qdd;
-                    ci += a(i, j) * d.sin() * m.qd[j][f] * m.qd[j][f];
-                }
-            }
-            let g = gamma[i] * (-gx * sq[i] + gy * cq[i]);
-            let mut e = segs[i].length * (fy * cq[i] - fx * sq[i]);
-            for pf in &m.point_forces {
-                let [px, py] = pf.force[f];
-                if i < pf.segment {
-                    e += segs[i].length * (-sq[i] * px + cq[i] * py);
-                } else if i == pf.segment {
-                    // a n_i - b u_i
-                    let dx = -pf.along * sq[i] - pf.normal * cq[i];
-                    let dy = pf.along * cq[i] - pf.normal * sq[i];
-                    e += dx * px + dy * py;
-                }
-            }
-            generalised[0][i] = mi;
-            generalised[1][i] = ci;
-            generalised[2][i] = -g;
-            generalised[3][i] = -e;
-        }
+        generalised_forces(&c, m, f, &mut generalised);
         // back-substitute each part: tau_i = T_i + tau_{i+1}
         for (part, out) in
             generalised
