@@ -78,11 +78,64 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// Render a figure as SVG.
-pub fn svg(f: &Figure) -> String {
-    let (w, h) = (640.0, 400.0);
-    let (ml, mr, mt, mb) = (70.0, 20.0, 40.0, 50.0);
-    let (pw, ph) = (w - ml - mr, h - mt - mb);
+/// The canvas, the plot area within its margins and the y-axis scale.
+#[derive(Debug, Clone, Copy)]
+struct Canvas {
+    /// Width.
+    w: f64,
+    /// Height.
+    h: f64,
+    /// Left margin.
+    ml: f64,
+    /// Top margin.
+    mt: f64,
+    /// Plot area width.
+    pw: f64,
+    /// Plot area height.
+    ph: f64,
+    /// Bottom of the y axis.
+    y0: f64,
+    /// Top of the y axis.
+    y1: f64,
+    /// y tick step.
+    step: f64,
+}
+
+impl Canvas {
+    /// The 640 × 400 canvas with a y axis covering `lo..hi` in nice steps.
+    fn new(lo: f64, hi: f64) -> Self {
+        let (w, h) = (640.0, 400.0);
+        let (ml, mr, mt, mb) = (70.0, 20.0, 40.0, 50.0);
+        let (pw, ph) = (w - ml - mr, h - mt - mb);
+        let step = nice_step(hi - lo);
+        let (y0, y1) = ((lo / step).floor() * step, (hi / step).ceil() * step);
+        Canvas {
+            w,
+            h,
+            ml,
+            mt,
+            pw,
+            ph,
+            y0,
+            y1,
+            step,
+        }
+    }
+
+    /// Horizontal position of a cycle percentage.
+    fn x(&self, pct: f64) -> f64 {
+        self.ml + pct / 100.0 * self.pw
+    }
+
+    /// Vertical position of a value.
+    fn y(&self, v: f64) -> f64 {
+        self.mt + (self.y1 - v) / (self.y1 - self.y0) * self.ph
+    }
+}
+
+/// The y range the series' mean ± SD span (0..1 when none is finite; at
+/// least 1 wide).
+fn y_range(f: &Figure) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for s in &f.series {
@@ -101,11 +154,12 @@ pub fn svg(f: &Figure) -> String {
     if hi - lo < 1e-12 {
         hi = lo + 1.0;
     }
-    let step = nice_step(hi - lo);
-    let (y0, y1) = ((lo / step).floor() * step, (hi / step).ceil() * step);
-    let x = |pct: f64| ml + pct / 100.0 * pw;
-    let y = |v: f64| mt + (y1 - v) / (y1 - y0) * ph;
-    let mut out = String::new();
+    (lo, hi)
+}
+
+/// Writes the opening `<svg>` tag, the background and the title.
+fn write_head(out: &mut String, f: &Figure, c: Canvas) {
+    let Canvas { w, h, .. } = c;
     let _ = writeln!(
         out,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="12">"#
@@ -117,10 +171,21 @@ pub fn svg(f: &Figure) -> String {
         w / 2.0,
         esc(&f.title)
     );
-    // grid and ticks
+}
+
+/// Writes the horizontal grid lines and the y tick labels.
+fn write_y_grid(out: &mut String, c: Canvas) {
+    let Canvas {
+        ml,
+        pw,
+        y0,
+        y1,
+        step,
+        ..
+    } = c;
     let mut v = y0;
     while v <= y1 + step * 1e-9 {
-        let yy = y(v);
+        let yy = c.y(v);
         let _ = writeln!(
             out,
             r##"<line x1="{ml}" y1="{yy:.2}" x2="{:.2}" y2="{yy:.2}" stroke="#dddddd"/>"##,
@@ -135,9 +200,14 @@ pub fn svg(f: &Figure) -> String {
         );
         v += step;
     }
+}
+
+/// Writes the x ticks and labels every 10 % of the cycle.
+fn write_x_ticks(out: &mut String, c: Canvas) {
+    let Canvas { mt, ph, .. } = c;
     for k in 0..=10 {
         let pct = k as f64 * 10.0;
-        let xx = x(pct);
+        let xx = c.x(pct);
         let _ = writeln!(
             out,
             r##"<line x1="{xx:.2}" y1="{:.2}" x2="{xx:.2}" y2="{:.2}" stroke="#333333"/>"##,
@@ -151,6 +221,13 @@ pub fn svg(f: &Figure) -> String {
             pct as i64
         );
     }
+}
+
+/// Writes the plot frame and the x and y axis labels.
+fn write_axes(out: &mut String, f: &Figure, c: Canvas) {
+    let Canvas {
+        h, ml, mt, pw, ph, ..
+    } = c;
     let _ = writeln!(
         out,
         r##"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="#333333"/>"##
@@ -167,50 +244,56 @@ pub fn svg(f: &Figure) -> String {
         mt + ph / 2.0,
         esc(&f.y_label)
     );
-    for s in &f.series {
-        let n = s.mean.len();
-        if n < 2 {
-            continue;
-        }
-        let px = |k: usize| 100.0 * k as f64 / (n - 1) as f64;
-        if s.sd.iter().all(|d| d.is_finite()) {
-            let mut d = String::new();
-            for k in 0..n {
-                let _ = write!(
-                    d,
-                    "{}{:.2},{:.2} ",
-                    if k == 0 { "M" } else { "L" },
-                    x(px(k)),
-                    y(s.mean[k] + s.sd[k])
-                );
-            }
-            for k in (0..n).rev() {
-                let _ = write!(d, "L{:.2},{:.2} ", x(px(k)), y(s.mean[k] - s.sd[k]));
-            }
-            let _ = writeln!(
-                out,
-                r#"<path d="{}Z" fill="{}" fill-opacity="0.18" stroke="none"/>"#,
-                d, s.colour
-            );
-        }
+}
+
+/// Writes one series: its ± SD band (when every SD is finite) and its mean line.
+fn write_series(out: &mut String, s: &Series, c: Canvas) {
+    let n = s.mean.len();
+    if n < 2 {
+        return;
+    }
+    let px = |k: usize| 100.0 * k as f64 / (n - 1) as f64;
+    if s.sd.iter().all(|d| d.is_finite()) {
         let mut d = String::new();
         for k in 0..n {
             let _ = write!(
                 d,
                 "{}{:.2},{:.2} ",
                 if k == 0 { "M" } else { "L" },
-                x(px(k)),
-                y(s.mean[k])
+                c.x(px(k)),
+                c.y(s.mean[k] + s.sd[k])
             );
+        }
+        for k in (0..n).rev() {
+            let _ = write!(d, "L{:.2},{:.2} ", c.x(px(k)), c.y(s.mean[k] - s.sd[k]));
         }
         let _ = writeln!(
             out,
-            r#"<path d="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
-            d.trim_end(),
-            s.colour
+            r#"<path d="{}Z" fill="{}" fill-opacity="0.18" stroke="none"/>"#,
+            d, s.colour
         );
     }
-    // legend
+    let mut d = String::new();
+    for k in 0..n {
+        let _ = write!(
+            d,
+            "{}{:.2},{:.2} ",
+            if k == 0 { "M" } else { "L" },
+            c.x(px(k)),
+            c.y(s.mean[k])
+        );
+    }
+    let _ = writeln!(
+        out,
+        r#"<path d="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
+        d.trim_end(),
+        s.colour
+    );
+}
+
+/// Writes the legend: a swatch and a label per series.
+fn write_legend(out: &mut String, f: &Figure, c: Canvas) {
+    let Canvas { ml, mt, pw, .. } = c;
     for (i, s) in f.series.iter().enumerate() {
         let ly = mt + 14.0 + 18.0 * i as f64;
         let lx = ml + pw - 262.0;
@@ -229,6 +312,23 @@ pub fn svg(f: &Figure) -> String {
             s.n
         );
     }
+}
+
+/// Render a figure as SVG.
+pub fn svg(f: &Figure) -> String {
+    let (lo, hi) = y_range(f);
+    let c = Canvas::new(lo, hi);
+    let mut out = String::new();
+    write_head(&mut out, f, c);
+    // grid and ticks
+    write_y_grid(&mut out, c);
+    write_x_ticks(&mut out, c);
+    write_axes(&mut out, f, c);
+    for s in &f.series {
+        write_series(&mut out, s, c);
+    }
+    // legend
+    write_legend(&mut out, f, c);
     out.push_str("</svg>\n");
     out
 }
