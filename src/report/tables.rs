@@ -116,21 +116,25 @@ pub fn to_csv(t: &StatsTable) -> Result<String, FrameError> {
     }
 }
 
-/// The table as Markdown, rounded for reading, with its notes.
-pub fn to_markdown(t: &StatsTable, alpha: f64, ci_level: f64) -> String {
+/// The unit shared by all rows (after dropping consecutive repeats), if one.
+fn common_unit(t: &StatsTable) -> Option<&str> {
     let mut units: Vec<&str> = t.rows.iter().map(|r| r.unit.as_str()).collect();
     units.dedup();
-    let one_unit = if units.len() == 1 {
+    if units.len() == 1 {
         Some(units[0])
     } else {
         None
-    };
+    }
+}
+
+/// The Markdown header cells; the unit goes into the headers when shared,
+/// else into its own column.
+fn markdown_head(one_unit: Option<&str>, ci_level: f64) -> Vec<String> {
     let u = |label: &str| match one_unit {
         Some(unit) => format!("{label} ({unit})"),
         None => label.to_string(),
     };
     let ci = format!("{:.0} % CI", ci_level * 100.0);
-    let mut out = format!("# {}\n\n", t.title);
     let mut head = vec![
         "Variable".to_string(),
         "Load (kg)".into(),
@@ -153,6 +157,61 @@ pub fn to_markdown(t: &StatsTable, alpha: f64, ci_level: f64) -> String {
     if one_unit.is_none() {
         head.insert(1, "Unit".into());
     }
+    head
+}
+
+/// The rounded Markdown cells of one row (`*` marks p (Holm) < α).
+fn markdown_cells(r: &ComparisonRow, alpha: f64, one_unit: Option<&str>) -> Vec<String> {
+    let sig = if r.p_holm < alpha { " *" } else { "" };
+    let mut cells = vec![
+        r.variable.clone(),
+        fixed(r.load_kg, 0),
+        r.n.to_string(),
+        format!("{} ± {}", fixed(r.mean_noexo, 2), fixed(r.sd_noexo, 2)),
+        format!("{} ± {}", fixed(r.mean_exo, 2), fixed(r.sd_exo, 2)),
+        fixed(r.change_pct, 1),
+        format!(
+            "{} / {} / {}",
+            pvalue(r.ks_p_noexo),
+            pvalue(r.ks_p_exo),
+            pvalue(r.ks_p_diff)
+        ),
+        pvalue(r.lilliefors_p_diff),
+        pvalue(r.shapiro_p_diff),
+        format!("{} ({})", fixed(r.t.t, 2), fixed(r.t.df, 0)),
+        pvalue(r.t.p_value),
+        format!("[{}, {}]", fixed(r.t.ci_low, 2), fixed(r.t.ci_high, 2)),
+        fixed(r.t.dz, 2),
+        fixed(r.t.dav, 2),
+        pvalue(r.wilcoxon_p),
+        format!("{}{sig}", pvalue(r.p_holm)),
+        r.test_used.to_string(),
+    ];
+    if one_unit.is_none() {
+        cells.insert(1, r.unit.clone());
+    }
+    cells
+}
+
+/// Appends the row's exclusions and notes, labelled with variable and load.
+fn push_row_notes(r: &ComparisonRow, notes: &mut Vec<String>) {
+    let label = format!("{} at {} kg", r.variable, fixed(r.load_kg, 0));
+    if !r.excluded.is_empty() {
+        notes.push(format!(
+            "{label}: excluded (a condition missing): {}",
+            r.excluded.join(", ")
+        ));
+    }
+    for n in &r.notes {
+        notes.push(format!("{label}: {n}"));
+    }
+}
+
+/// The table as Markdown, rounded for reading, with its notes.
+pub fn to_markdown(t: &StatsTable, alpha: f64, ci_level: f64) -> String {
+    let one_unit = common_unit(t);
+    let mut out = format!("# {}\n\n", t.title);
+    let head = markdown_head(one_unit, ci_level);
     out.push_str(&format!("| {} |\n", head.join(" | ")));
     out.push_str(&format!(
         "|{}\n",
@@ -160,45 +219,9 @@ pub fn to_markdown(t: &StatsTable, alpha: f64, ci_level: f64) -> String {
     ));
     let mut notes = Vec::new();
     for r in &t.rows {
-        let sig = if r.p_holm < alpha { " *" } else { "" };
-        let mut cells = vec![
-            r.variable.clone(),
-            fixed(r.load_kg, 0),
-            r.n.to_string(),
-            format!("{} ± {}", fixed(r.mean_noexo, 2), fixed(r.sd_noexo, 2)),
-            format!("{} ± {}", fixed(r.mean_exo, 2), fixed(r.sd_exo, 2)),
-            fixed(r.change_pct, 1),
-            format!(
-                "{} / {} / {}",
-                pvalue(r.ks_p_noexo),
-                pvalue(r.ks_p_exo),
-                pvalue(r.ks_p_diff)
-            ),
-            pvalue(r.lilliefors_p_diff),
-            pvalue(r.shapiro_p_diff),
-            format!("{} ({})", fixed(r.t.t, 2), fixed(r.t.df, 0)),
-            pvalue(r.t.p_value),
-            format!("[{}, {}]", fixed(r.t.ci_low, 2), fixed(r.t.ci_high, 2)),
-            fixed(r.t.dz, 2),
-            fixed(r.t.dav, 2),
-            pvalue(r.wilcoxon_p),
-            format!("{}{sig}", pvalue(r.p_holm)),
-            r.test_used.to_string(),
-        ];
-        if one_unit.is_none() {
-            cells.insert(1, r.unit.clone());
-        }
+        let cells = markdown_cells(r, alpha, one_unit);
         out.push_str(&format!("| {} |\n", cells.join(" | ")));
-        let label = format!("{} at {} kg", r.variable, fixed(r.load_kg, 0));
-        if !r.excluded.is_empty() {
-            notes.push(format!(
-                "{label}: excluded (a condition missing): {}",
-                r.excluded.join(", ")
-            ));
-        }
-        for n in &r.notes {
-            notes.push(format!("{label}: {n}"));
-        }
+        push_row_notes(r, &mut notes);
     }
     out.push_str(&format!(
         "\nDifferences are exo − no exo; subject values are means over repetitions. \
