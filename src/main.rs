@@ -319,6 +319,23 @@ fn warn(warnings: &[spinelab::outcome::Warning]) {
     }
 }
 
+/// One line per flagged QC item and load: the flagged trials per condition.
+fn qc_summary(qc: &[spinelab::outcome::QcCount]) {
+    for pair in qc.chunks(2) {
+        let [no, yes] = pair else { continue };
+        eprintln!(
+            "spinelab: QC {} {} at {} kg: {}/{} trials flagged with exo, {}/{} without",
+            no.name,
+            no.item,
+            spinelab::format::fixed(no.load_kg, 1),
+            yes.flagged,
+            yes.trials,
+            no.flagged,
+            no.trials
+        );
+    }
+}
+
 fn cmd_run(
     study: &Path,
     pipeline: Option<&Path>,
@@ -330,6 +347,9 @@ fn cmd_run(
     let shown: &dyn Progress = if quiet { &Quiet } else { &terminal };
     let r = run::run_study(study, &p, opts, shown)?;
     warn(&r.warnings);
+    if !quiet {
+        qc_summary(&r.qc);
+    }
     if !quiet {
         eprintln!(
             "spinelab: {} sessions, {} trials; outputs in {}",
@@ -450,6 +470,8 @@ fn cmd_demo(dir: Option<PathBuf>, seed: u64, force: bool) -> anyhow::Result<()> 
     let start = std::time::Instant::now();
     let (r, out) = run::demo(&dir, &opts, &progress::Terminal::default(), force)?;
     let elapsed = start.elapsed();
+    warn(&r.warnings);
+    qc_summary(&r.qc);
     if let Some(t) = r.tables.first() {
         let main_table = out.join("tables").join(format!("{}.md", t.name));
         print!(

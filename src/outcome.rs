@@ -236,6 +236,23 @@ pub enum QcItem {
 }
 
 impl QcItem {
+    /// Every item, in `qc.csv` order.
+    pub const ALL: [QcItem; 8] = [
+        QcItem::FilledFrames,
+        QcItem::UnfilledGap,
+        QcItem::Cycles,
+        QcItem::EmgSdV,
+        QcItem::EmgClipFraction,
+        QcItem::EmgLineRatio,
+        QcItem::Above100Pct,
+        QcItem::Failed,
+    ];
+
+    /// The item a `qc.csv` name stands for.
+    pub fn from_name(name: &str) -> Option<QcItem> {
+        QcItem::ALL.into_iter().find(|i| i.as_str() == name)
+    }
+
     /// The name in `qc.csv`.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -272,6 +289,28 @@ pub struct QcRow {
     pub flag: bool,
     /// Words.
     pub note: String,
+}
+
+/// How many processed trials of one condition carry a QC flag.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct QcCount {
+    /// The QC item.
+    #[serde(serialize_with = "item_name")]
+    pub item: QcItem,
+    /// Muscle or marker.
+    pub name: String,
+    /// With the exoskeleton.
+    pub exo: bool,
+    /// Hand load, kg.
+    pub load_kg: f64,
+    /// Trials with the flag.
+    pub flagged: usize,
+    /// Trials processed in the condition.
+    pub trials: usize,
+}
+
+fn item_name<S: serde::Serializer>(item: &QcItem, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(item.as_str())
 }
 
 /// Normalised curves of one trial: `values[variable][cycle][point]`.
@@ -369,6 +408,8 @@ pub struct StudyResult {
     pub tables: Vec<StatsTable>,
     /// What the run left out, in order.
     pub warnings: Vec<Warning>,
+    /// QC flags counted per condition.
+    pub qc: Vec<QcCount>,
 }
 
 impl StudyResult {

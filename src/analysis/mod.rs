@@ -9,6 +9,7 @@
 
 pub mod mvc;
 pub mod planner;
+pub mod qc;
 pub mod trial;
 
 use std::path::{Path, PathBuf};

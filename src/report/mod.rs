@@ -12,7 +12,7 @@ pub mod tables;
 
 use std::path::{Path, PathBuf};
 
-use crate::outcome::{SessionResult, StudyResult};
+use crate::outcome::{QcCount, SessionResult, StudyResult};
 use crate::pipeline::Pipeline;
 use crate::stats::frames::FrameError;
 use crate::stats::metrics::MetricRow;
@@ -64,7 +64,7 @@ pub fn render_study(
     ));
     files.push(OutputFile::new(
         "provenance.json",
-        provenance::provenance(p, &r.sessions, &r.failures, &r.warnings, base),
+        provenance::provenance(p, &r.sessions, &r.failures, &r.warnings, &r.qc, base),
     ));
     Ok(files)
 }
@@ -99,12 +99,17 @@ pub fn render_tables(
 }
 
 /// `spinelab process`: one session's files and its provenance beside them.
-pub fn render_process(s: &SessionResult, p: &Pipeline, base: &Path) -> Vec<OutputFile> {
+pub fn render_process(
+    s: &SessionResult,
+    qc: &[QcCount],
+    p: &Pipeline,
+    base: &Path,
+) -> Vec<OutputFile> {
     let mut files = session::files(s);
     let sessions = std::slice::from_ref(s);
     files.push(OutputFile::new(
         session::folder(s).join("provenance.json"),
-        provenance::provenance(p, sessions, &s.failures, &s.warnings, base),
+        provenance::provenance(p, sessions, &s.failures, &s.warnings, qc, base),
     ));
     files
 }

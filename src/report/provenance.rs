@@ -8,7 +8,7 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 
-use crate::outcome::{Failure, QcItem, SessionResult, Warning};
+use crate::outcome::{Failure, QcCount, QcItem, SessionResult, Warning};
 use crate::pipeline::Pipeline;
 
 fn rel(path: &Path, base: &Path) -> String {
@@ -22,6 +22,7 @@ pub fn provenance(
     sessions: &[SessionResult],
     failures: &[Failure],
     warnings: &[Warning],
+    qc: &[QcCount],
     base: &Path,
 ) -> String {
     let pipeline = serde_json::to_value(p).expect("a pipeline serialises");
@@ -60,6 +61,7 @@ pub fn provenance(
         "inputs": inputs,
         "subjects": subjects,
         "failures": failures,
+        "qc_flags": qc,
         "warnings": warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
     });
     let mut s = serde_json::to_string_pretty(&doc).expect("JSON serialises");

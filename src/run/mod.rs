@@ -24,6 +24,7 @@ pub mod convert;
 pub mod emg_tool;
 pub mod files;
 pub mod plan;
+pub mod readback;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -39,7 +40,7 @@ use crate::ingest::IngestError;
 use crate::outcome::{Cause, Failure, SessionResult, StudyResult, Warning};
 use crate::pipeline::Pipeline;
 use crate::report::{self, OutputFile};
-use crate::stats::metrics::{self, MetricRow, MetricsError};
+use crate::stats::metrics::{MetricRow, MetricsError};
 use crate::stats::table::StatsTable;
 use files::SessionFiles;
 use plan::Planned;
@@ -250,7 +251,9 @@ pub fn run_study(
         )));
     }
     let rows: Vec<MetricRow> = sessions.iter().flat_map(|s| s.metrics().cloned()).collect();
-    let (tables, unmatched) = study_tables(&rows, p)?;
+    let (mut tables, unmatched) = study_tables(&rows, p)?;
+    let qc = analysis::qc::counts(&sessions);
+    analysis::qc::annotate(&mut tables, &qc);
     warnings.extend(sessions.iter().flat_map(|s| s.warnings.iter().cloned()));
     warnings.extend(unmatched);
     strict(&warnings, opts)?;
@@ -259,6 +262,7 @@ pub fn run_study(
         failures,
         tables,
         warnings,
+        qc,
     };
     let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
     let files = report::render_study(&result, &rows, p, &base)?;
@@ -266,26 +270,19 @@ pub fn run_study(
     Ok(result)
 }
 
-/// `spinelab stats OUT`: regenerate `OUT/tables/` from `OUT/sessions/*/trials.csv`.
+/// `spinelab stats OUT`: regenerate `OUT/tables/` from `OUT/sessions/*/`
+/// (`trials.csv` for the numbers, `qc.csv` for the QC notes).
 pub fn stats_from_out(out: &Path, p: &Pipeline) -> Result<Vec<StatsTable>, RunError> {
-    let dir = out.join("sessions");
-    let mut found: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map_err(|e| IngestError::file(&dir, crate::ingest::ErrorKind::Io(e)))?
-        .filter_map(Result::ok)
-        .map(|e| e.path().join("trials.csv"))
-        .filter(|p| p.is_file())
-        .collect();
-    found.sort();
-    if found.is_empty() {
-        return Err(RunError::NoSessions(dir));
-    }
     let mut rows = Vec::new();
-    for f in &found {
-        let text = std::fs::read_to_string(f)
-            .map_err(|e| IngestError::file(f, crate::ingest::ErrorKind::Io(e)))?;
-        rows.extend(metrics::parse_csv(&text, f)?);
+    let mut trials_qc = Vec::new();
+    for dir in readback::session_folders(out)? {
+        let r = readback::session(&dir)?;
+        rows.extend(r.rows);
+        trials_qc.extend(r.trials);
     }
-    let (tables, _) = study_tables(&rows, p)?;
+    let (mut tables, _) = study_tables(&rows, p)?;
+    let qc = analysis::qc::counts_of(trials_qc.iter().map(|(e, l, q)| (*e, *l, q.as_slice())));
+    analysis::qc::annotate(&mut tables, &qc);
     let files = report::render_tables(&tables, &rows, p)?;
     let in_tables: Vec<OutputFile> = files
         .into_iter()
@@ -305,10 +302,15 @@ pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<Sessio
             .map_or_else(|| dir.to_path_buf(), Path::to_path_buf)
     });
     let folder = report::session::folder(&s);
-    let in_folder: Vec<OutputFile> = report::render_process(&s, p, &base)
-        .into_iter()
-        .map(|f| OutputFile::new(f.path.strip_prefix(&folder).unwrap_or(&f.path), f.bytes))
-        .collect();
+    let in_folder: Vec<OutputFile> = report::render_process(
+        &s,
+        &analysis::qc::counts(std::slice::from_ref(&s)),
+        p,
+        &base,
+    )
+    .into_iter()
+    .map(|f| OutputFile::new(f.path.strip_prefix(&folder).unwrap_or(&f.path), f.bytes))
+    .collect();
     files::replace_dir(&opts.out.join(&folder), &in_folder)?;
     Ok(s)
 }

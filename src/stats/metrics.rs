@@ -92,7 +92,8 @@ pub struct MetricsError {
 }
 
 /// Split a CSV line honouring double quotes.
-fn split_csv(line: &str) -> Vec<String> {
+/// The cells of one CSV line (double quotes as `format::field` writes them).
+pub fn split_csv(line: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut cur = String::new();
     let mut quoted = false;
