@@ -66,9 +66,24 @@ impl ConfigError {
             path: path.to_path_buf(),
             line,
             column,
-            message: err.message().replace('\n', " ").trim().to_string(),
+            message: plain_types(err.message().replace('\n', " ").trim()),
         }
     }
+}
+
+/// The parser's type names in words a user of the file knows.
+fn plain_types(message: &str) -> String {
+    let mut m = message.to_string();
+    for (rust, plain) in [
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected f64", "expected a number"),
+        ("expected a boolean", "expected true or false"),
+    ] {
+        m = m.replace(rust, plain);
+    }
+    m
 }
 
 /// Collects the problems of a configuration file, so that a file with several
@@ -193,6 +208,19 @@ mod tests {
         assert!(p.regex().is_match("ab"));
         assert_eq!(serde_json::to_string(&p).unwrap(), r#""^a(b)$""#);
         assert!(serde_json::from_str::<Pattern>(r#""(""#).is_err());
+    }
+
+    #[test]
+    fn type_names_are_in_words() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct S {
+            order: usize,
+        }
+        let text = "order = -1\n";
+        let e = toml::from_str::<S>(text).unwrap_err();
+        let msg = ConfigError::from_toml(Path::new("p.toml"), text, &e).to_string();
+        assert!(msg.contains("expected a whole number >= 0") && !msg.contains("usize"), "{msg}");
     }
 
     #[test]

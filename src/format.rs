@@ -63,6 +63,11 @@ pub fn field(s: &str) -> String {
     }
 }
 
+/// `n` and the noun in the number it takes: `1 trial`, `0 trials`, `2 trials`.
+pub fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// Round for reading: `digits` decimals, `NaN` shown as `–`.
 pub fn fixed(v: f64, digits: usize) -> String {
     if v.is_nan() {

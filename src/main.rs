@@ -7,6 +7,7 @@ mod progress;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use spinelab::format::count;
 use spinelab::ingest::IngestCfg;
 use spinelab::pipeline::Pipeline;
 use spinelab::run::emg_tool::{EmgArgs, OutStage};
@@ -352,9 +353,9 @@ fn cmd_run(
     }
     if !quiet {
         eprintln!(
-            "spinelab: {} sessions, {} trials; outputs in {}",
-            r.sessions.len(),
-            r.trials(),
+            "spinelab: {}, {}; outputs in {}",
+            count(r.sessions.len(), "session", "sessions"),
+            count(r.trials(), "trial", "trials"),
             opts.out.display()
         );
     }
@@ -372,9 +373,9 @@ fn cmd_process(
     warn(&s.warnings);
     if !quiet {
         eprintln!(
-            "spinelab: {}: {} trials; outputs in {}",
+            "spinelab: {}: {}; outputs in {}",
             s.subject.id,
-            s.trials.len(),
+            count(s.trials.len(), "trial", "trials"),
             opts.out.join("sessions").join(&s.subject.id).display()
         );
     }

@@ -2,7 +2,7 @@
 //! pipeline (the items the ISEK reporting standard asks for: filter type, order,
 //! cut-offs, phase, rectification, envelope, normalisation, and the statistics).
 
-use crate::format::fixed;
+use crate::format::{count, fixed};
 use crate::kinematics::cycles::Warp;
 use crate::outcome::{Failure, SessionResult};
 use crate::pipeline::{
@@ -30,10 +30,10 @@ pub fn methods(p: &Pipeline, sessions: &[SessionResult], failures: &[Failure]) -
     statistics_section(&mut t, p);
     let trials: usize = sessions.iter().map(|s| s.trials.len()).sum();
     t.push_str(&format!(
-        "\n## Data\n\n{} subjects, {} trials processed; {} failures (see provenance.json).\n",
-        sessions.len(),
-        trials,
-        failures.len()
+        "\n## Data\n\n{}, {} processed; {} (see provenance.json).\n",
+        count(sessions.len(), "subject", "subjects"),
+        count(trials, "trial", "trials"),
+        count(failures.len(), "failure", "failures")
     ));
     t
 }

@@ -181,7 +181,11 @@ fn analyse_study(
             let (name, dir) = (pl.name(), pl.dir.clone());
             let r = analyse(pl, p, &planner, opts.signals);
             let detail = match &r {
-                Ok(s) => format!("{} trials, {} failed", s.trials.len(), s.failures.len()),
+                Ok(s) => format!(
+                    "{}, {} failed",
+                    crate::format::count(s.trials.len(), "trial", "trials"),
+                    s.failures.len()
+                ),
                 Err(e) => format!("failed: {e}"),
             };
             progress.session(&name, &detail);
@@ -315,18 +319,40 @@ pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<Sessio
     Ok(s)
 }
 
-/// A summary line of the failures of a run, or `None`.
+/// A summary of the failures of a run, or `None`: one line per distinct
+/// reason (the failing file's own name left out), with the trials it hit, so
+/// that 48 trials failing alike give one line, not 48.
 pub fn failure_summary(failures: &[Failure]) -> Option<String> {
     if failures.is_empty() {
         return None;
     }
-    let mut s = format!("{} failure(s):", failures.len());
+    // (reason, who, the first failure's full text)
+    let mut groups: Vec<(String, Vec<String>, String)> = Vec::new();
     for f in failures {
-        if f.trial.is_empty() {
-            s.push_str(&format!("\n  session {}: {}", f.session, f.full()));
-        } else {
-            s.push_str(&format!("\n  {} / {}: {}", f.session, f.trial, f.full()));
+        let (reason, who) = match &*f.error {
+            Cause::Stage { source, .. } if !f.trial.is_empty() => {
+                (source.to_string(), format!("{} / {}", f.session, f.trial))
+            }
+            _ => (f.full(), format!("session {}", f.session)),
+        };
+        match groups.iter_mut().find(|(r, _, _)| *r == reason) {
+            Some((_, list, _)) => list.push(who),
+            None => groups.push((reason, vec![who], f.full())),
         }
+    }
+    let mut s = crate::format::count(failures.len(), "failure:", "failures:");
+    for (reason, who, full) in &groups {
+        if who.len() == 1 {
+            s.push_str(&format!("\n  {}: {full}", who[0]));
+            continue;
+        }
+        let shown: Vec<&str> = who.iter().take(3).map(String::as_str).collect();
+        let more = if who.len() > 3 { ", ..." } else { "" };
+        s.push_str(&format!(
+            "\n  {} ({}{more}): {reason}",
+            crate::format::count(who.len(), "failure", "failures"),
+            shown.join(", ")
+        ));
     }
     Some(s)
 }

@@ -40,8 +40,28 @@ pub fn load_study(dir: &Path) -> Result<StudyFile, ConfigError> {
     toml::from_str(&text).map_err(|e| ConfigError::from_toml(&path, &text, &e))
 }
 
-/// Read, parse strictly and validate a pipeline file.
+/// The pipelines shipped with spinelab, usable by name (`--pipeline
+/// lumbar-exo`): the files of `pipelines/`, built into the binary.
+pub const BUILTIN: [(&str, &str); 2] = [
+    ("lumbar-exo", include_str!("../../pipelines/lumbar-exo.toml")),
+    ("gordon-spine", include_str!("../../pipelines/gordon-spine.toml")),
+];
+
+/// A built-in pipeline by name.
+pub fn builtin(name: &str) -> Option<Result<Pipeline, ConfigError>> {
+    let (n, text) = BUILTIN.iter().find(|(n, _)| *n == name)?;
+    let path = PathBuf::from(format!("pipelines/{n}.toml"));
+    Some(Pipeline::from_toml(text, &path))
+}
+
+/// Read, parse strictly and validate a pipeline file, or a built-in pipeline
+/// by name when no such file exists.
 pub fn read_pipeline(path: &Path) -> Result<Pipeline, ConfigError> {
+    if !path.exists()
+        && let Some(p) = path.to_str().and_then(builtin)
+    {
+        return p;
+    }
     let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
         path: path.to_path_buf(),
         source,
@@ -248,4 +268,17 @@ pub fn plan_study(study: &Path, p: &Pipeline) -> Result<StudyPlan, RunError> {
         sessions: plans,
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_seed_pipeline_is_the_default() {
+        let p = builtin("lumbar-exo").unwrap().unwrap();
+        assert_eq!(p, Pipeline::default());
+        assert!(builtin("gordon-spine").unwrap().is_ok());
+        assert!(builtin("nope").is_none());
+    }
 }

@@ -250,19 +250,20 @@ fn rate_and_gaps(times: &[u64]) -> (Option<f64>, usize) {
 impl McapInfo {
     /// A human-readable report.
     pub fn to_text(&self) -> String {
+        use crate::format::count;
         use std::fmt::Write;
         let mut out = String::new();
         let _ = writeln!(out, "format: mcap");
         let _ = writeln!(
             out,
-            "profile `{}`, library `{}`: {} messages, {} schemas, {} channels, {} attachments, {} metadata records",
+            "profile `{}`, library `{}`: {}, {}, {}, {}, {}",
             self.profile,
             self.library,
-            self.message_count,
-            self.schema_count,
-            self.channel_count,
-            self.attachment_count,
-            self.metadata.len()
+            count(self.message_count as usize, "message", "messages"),
+            count(self.schema_count, "schema", "schemas"),
+            count(self.channel_count, "channel", "channels"),
+            count(self.attachment_count, "attachment", "attachments"),
+            count(self.metadata.len(), "metadata record", "metadata records")
         );
         if let (Some(a), Some(b)) = (self.start_time_ns, self.end_time_ns) {
             let _ = writeln!(out, "time: {a} .. {b} ns ({:.3} s)", (b - a) as f64 * 1e-9);
