@@ -89,6 +89,63 @@ pub fn from_bytes(path: &Path, data: &[u8], keep_subject_prefix: bool) -> Result
 
 /// Parse the bytes of a C3D file.
 pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
+    let pstart = parameter_start(data)?;
+    let enc = processor_encoding(data, pstart)?;
+    let b = Bytes { data, enc };
+    let blocks = b.u8(pstart + 2, "the parameter block count")? as usize;
+    let params = parse_params(&b, pstart, blocks)?;
+
+    let h = Header::read(&b)?;
+    let frames = frame_count(&b, &params, h.first, h.last)?;
+    let scale = point_scale(&b, &params, h.scale)?;
+    let float = scale < 0.0;
+    let start_block = data_start_block(&b, &params, h.data_start)?;
+    let lay = DataLayout::new(&h, frames, float, (start_block - 1) * 512, data.len())?;
+
+    let point_unit = params
+        .strings(&b, "POINT", "UNITS")
+        .and_then(|u| u.into_iter().next())
+        .unwrap_or_else(|| "mm".into());
+    let (markers, marker_points) = if h.n_points == 0 || frames == 0 {
+        (None, Vec::new())
+    } else {
+        let (m, k) = read_points(
+            &b,
+            &params,
+            &lay,
+            h.n_points,
+            scale.abs(),
+            &point_unit,
+            keep_subject_prefix,
+        )?;
+        (Some(m), k)
+    };
+    let analog = if lay.channels == 0 || frames == 0 {
+        None
+    } else {
+        Some(read_analog(
+            &b,
+            &params,
+            &lay,
+            lay.start + 4 * h.n_points * lay.word,
+            h.spf,
+        )?)
+    };
+    Ok(C3d {
+        encoding: enc,
+        float,
+        rate_hz: h.rate_hz,
+        first_frame: h.first,
+        frames,
+        markers,
+        marker_points,
+        analog,
+        point_unit,
+    })
+}
+
+/// Check the length, C3D key and parameter pointer; the parameter section's offset.
+fn parameter_start(data: &[u8]) -> Result<usize, Fault> {
     if data.len() < 512 {
         return Err(fault(
             data.len(),
@@ -114,145 +171,65 @@ pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
             "the parameter block pointer is 0 (expected 1 or more)",
         ));
     }
-    let pstart = (param_block - 1) * 512;
+    Ok((param_block - 1) * 512)
+}
+
+/// The processor encoding named by the parameter section's processor byte.
+fn processor_encoding(data: &[u8], pstart: usize) -> Result<Encoding, Fault> {
     let raw = Bytes {
         data,
         enc: Encoding::Intel,
     };
     let proc_byte = raw.u8(pstart + 3, "the parameter section's processor byte")?;
-    let enc = Encoding::from_processor(proc_byte).ok_or_else(|| {
+    Encoding::from_processor(proc_byte).ok_or_else(|| {
         fault(
             pstart + 3,
             format!("processor type {proc_byte} (expected 84 Intel, 85 DEC or 86 MIPS)"),
         )
-    })?;
-    let b = Bytes { data, enc };
-    let blocks = b.u8(pstart + 2, "the parameter block count")? as usize;
-    let params = parse_params(&b, pstart, blocks)?;
+    })
+}
 
-    let n_points = b.u16(2, "the point count")? as usize;
-    let analog_per_frame = b.u16(4, "the analog count")? as usize;
-    let first = b.u16(6, "the first frame")? as i64;
-    let last = b.u16(8, "the last frame")? as i64;
-    let header_scale = b.f32(12, "the scale factor")?;
-    let header_start = b.u16(16, "the data start block")? as usize;
-    let spf = b.u16(18, "the analog samples per frame")? as usize;
-    let rate_hz = b.f32(20, "the frame rate")?;
-    if !(rate_hz > 0.0) || !rate_hz.is_finite() {
-        return Err(fault(
-            20,
-            format!("the frame rate is {rate_hz} (expected > 0 Hz)"),
-        ));
-    }
-    let frames = frame_count(&b, &params, first, last)?;
-    let scale = match params.number(&b, "POINT", "SCALE").filter(|s| *s != 0.0) {
-        None => header_scale,
-        // they must agree on the storage (the sign) and, for integer
-        // coordinates, on the scale: which one the writer used cannot be told
-        // (float coordinates do not depend on it)
-        Some(p)
-            if header_scale != 0.0
-                && ((p < 0.0) != (header_scale < 0.0)
-                    || (p > 0.0 && (p - header_scale).abs() > 1e-6 * p.abs())) =>
-        {
+/// The header fields the reader uses (the first 512-byte block).
+struct Header {
+    /// Points per frame.
+    n_points: usize,
+    /// Analog samples per frame (all channels).
+    analog_per_frame: usize,
+    /// First frame number.
+    first: i64,
+    /// Last frame number (16 bits; see [`frame_count`]).
+    last: i64,
+    /// Point scale factor (negative: float coordinates).
+    scale: f64,
+    /// Data start block (1-based; 0 = see `POINT:DATA_START`).
+    data_start: usize,
+    /// Analog samples per frame and channel.
+    spf: usize,
+    /// Camera frame rate, Hz.
+    rate_hz: f64,
+}
+
+impl Header {
+    /// Read the header's fields and check its frame rate.
+    fn read(b: &Bytes) -> Result<Header, Fault> {
+        let h = Header {
+            n_points: b.u16(2, "the point count")? as usize,
+            analog_per_frame: b.u16(4, "the analog count")? as usize,
+            first: b.u16(6, "the first frame")? as i64,
+            last: b.u16(8, "the last frame")? as i64,
+            scale: b.f32(12, "the scale factor")?,
+            data_start: b.u16(16, "the data start block")? as usize,
+            spf: b.u16(18, "the analog samples per frame")? as usize,
+            rate_hz: b.f32(20, "the frame rate")?,
+        };
+        if !(h.rate_hz > 0.0) || !h.rate_hz.is_finite() {
             return Err(fault(
-                12,
-                format!(
-                    "the header's scale factor {} and POINT:SCALE {} disagree (expected the same)",
-                    header_scale as f32, p as f32
-                ),
+                20,
+                format!("the frame rate is {} (expected > 0 Hz)", h.rate_hz),
             ));
         }
-        Some(p) => p,
-    };
-    let float = scale < 0.0;
-    let start_block = if header_start > 0 {
-        header_start
-    } else {
-        params
-            .number(&b, "POINT", "DATA_START")
-            .map_or(0, |v| v as usize)
-    };
-    if start_block == 0 {
-        return Err(fault(
-            16,
-            "the data start block is 0 in the header and in POINT:DATA_START",
-        ));
+        Ok(h)
     }
-    let dstart = (start_block - 1) * 512;
-    let word = if float { 4 } else { 2 };
-    let channels = analog_per_frame.checked_div(spf).unwrap_or(0);
-    if spf > 0 && !analog_per_frame.is_multiple_of(spf) {
-        return Err(fault(
-            4,
-            format!(
-                "{analog_per_frame} analog samples per frame do not divide into {spf} samples per channel"
-            ),
-        ));
-    }
-    let frame_bytes = (4 * n_points + analog_per_frame) * word;
-    let need = frames.saturating_mul(frame_bytes);
-    if dstart > data.len() || need > data.len() - dstart {
-        let whole = data.len().saturating_sub(dstart) / frame_bytes.max(1);
-        return Err(fault(
-            data.len().min(dstart.saturating_add(whole * frame_bytes)),
-            format!(
-                "the header declares {frames} frames of {frame_bytes} bytes from byte {dstart}, \
-                 but the file holds {whole} whole frames (truncated?)"
-            ),
-        ));
-    }
-
-    let point_unit = params
-        .strings(&b, "POINT", "UNITS")
-        .and_then(|u| u.into_iter().next())
-        .unwrap_or_else(|| "mm".into());
-    let (markers, marker_points) = if n_points == 0 || frames == 0 {
-        (None, Vec::new())
-    } else {
-        let (m, k) = read_points(
-            &b,
-            &params,
-            dstart,
-            frames,
-            frame_bytes,
-            n_points,
-            scale.abs(),
-            float,
-            &point_unit,
-            rate_hz,
-            first,
-            keep_subject_prefix,
-        )?;
-        (Some(m), k)
-    };
-    let analog = if channels == 0 || frames == 0 {
-        None
-    } else {
-        Some(read_analog(
-            &b,
-            &params,
-            dstart + 4 * n_points * word,
-            frames,
-            frame_bytes,
-            channels,
-            spf,
-            float,
-            rate_hz,
-            first,
-        )?)
-    };
-    Ok(C3d {
-        encoding: enc,
-        float,
-        rate_hz,
-        first_frame: first,
-        frames,
-        markers,
-        marker_points,
-        analog,
-        point_unit,
-    })
 }
 
 /// Frames from the header's first and last frame; past 65,535 frames the
@@ -277,19 +254,121 @@ fn frame_count(b: &Bytes, params: &Params, first: i64, last: i64) -> Result<usiz
     Ok((last - first + 1) as usize)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The point scale: `POINT:SCALE` (else the header's), checked against the header's.
+fn point_scale(b: &Bytes, params: &Params, header_scale: f64) -> Result<f64, Fault> {
+    match params.number(b, "POINT", "SCALE").filter(|s| *s != 0.0) {
+        None => Ok(header_scale),
+        // they must agree on the storage (the sign) and, for integer
+        // coordinates, on the scale: which one the writer used cannot be told
+        // (float coordinates do not depend on it)
+        Some(p)
+            if header_scale != 0.0
+                && ((p < 0.0) != (header_scale < 0.0)
+                    || (p > 0.0 && (p - header_scale).abs() > 1e-6 * p.abs())) =>
+        {
+            Err(fault(
+                12,
+                format!(
+                    "the header's scale factor {} and POINT:SCALE {} disagree (expected the same)",
+                    header_scale as f32, p as f32
+                ),
+            ))
+        }
+        Some(p) => Ok(p),
+    }
+}
+
+/// The data start block: the header's, else `POINT:DATA_START` (never 0).
+fn data_start_block(b: &Bytes, params: &Params, header_start: usize) -> Result<usize, Fault> {
+    let start_block = if header_start > 0 {
+        header_start
+    } else {
+        params
+            .number(b, "POINT", "DATA_START")
+            .map_or(0, |v| v as usize)
+    };
+    if start_block == 0 {
+        return Err(fault(
+            16,
+            "the data start block is 0 in the header and in POINT:DATA_START",
+        ));
+    }
+    Ok(start_block)
+}
+
+/// Where the frames are and how one frame is laid out.
+struct DataLayout {
+    /// Byte offset of the first frame.
+    start: usize,
+    /// Frames in the file.
+    frames: usize,
+    /// Bytes of one frame (points, then analog samples).
+    frame_bytes: usize,
+    /// Values stored as floats (else int16).
+    float: bool,
+    /// Bytes of one stored value (4 for floats, 2 for int16).
+    word: usize,
+    /// Analog channels.
+    channels: usize,
+    /// Camera frame rate, Hz.
+    rate_hz: f64,
+    /// First frame number.
+    first: i64,
+}
+
+impl DataLayout {
+    /// The frames' layout from `start`, checked against the analog counts and the file length.
+    fn new(
+        h: &Header,
+        frames: usize,
+        float: bool,
+        start: usize,
+        len: usize,
+    ) -> Result<DataLayout, Fault> {
+        let (analog_per_frame, spf) = (h.analog_per_frame, h.spf);
+        let word = if float { 4 } else { 2 };
+        let channels = analog_per_frame.checked_div(spf).unwrap_or(0);
+        if spf > 0 && !analog_per_frame.is_multiple_of(spf) {
+            return Err(fault(
+                4,
+                format!(
+                    "{analog_per_frame} analog samples per frame do not divide into {spf} samples per channel"
+                ),
+            ));
+        }
+        let frame_bytes = (4 * h.n_points + analog_per_frame) * word;
+        let need = frames.saturating_mul(frame_bytes);
+        if start > len || need > len - start {
+            let whole = len.saturating_sub(start) / frame_bytes.max(1);
+            return Err(fault(
+                len.min(start.saturating_add(whole * frame_bytes)),
+                format!(
+                    "the header declares {frames} frames of {frame_bytes} bytes from byte {start}, \
+                     but the file holds {whole} whole frames (truncated?)"
+                ),
+            ));
+        }
+        Ok(DataLayout {
+            start,
+            frames,
+            frame_bytes,
+            float,
+            word,
+            channels,
+            rate_hz: h.rate_hz,
+            first: h.first,
+        })
+    }
+}
+
+/// The markers (model outputs left out) and, for each, the index of its point.
 fn read_points(
     b: &Bytes,
     params: &Params,
-    dstart: usize,
-    frames: usize,
-    frame_bytes: usize,
+    lay: &DataLayout,
     n_points: usize,
     scale: f64,
-    float: bool,
     unit: &str,
-    rate_hz: f64,
-    first: i64,
     keep_prefix: bool,
 ) -> Result<(Markers, Vec<usize>), Fault> {
     let u = parse_unit(unit)
@@ -301,6 +380,22 @@ fn read_points(
             )
         })?;
     let labels = params.string_list(b, "POINT", "LABELS");
+    let keep = marker_indices(b, params, &labels, n_points);
+    let names = marker_names(&labels, &keep, keep_prefix);
+    let (to_m, int_scale) = (u.to_si, scale * u.to_si);
+    let positions = decode_points(b, lay, &keep, to_m, int_scale);
+    let markers = Markers {
+        rate_hz: lay.rate_hz,
+        first_frame: lay.first,
+        start_s: (lay.first - 1) as f64 / lay.rate_hz,
+        names,
+        positions,
+    };
+    Ok((markers, keep))
+}
+
+/// The points that are markers: all but those a model-output group names.
+fn marker_indices(b: &Bytes, params: &Params, labels: &[String], n_points: usize) -> Vec<usize> {
     let mut not_markers = std::collections::BTreeSet::new();
     for g in [
         "ANGLES",
@@ -312,11 +407,14 @@ fn read_points(
     ] {
         not_markers.extend(params.string_list(b, "POINT", g));
     }
-    let keep: Vec<usize> = (0..n_points)
+    (0..n_points)
         .filter(|&i| labels.get(i).is_none_or(|l| !not_markers.contains(l)))
-        .collect();
-    let names = keep
-        .iter()
+        .collect()
+}
+
+/// The kept points' names: labels (`Point<n>` if empty), prefix stripped unless kept.
+fn marker_names(labels: &[String], keep: &[usize], keep_prefix: bool) -> Vec<String> {
+    keep.iter()
         .map(|&i| {
             let l = labels.get(i).cloned().unwrap_or_default();
             let l = if l.is_empty() {
@@ -330,17 +428,26 @@ fn read_points(
                 strip_prefix(&l).to_string()
             }
         })
-        .collect();
-    let word = if float { 4 } else { 2 };
-    let (to_m, int_scale) = (u.to_si, scale * u.to_si);
-    let area = &b.data[dstart..dstart + frames * frame_bytes];
+        .collect()
+}
+
+/// Decode the kept points of every frame (a gap is NaN), scaled to metres.
+fn decode_points(
+    b: &Bytes,
+    lay: &DataLayout,
+    keep: &[usize],
+    to_m: f64,
+    int_scale: f64,
+) -> Vec<Vec<[f64; 3]>> {
+    let (frames, frame_bytes, float, word) = (lay.frames, lay.frame_bytes, lay.float, lay.word);
+    let area = &b.data[lay.start..lay.start + frames * frame_bytes];
     // blocks of frames that stay in cache, and in each one marker at a time
     let mut positions: Vec<Vec<[f64; 3]>> =
         keep.iter().map(|_| Vec::with_capacity(frames)).collect();
     let block = (BLOCK_BYTES / frame_bytes.max(1)).max(1);
     for f0 in (0..frames).step_by(block) {
         let range = f0..(f0 + block).min(frames);
-        for (p, &i) in positions.iter_mut().zip(&keep) {
+        for (p, &i) in positions.iter_mut().zip(keep) {
             let at = |f: usize, j: usize| f * frame_bytes + (4 * i + j) * word;
             let r = range.clone();
             if float {
@@ -364,54 +471,73 @@ fn read_points(
             }
         }
     }
-    let markers = Markers {
-        rate_hz,
-        first_frame: first,
-        start_s: (first - 1) as f64 / rate_hz,
-        names,
-        positions,
-    };
-    Ok((markers, keep))
+    positions
 }
 
+/// The byte offset of a parameter (0 if it is missing).
 fn param_offset(params: &Params, group: &str, name: &str) -> usize {
     params.get(group, name).map_or(0, |p| p.offset)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The analog channels of a file, from byte `astart`, in SI units.
 fn read_analog(
     b: &Bytes,
     params: &Params,
+    lay: &DataLayout,
     astart: usize,
-    frames: usize,
-    frame_bytes: usize,
-    channels: usize,
     spf: usize,
-    float: bool,
-    rate_hz: f64,
-    first: i64,
 ) -> Result<Signal, Fault> {
+    let channels = lay.channels;
     let labels = params.string_list(b, "ANALOG", "LABELS");
     let units = params.string_list(b, "ANALOG", "UNITS");
-    let per_channel = |name: &str, default: f64| -> Result<Vec<f64>, Fault> {
-        match params.number_list(b, "ANALOG", name) {
-            None => Ok(vec![default; channels]),
-            Some(v) if v.len() < channels => Err(fault(
-                param_offset(params, "ANALOG", name),
-                format!(
-                    "ANALOG:{name} has {} values for {channels} analog channels",
-                    v.len()
-                ),
-            )),
-            Some(v) => Ok(v),
-        }
-    };
     let unsigned = params
         .strings(b, "ANALOG", "FORMAT")
         .and_then(|f| f.into_iter().next())
         .is_some_and(|f| f.eq_ignore_ascii_case("UNSIGNED"));
-    let scale = per_channel("SCALE", 1.0)?;
-    let mut offset = per_channel("OFFSET", 0.0)?;
+    let scale = per_channel(b, params, "SCALE", 1.0, channels)?;
+    let offset = analog_offsets(b, params, channels, unsigned)?;
+    let gen_scale = params.number(b, "ANALOG", "GEN_SCALE").unwrap_or(1.0);
+    let mut out = analog_channels(&labels, &units, channels, lay.frames * spf);
+    let factor: Vec<f64> = (0..channels)
+        .map(|c| scale[c] * gen_scale * out[c].unit.to_si)
+        .collect();
+    decode_analog(b, lay, astart, spf, unsigned, &offset, &factor, &mut out);
+    Ok(Signal {
+        rate_hz: lay.rate_hz * spf as f64,
+        start_s: (lay.first - 1) as f64 / lay.rate_hz,
+        channels: out,
+    })
+}
+
+/// `ANALOG:<name>` per channel (`default` if missing); an error if too short.
+fn per_channel(
+    b: &Bytes,
+    params: &Params,
+    name: &str,
+    default: f64,
+    channels: usize,
+) -> Result<Vec<f64>, Fault> {
+    match params.number_list(b, "ANALOG", name) {
+        None => Ok(vec![default; channels]),
+        Some(v) if v.len() < channels => Err(fault(
+            param_offset(params, "ANALOG", name),
+            format!(
+                "ANALOG:{name} has {} values for {channels} analog channels",
+                v.len()
+            ),
+        )),
+        Some(v) => Ok(v),
+    }
+}
+
+/// `ANALOG:OFFSET` per channel, read as unsigned for unsigned integer data.
+fn analog_offsets(
+    b: &Bytes,
+    params: &Params,
+    channels: usize,
+    unsigned: bool,
+) -> Result<Vec<f64>, Fault> {
+    let mut offset = per_channel(b, params, "OFFSET", 0.0, channels)?;
     if unsigned && params.get("ANALOG", "OFFSET").is_some_and(|p| p.kind == 2) {
         // unsigned data have unsigned offsets (0x8000 is 32768, not -32768)
         for o in offset.iter_mut() {
@@ -420,10 +546,12 @@ fn read_analog(
             }
         }
     }
-    let gen_scale = params.number(b, "ANALOG", "GEN_SCALE").unwrap_or(1.0);
-    let word = if float { 4 } else { 2 };
-    let n = frames * spf;
-    let mut out: Vec<Channel> = (0..channels)
+    Ok(offset)
+}
+
+/// Empty channels with their names and units, with room for `n` samples each.
+fn analog_channels(labels: &[String], units: &[String], channels: usize, n: usize) -> Vec<Channel> {
+    (0..channels)
         .map(|c| {
             let label = labels.get(c).cloned().filter(|l| !l.is_empty());
             let name = label.unwrap_or_else(|| format!("Channel{}", c + 1));
@@ -442,10 +570,23 @@ fn read_analog(
                 data: Vec::with_capacity(n),
             }
         })
-        .collect();
-    let factor: Vec<f64> = (0..channels)
-        .map(|c| scale[c] * gen_scale * out[c].unit.to_si)
-        .collect();
+        .collect()
+}
+
+/// Decode every frame's analog samples into `out` as `(raw - offset) * factor`.
+#[allow(clippy::too_many_arguments)]
+fn decode_analog(
+    b: &Bytes,
+    lay: &DataLayout,
+    astart: usize,
+    spf: usize,
+    unsigned: bool,
+    offset: &[f64],
+    factor: &[f64],
+    out: &mut [Channel],
+) {
+    let (frames, frame_bytes, float, word) = (lay.frames, lay.frame_bytes, lay.float, lay.word);
+    let channels = lay.channels;
     // blocks of frames that stay in cache, and in each one channel at a time
     let n_words = (frames - 1) * (frame_bytes / word) + spf * channels;
     let area = &b.data[astart..astart + n_words * word];
@@ -468,11 +609,6 @@ fn read_analog(
             ch.data.extend(s.map(|i| (raw(i) - o) * k));
         }
     }
-    Ok(Signal {
-        rate_hz: rate_hz * spf as f64,
-        start_s: (first - 1) as f64 / rate_hz,
-        channels: out,
-    })
 }
 
 /// Bytes of frames decoded together (one channel or marker at a time).
