@@ -151,6 +151,7 @@ fn read_impl<R: BufRead + Send>(
     Ok(ViconCsv { sections })
 }
 
+/// Read one section: its five header rows, then its data rows.
 fn read_section<R: BufRead + Send>(
     lines: &mut LineReader<R>,
     path: &Path,
@@ -160,7 +161,64 @@ fn read_section<R: BufRead + Send>(
     name_line: usize,
     size_hint: Option<u64>,
 ) -> Result<Section, IngestError> {
-    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    let name = section_name(path, &name_cells, name_line)?;
+
+    // rate row
+    let (rate_line, rate_cells) = header_row(lines, path, d, name_line + 1, "rate row")?;
+    let rate_hz = section_rate(path, d, rate_line, &rate_cells)?;
+
+    // names row
+    let names_line = rate_line + 1;
+    let (_, names) = header_row(
+        lines,
+        path,
+        d,
+        names_line,
+        "names row (device or marker names)",
+    )?;
+
+    // components row
+    let comp_line = names_line + 1;
+    let (_, comps) = header_row(
+        lines,
+        path,
+        d,
+        comp_line,
+        "components row (`Frame,Sub Frame,...`)",
+    )?;
+    let width = check_components(path, &comps, comp_line)?;
+
+    // units row
+    let units_line = comp_line + 1;
+    let (_, units) = header_row(lines, path, d, units_line, "units row")?;
+    check_units(path, &units, units_line)?;
+
+    let columns = build_columns(
+        path, opts, &names, &comps, &units, width, names_line, units_line,
+    )?;
+    let kind = checked_kind(path, &name, &columns, comp_line)?;
+    check_duplicates(path, &columns, kind, names_line)?;
+
+    let mut section = Section {
+        name,
+        kind,
+        rate_hz,
+        first_frame: 0,
+        frames: 0,
+        per_frame: 0,
+        columns,
+        line: name_line,
+    };
+    read_rows(lines, path, d, width, &mut section, size_hint)?;
+    Ok(section)
+}
+
+/// The section name (first cell of its first line): not empty, not a number.
+fn section_name(
+    path: &Path,
+    name_cells: &[String],
+    name_line: usize,
+) -> Result<String, IngestError> {
     let name = name_cells[0].clone();
     if name.is_empty() || parse_f64(name.as_bytes(), false).is_some() {
         return Err(IngestError::at(
@@ -173,22 +231,39 @@ fn read_section<R: BufRead + Send>(
             },
         ));
     }
-    let eof = || "end of file".to_string();
+    Ok(name)
+}
 
-    // rate row
-    let Some(l) = lines.next_line().map_err(io)? else {
-        return Err(IngestError::at_line(
+/// The next line's number and header cells; at the end of the file, a missing-row error.
+fn header_row<R: BufRead + Send>(
+    lines: &mut LineReader<R>,
+    path: &Path,
+    d: u8,
+    line_no: usize,
+    expected: &'static str,
+) -> Result<(usize, Vec<String>), IngestError> {
+    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    match lines.next_line().map_err(io)? {
+        Some(l) => Ok((l.no, header_cells(l.text, d))),
+        None => Err(IngestError::at_line(
             path,
-            name_line + 1,
+            line_no,
             ErrorKind::MissingHeader {
-                expected: "rate row",
-                found: eof(),
+                expected,
+                found: "end of file".to_string(),
             },
-        ));
-    };
-    let rate_line = l.no;
-    let rate_cells = header_cells(l.text, d);
-    let rate_hz = parse_f64(rate_cells[0].as_bytes(), d == b';')
+        )),
+    }
+}
+
+/// The rate in the rate row's first cell (finite, > 0).
+fn section_rate(
+    path: &Path,
+    d: u8,
+    rate_line: usize,
+    rate_cells: &[String],
+) -> Result<f64, IngestError> {
+    parse_f64(rate_cells[0].as_bytes(), d == b';')
         .filter(|r| *r > 0.0 && r.is_finite())
         .ok_or_else(|| {
             IngestError::at(
@@ -199,37 +274,11 @@ fn read_section<R: BufRead + Send>(
                     found: rate_cells[0].clone(),
                 },
             )
-        })?;
+        })
+}
 
-    // names row
-    let names_line = rate_line + 1;
-    let Some(l) = lines.next_line().map_err(io)? else {
-        return Err(IngestError::at_line(
-            path,
-            names_line,
-            ErrorKind::MissingHeader {
-                expected: "names row (device or marker names)",
-                found: eof(),
-            },
-        ));
-    };
-    let names = header_cells(l.text, d);
-
-    // components row
-    let comp_line = names_line + 1;
-    let comps = match lines.next_line().map_err(io)? {
-        Some(l) => header_cells(l.text, d),
-        None => {
-            return Err(IngestError::at_line(
-                path,
-                comp_line,
-                ErrorKind::MissingHeader {
-                    expected: "components row (`Frame,Sub Frame,...`)",
-                    found: eof(),
-                },
-            ));
-        }
-    };
+/// Check the components row (`Frame,Sub Frame,...`); its width without padding.
+fn check_components(path: &Path, comps: &[String], comp_line: usize) -> Result<usize, IngestError> {
     let is_frame = comps
         .first()
         .is_some_and(|c| c.eq_ignore_ascii_case("frame"));
@@ -247,7 +296,7 @@ fn read_section<R: BufRead + Send>(
             },
         ));
     }
-    let width = width_without_padding(&comps);
+    let width = width_without_padding(comps);
     if width < 3 {
         return Err(IngestError::at_line(
             path,
@@ -258,22 +307,11 @@ fn read_section<R: BufRead + Send>(
             },
         ));
     }
+    Ok(width)
+}
 
-    // units row
-    let units_line = comp_line + 1;
-    let units = match lines.next_line().map_err(io)? {
-        Some(l) => header_cells(l.text, d),
-        None => {
-            return Err(IngestError::at_line(
-                path,
-                units_line,
-                ErrorKind::MissingHeader {
-                    expected: "units row",
-                    found: eof(),
-                },
-            ));
-        }
-    };
+/// Check that the units row leaves the frame columns empty and names a unit.
+fn check_units(path: &Path, units: &[String], units_line: usize) -> Result<(), IngestError> {
     if !units.first().is_some_and(String::is_empty) || units.iter().skip(2).all(String::is_empty) {
         return Err(IngestError::at_line(
             path,
@@ -284,33 +322,26 @@ fn read_section<R: BufRead + Send>(
             },
         ));
     }
+    Ok(())
+}
 
-    let columns = build_columns(
-        path, opts, &names, &comps, &units, width, names_line, units_line,
-    )?;
-    let kind = section_kind(&columns);
+/// The kind of a section's columns; a `Trajectories` section must be markers.
+fn checked_kind(
+    path: &Path,
+    name: &str,
+    columns: &[Column],
+    comp_line: usize,
+) -> Result<SectionKind, IngestError> {
+    let kind = section_kind(columns);
     if name.eq_ignore_ascii_case("trajectories") && kind != SectionKind::Markers {
-        let (marker, found) = first_non_xyz(&columns);
+        let (marker, found) = first_non_xyz(columns);
         return Err(IngestError::at_line(
             path,
             comp_line,
             ErrorKind::NotXyz { marker, found },
         ));
     }
-    check_duplicates(path, &columns, kind, names_line)?;
-
-    let mut section = Section {
-        name,
-        kind,
-        rate_hz,
-        first_frame: 0,
-        frames: 0,
-        per_frame: 0,
-        columns,
-        line: name_line,
-    };
-    read_rows(lines, path, d, width, &mut section, size_hint)?;
-    Ok(section)
+    Ok(kind)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -529,8 +560,55 @@ impl FrameCheck {
         self.rows += 1;
         Ok(())
     }
+
+    /// The first error in file order of a block whose parse failed with `e`.
+    fn first_error(
+        &mut self,
+        path: &Path,
+        block: &rows::Block,
+        layout: &rows::Layout<'_>,
+        e: IngestError,
+    ) -> IngestError {
+        for (no, frame, sub) in block.frames_before(layout, e.line.unwrap_or(usize::MAX)) {
+            if let Err(f) = self.next(path, no, frame, sub) {
+                return f;
+            }
+        }
+        e
+    }
+
+    /// Check a section's rows once all are read; the sub frames per frame.
+    fn finish(
+        &self,
+        path: &Path,
+        section: &Section,
+        last_line: usize,
+    ) -> Result<usize, IngestError> {
+        if self.rows == 0 {
+            return Err(IngestError::at_line(
+                path,
+                section.line,
+                ErrorKind::NoData {
+                    section: section.name.clone(),
+                },
+            ));
+        }
+        let per_frame = self.per_frame.unwrap_or(self.in_frame);
+        if self.in_frame != per_frame {
+            return Err(IngestError::at_line(
+                path,
+                last_line,
+                ErrorKind::Other(format!(
+                    "the last camera frame {} of section `{}` has {} of {per_frame} sub frames (truncated file?)",
+                    self.cur_frame, section.name, self.in_frame
+                )),
+            ));
+        }
+        Ok(per_frame)
+    }
 }
 
+/// Read a section's data rows into its columns and set its frame counts.
 fn read_rows<R: BufRead + Send>(
     lines: &mut LineReader<R>,
     path: &Path,
@@ -553,27 +631,28 @@ fn read_rows<R: BufRead + Send>(
         names: &names,
     };
     let mut check = FrameCheck::new(section.kind);
+    let last_line = read_blocks(lines, path, &layout, section, &mut check, size_hint)?;
+    let per_frame = check.finish(path, section, last_line)?;
+    section.first_frame = check.frame0;
+    section.per_frame = per_frame;
+    section.frames = check.rows / per_frame;
+    Ok(())
+}
+
+/// Read, parse, check and append the rows block by block; the last line read.
+fn read_blocks<R: BufRead + Send>(
+    lines: &mut LineReader<R>,
+    path: &Path,
+    layout: &rows::Layout<'_>,
+    section: &mut Section,
+    check: &mut FrameCheck,
+    size_hint: Option<u64>,
+) -> Result<usize, IngestError> {
+    let d = layout.delim;
     let mut last_line = section.line;
     let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
     // Fill a block with lines; false once the section or the file has ended.
     let fill = |block: &mut rows::Block, lines: &mut LineReader<R>| block.fill(lines, d);
-    let append = |block: &rows::Block,
-                  parsed: Vec<rows::Parsed>,
-                  section: &mut Section,
-                  check: &mut FrameCheck|
-     -> Result<(), IngestError> {
-        let mut k = 0;
-        for parsed in parsed {
-            for (&frame, &sub) in parsed.frames.iter().zip(&parsed.subs) {
-                check.next(path, block.line_no(k), frame, sub)?;
-                k += 1;
-            }
-            for (col, data) in section.columns.iter_mut().zip(parsed.columns) {
-                col.data.extend_from_slice(&data);
-            }
-        }
-        Ok(())
-    };
     // Three blocks in flight: while this block is parsed (its chunks go to
     // whichever thread is free), the next one is read and the previous one's
     // rows are checked and appended to the columns (the append writes the
@@ -591,13 +670,7 @@ fn read_rows<R: BufRead + Send>(
             last_line = block.line_no(k);
         }
         if !reserved && more {
-            // size the columns for the rest of the file once
-            if let Some(size) = size_hint {
-                let rows = (size as f64 / block.bytes_per_line()) as usize;
-                for c in section.columns.iter_mut() {
-                    c.data.reserve(rows.saturating_sub(c.data.len()));
-                }
-            }
+            reserve_columns(section, size_hint, &block);
             reserved = true;
         }
         let ((read, appended), parsed) = rayon::join(
@@ -605,27 +678,21 @@ fn read_rows<R: BufRead + Send>(
                 rayon::join(
                     || more.then(|| fill(&mut next, lines)),
                     || match pending.take() {
-                        Some(p) => append(&prev, p, section, &mut check),
+                        Some(p) => append_rows(path, &prev, p, section, check),
                         None => Ok(()),
                     },
                 )
             },
-            || block.parse(path, &layout),
+            || block.parse(path, layout),
         );
         appended?;
         let parsed = match parsed {
             Ok(p) => p,
-            Err(e) => {
-                // a frame error earlier in this block comes first in the file
-                for (no, frame, sub) in block.frames_before(&layout, e.line.unwrap_or(usize::MAX)) {
-                    check.next(path, no, frame, sub)?;
-                }
-                return Err(e);
-            }
+            Err(e) => return Err(check.first_error(path, &block, layout, e)),
         };
         match read {
             None => {
-                append(&block, parsed, section, &mut check)?;
+                append_rows(path, &block, parsed, section, check)?;
                 break;
             }
             Some(r) => more = r.map_err(io)?,
@@ -636,29 +703,37 @@ fn read_rows<R: BufRead + Send>(
         std::mem::swap(&mut block, &mut next);
         next.clear();
     }
-    if check.rows == 0 {
-        return Err(IngestError::at_line(
-            path,
-            section.line,
-            ErrorKind::NoData {
-                section: section.name.clone(),
-            },
-        ));
+    Ok(last_line)
+}
+
+/// Size the columns once for the rest of the file, from its length.
+fn reserve_columns(section: &mut Section, size_hint: Option<u64>, block: &rows::Block) {
+    if let Some(size) = size_hint {
+        let rows = (size as f64 / block.bytes_per_line()) as usize;
+        for c in section.columns.iter_mut() {
+            c.data.reserve(rows.saturating_sub(c.data.len()));
+        }
     }
-    let per_frame = check.per_frame.unwrap_or(check.in_frame);
-    if check.in_frame != per_frame {
-        return Err(IngestError::at_line(
-            path,
-            last_line,
-            ErrorKind::Other(format!(
-                "the last camera frame {} of section `{}` has {} of {per_frame} sub frames (truncated file?)",
-                check.cur_frame, section.name, check.in_frame
-            )),
-        ));
+}
+
+/// Check a parsed block's frames and append its values to the columns.
+fn append_rows(
+    path: &Path,
+    block: &rows::Block,
+    parsed: Vec<rows::Parsed>,
+    section: &mut Section,
+    check: &mut FrameCheck,
+) -> Result<(), IngestError> {
+    let mut k = 0;
+    for parsed in parsed {
+        for (&frame, &sub) in parsed.frames.iter().zip(&parsed.subs) {
+            check.next(path, block.line_no(k), frame, sub)?;
+            k += 1;
+        }
+        for (col, data) in section.columns.iter_mut().zip(parsed.columns) {
+            col.data.extend_from_slice(&data);
+        }
     }
-    section.first_frame = check.frame0;
-    section.per_frame = per_frame;
-    section.frames = check.rows / per_frame;
     Ok(())
 }
 
