@@ -182,128 +182,205 @@ pub fn read_in<R: std::io::Read>(
     size: u64,
     path: &Path,
 ) -> Result<McapTrial, IngestError> {
-    let mut schemas: BTreeMap<u16, SchemaDecl> = BTreeMap::new();
-    let mut roles: BTreeMap<u16, (Role, String, BTreeMap<String, String>)> = BTreeMap::new();
-    let mut markers: Option<MarkerStream> = None;
-    let mut emg: Vec<(u64, EmgBlock)> = Vec::new();
-    let mut emg_topic = String::new();
-    let mut metadata = BTreeMap::new();
-    let mut pending: Vec<Pending> = Vec::new();
-    let mut pending_bytes = 0usize;
-    scan::for_each_record_in(file, size, path, |r| {
+    let mut reading = Reading::default();
+    scan::for_each_record_in(file, size, path, |r| reading.record(path, r))?;
+    reading.finish(path)
+}
+
+/// What [`read_in`] gathers from the records, in file order.
+#[derive(Default)]
+struct Reading {
+    /// Schemas by id.
+    schemas: BTreeMap<u16, SchemaDecl>,
+    /// Channels by id: role, topic and metadata.
+    roles: BTreeMap<u16, (Role, String, BTreeMap<String, String>)>,
+    /// The marker stream, once its channel is declared.
+    markers: Option<MarkerStream>,
+    /// Decoded EMG blocks with their start times.
+    emg: Vec<(u64, EmgBlock)>,
+    /// The EMG stream's topic (empty until declared).
+    emg_topic: String,
+    /// The `spinelab.trial` metadata record.
+    metadata: BTreeMap<String, String>,
+    /// Messages waiting to be decoded.
+    pending: Vec<Pending>,
+    /// Bytes of the pending messages.
+    pending_bytes: usize,
+}
+
+impl Reading {
+    /// Take in one record.
+    fn record(&mut self, path: &Path, r: Record<'_>) -> Result<(), IngestError> {
         match r {
-            Record::Schema { header, data } => remember_schema(&mut schemas, header, data),
-            Record::Channel(c) => {
-                if roles.contains_key(&c.id) {
-                    return Ok(());
-                }
-                let schema = schemas.get(&c.schema_id);
-                let role = role_of(schema, &c.message_encoding);
-                let name = schema.map(|s| s.name.as_str()).unwrap_or("");
-                let ours_by_topic = c.topic == "/markers" || c.topic == "/emg";
-                let ros_markers = name.ends_with("/Markers");
-                if role == Role::Unknown && (ours_by_topic || ros_markers) {
-                    return Err(IngestError::file(
-                        path,
-                        ErrorKind::McapSchema {
-                            topic: c.topic.clone(),
-                            schema: name.to_string(),
-                            encoding: c.message_encoding.clone(),
-                        },
-                    ));
-                }
-                if matches!(role, Role::Markers | Role::Ros2Markers) {
-                    if let Some(m) = markers.as_ref().filter(|m| m.topic != c.topic) {
-                        return Err(IngestError::file(
-                            path,
-                            ErrorKind::Other(format!(
-                                "two marker streams, `{}` and `{}` (expected one per trial)",
-                                m.topic, c.topic
-                            )),
-                        ));
-                    }
-                    let rate_hz = match c.metadata.get("rate_hz") {
-                        Some(r) => Some(
-                            r.trim()
-                                .parse::<f64>()
-                                .ok()
-                                .filter(|r| *r > 0.0)
-                                .ok_or_else(|| {
-                                    IngestError::file(path, ErrorKind::BadRate { found: r.clone() })
-                                })?,
-                        ),
-                        None if role == Role::Markers => {
-                            return Err(IngestError::file(
-                                path,
-                                ErrorKind::Other(format!(
-                                    "channel `{}` has no `rate_hz` in its metadata (required for marker streams)",
-                                    c.topic
-                                )),
-                            ));
-                        }
-                        None => None,
-                    };
-                    markers = Some(MarkerStream {
-                        topic: c.topic.clone(),
-                        rate_hz,
-                        names: Vec::new(),
-                        frames: Vec::new(),
-                    });
-                }
-                if role == Role::Emg {
-                    if !emg_topic.is_empty() && emg_topic != c.topic {
-                        return Err(IngestError::file(
-                            path,
-                            ErrorKind::Other(format!(
-                                "two EMG streams, `{emg_topic}` and `{}` (expected one per trial)",
-                                c.topic
-                            )),
-                        ));
-                    }
-                    emg_topic = c.topic.clone();
-                }
-                roles.insert(c.id, (role, c.topic, c.metadata));
-            }
-            Record::Message { header, data } => {
-                let Some((role, topic, _)) = roles.get(&header.channel_id) else {
-                    return Ok(());
-                };
-                if *role == Role::Unknown {
-                    return Ok(());
-                }
-                pending_bytes += data.len();
-                pending.push(Pending {
-                    role: *role,
-                    topic: topic.clone(),
-                    t: header.log_time,
-                    data: data.into_owned(),
-                });
-                if pending_bytes >= PENDING_BYTES {
-                    apply(path, std::mem::take(&mut pending), &mut markers, &mut emg)?;
-                    pending_bytes = 0;
-                }
-            }
-            Record::Metadata(m) if m.name == TRIAL_METADATA => metadata = m.metadata,
+            Record::Schema { header, data } => remember_schema(&mut self.schemas, header, data),
+            Record::Channel(c) => self.channel(path, c)?,
+            Record::Message { header, data } => self.message(path, header, data)?,
+            Record::Metadata(m) if m.name == TRIAL_METADATA => self.metadata = m.metadata,
             _ => {}
         }
         Ok(())
-    })?;
-    apply(path, pending, &mut markers, &mut emg)?;
-    if markers.is_none() && emg.is_empty() {
-        let topics: Vec<&str> = roles.values().map(|(_, t, _)| t.as_str()).collect();
-        return Err(IngestError::file(
-            path,
-            ErrorKind::Other(format!(
-                "no marker or EMG stream of the spinelab profile or ROS 2 Markers (topics: {})",
-                if topics.is_empty() {
-                    "none".to_string()
-                } else {
-                    topics.join(", ")
-                }
-            )),
-        ));
     }
-    let origin: i128 = match metadata.get("time_origin_ns") {
+
+    /// Take in a channel: its role, and the marker or EMG stream it starts.
+    fn channel(&mut self, path: &Path, c: ::mcap::records::Channel) -> Result<(), IngestError> {
+        if self.roles.contains_key(&c.id) {
+            return Ok(());
+        }
+        let schema = self.schemas.get(&c.schema_id);
+        let role = role_of(schema, &c.message_encoding);
+        let name = schema.map(|s| s.name.as_str()).unwrap_or("");
+        let ours_by_topic = c.topic == "/markers" || c.topic == "/emg";
+        let ros_markers = name.ends_with("/Markers");
+        if role == Role::Unknown && (ours_by_topic || ros_markers) {
+            return Err(IngestError::file(
+                path,
+                ErrorKind::McapSchema {
+                    topic: c.topic.clone(),
+                    schema: name.to_string(),
+                    encoding: c.message_encoding.clone(),
+                },
+            ));
+        }
+        if matches!(role, Role::Markers | Role::Ros2Markers) {
+            self.marker_channel(path, &c, role)?;
+        }
+        if role == Role::Emg {
+            if !self.emg_topic.is_empty() && self.emg_topic != c.topic {
+                return Err(IngestError::file(
+                    path,
+                    ErrorKind::Other(format!(
+                        "two EMG streams, `{}` and `{}` (expected one per trial)",
+                        self.emg_topic, c.topic
+                    )),
+                ));
+            }
+            self.emg_topic = c.topic.clone();
+        }
+        self.roles.insert(c.id, (role, c.topic, c.metadata));
+        Ok(())
+    }
+
+    /// Start the marker stream of a marker channel (one per trial), with its rate.
+    fn marker_channel(
+        &mut self,
+        path: &Path,
+        c: &::mcap::records::Channel,
+        role: Role,
+    ) -> Result<(), IngestError> {
+        if let Some(m) = self.markers.as_ref().filter(|m| m.topic != c.topic) {
+            return Err(IngestError::file(
+                path,
+                ErrorKind::Other(format!(
+                    "two marker streams, `{}` and `{}` (expected one per trial)",
+                    m.topic, c.topic
+                )),
+            ));
+        }
+        let rate_hz = match c.metadata.get("rate_hz") {
+            Some(r) => Some(
+                r.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|r| *r > 0.0)
+                    .ok_or_else(|| {
+                        IngestError::file(path, ErrorKind::BadRate { found: r.clone() })
+                    })?,
+            ),
+            None if role == Role::Markers => {
+                return Err(IngestError::file(
+                    path,
+                    ErrorKind::Other(format!(
+                        "channel `{}` has no `rate_hz` in its metadata (required for marker streams)",
+                        c.topic
+                    )),
+                ));
+            }
+            None => None,
+        };
+        self.markers = Some(MarkerStream {
+            topic: c.topic.clone(),
+            rate_hz,
+            names: Vec::new(),
+            frames: Vec::new(),
+        });
+        Ok(())
+    }
+
+    /// Queue a marker or EMG message; decode the queue once it holds [`PENDING_BYTES`].
+    fn message(
+        &mut self,
+        path: &Path,
+        header: MessageHeader,
+        data: std::borrow::Cow<'_, [u8]>,
+    ) -> Result<(), IngestError> {
+        let Some((role, topic, _)) = self.roles.get(&header.channel_id) else {
+            return Ok(());
+        };
+        if *role == Role::Unknown {
+            return Ok(());
+        }
+        self.pending_bytes += data.len();
+        self.pending.push(Pending {
+            role: *role,
+            topic: topic.clone(),
+            t: header.log_time,
+            data: data.into_owned(),
+        });
+        if self.pending_bytes >= PENDING_BYTES {
+            apply(
+                path,
+                std::mem::take(&mut self.pending),
+                &mut self.markers,
+                &mut self.emg,
+            )?;
+            self.pending_bytes = 0;
+        }
+        Ok(())
+    }
+
+    /// Decode the messages still queued and assemble the trial.
+    fn finish(mut self, path: &Path) -> Result<McapTrial, IngestError> {
+        apply(path, self.pending, &mut self.markers, &mut self.emg)?;
+        if self.markers.is_none() && self.emg.is_empty() {
+            let topics: Vec<&str> = self.roles.values().map(|(_, t, _)| t.as_str()).collect();
+            return Err(IngestError::file(
+                path,
+                ErrorKind::Other(format!(
+                    "no marker or EMG stream of the spinelab profile or ROS 2 Markers (topics: {})",
+                    if topics.is_empty() {
+                        "none".to_string()
+                    } else {
+                        topics.join(", ")
+                    }
+                )),
+            ));
+        }
+        let origin = time_origin(path, &self.metadata, self.markers.as_ref(), &self.emg)?;
+        let signal = if self.emg.is_empty() {
+            None
+        } else {
+            Some(assemble_emg(path, &self.emg_topic, self.emg, origin)?)
+        };
+        let markers = match self.markers {
+            Some(m) if !m.frames.is_empty() => Some(assemble_markers(path, m, origin)?),
+            _ => None,
+        };
+        Ok(McapTrial {
+            signal,
+            markers,
+            metadata: self.metadata,
+        })
+    }
+}
+
+/// The time origin, ns: the trial record's `time_origin_ns`, else the first time stamp.
+fn time_origin(
+    path: &Path,
+    metadata: &BTreeMap<String, String>,
+    markers: Option<&MarkerStream>,
+    emg: &[(u64, EmgBlock)],
+) -> Result<i128, IngestError> {
+    Ok(match metadata.get("time_origin_ns") {
         Some(v) => v.trim().parse::<i128>().map_err(|_| {
             IngestError::file(
                 path,
@@ -313,26 +390,10 @@ pub fn read_in<R: std::io::Read>(
             )
         })?,
         None => {
-            let m = markers
-                .as_ref()
-                .and_then(|m| m.frames.iter().map(|f| f.time_ns).min());
+            let m = markers.and_then(|m| m.frames.iter().map(|f| f.time_ns).min());
             let e = emg.iter().map(|(t, _)| i128::from(*t)).min();
             m.into_iter().chain(e).min().unwrap_or(0)
         }
-    };
-    let signal = if emg.is_empty() {
-        None
-    } else {
-        Some(assemble_emg(path, &emg_topic, emg, origin)?)
-    };
-    let markers = match markers {
-        Some(m) if !m.frames.is_empty() => Some(assemble_markers(path, m, origin)?),
-        _ => None,
-    };
-    Ok(McapTrial {
-        signal,
-        markers,
-        metadata,
     })
 }
 
@@ -475,6 +536,7 @@ fn apply(
     Ok(())
 }
 
+/// The EMG signal, in V, of the checked blocks of one stream.
 fn assemble_emg(
     path: &Path,
     topic: &str,
@@ -505,11 +567,40 @@ fn assemble_emg(
         })?;
     let names = first.channels.clone();
     let total: usize = blocks.iter().map(|(_, b)| b.samples[0].len()).sum();
+    let start = blocks[0].0;
+    check_emg_blocks(path, topic, &blocks, at)?;
+    let data = emg_data(&mut blocks, names.len(), total, unit.to_si);
+    Ok(Signal {
+        rate_hz: rate,
+        start_s: at(start),
+        channels: names
+            .into_iter()
+            .zip(data)
+            .map(|(name, data)| Channel {
+                // `<device> - <component>` as in Vicon exports
+                component: name.rsplit(" - ").next().unwrap_or(&name).to_string(),
+                name,
+                unit: Unit::volt(),
+                data,
+            })
+            .collect(),
+    })
+}
+
+/// Check that the sorted blocks agree with the first and follow each other.
+fn check_emg_blocks(
+    path: &Path,
+    topic: &str,
+    blocks: &[(u64, EmgBlock)],
+    at: impl Fn(u64) -> f64,
+) -> Result<(), IngestError> {
+    let first = &blocks[0].1;
+    let rate = first.rate_hz;
     let period_ns = 1e9 / rate;
     let start = blocks[0].0;
     let mut done = 0usize;
-    for (t0, b) in &blocks {
-        if b.rate_hz != rate || b.channels != names || b.unit != first.unit {
+    for (t0, b) in blocks {
+        if b.rate_hz != rate || b.channels != first.channels || b.unit != first.unit {
             return Err(stream_err(
                 path,
                 topic,
@@ -538,38 +629,35 @@ fn assemble_emg(
         }
         done += b.samples[0].len();
     }
+    Ok(())
+}
+
+/// The blocks' samples joined per channel and scaled by `to_si`.
+fn emg_data(
+    blocks: &mut [(u64, EmgBlock)],
+    channels: usize,
+    total: usize,
+    to_si: f64,
+) -> Vec<Vec<f64>> {
     // channel by channel, freeing each block's samples as they are copied:
     // the peak stays near one copy of the signal
-    let mut data: Vec<Vec<f64>> = Vec::with_capacity(names.len());
-    for c in 0..names.len() {
+    let mut data: Vec<Vec<f64>> = Vec::with_capacity(channels);
+    for c in 0..channels {
         let mut d = Vec::with_capacity(total);
         for (_, b) in blocks.iter_mut() {
             let s = std::mem::take(&mut b.samples[c]);
-            if unit.to_si == 1.0 {
+            if to_si == 1.0 {
                 d.extend_from_slice(&s);
             } else {
-                d.extend(s.iter().map(|v| v * unit.to_si));
+                d.extend(s.iter().map(|v| v * to_si));
             }
         }
         data.push(d);
     }
-    Ok(Signal {
-        rate_hz: rate,
-        start_s: at(start),
-        channels: names
-            .into_iter()
-            .zip(data)
-            .map(|(name, data)| Channel {
-                // `<device> - <component>` as in Vicon exports
-                component: name.rsplit(" - ").next().unwrap_or(&name).to_string(),
-                name,
-                unit: Unit::volt(),
-                data,
-            })
-            .collect(),
-    })
+    data
 }
 
+/// The markers of one stream, its frames sorted by time and checked.
 fn assemble_markers(
     path: &Path,
     mut s: MarkerStream,
@@ -579,34 +667,58 @@ fn assemble_markers(
     let at = |t: i128| (t - origin) as f64 * 1e-9;
     let rate = match s.rate_hz {
         Some(r) => r,
-        None => {
-            // ROS 2: the median frame interval
-            if s.frames.len() < 2 {
-                return Err(stream_err(
-                    path,
-                    &s.topic,
-                    at(s.frames[0].time_ns),
-                    "one marker frame: no rate".into(),
-                ));
-            }
-            let mut d: Vec<i128> = s
-                .frames
-                .windows(2)
-                .map(|w| w[1].time_ns - w[0].time_ns)
-                .collect();
-            d.sort_unstable();
-            let med = d[d.len() / 2];
-            if med <= 0 {
-                return Err(stream_err(
-                    path,
-                    &s.topic,
-                    at(s.frames[0].time_ns),
-                    "frames share one time stamp".into(),
-                ));
-            }
-            1e9 / med as f64
-        }
+        None => median_rate(path, &s, at)?,
     };
+    check_marker_frames(path, &s, rate, at)?;
+    let positions = marker_positions(&s);
+    Ok(Markers {
+        rate_hz: rate,
+        first_frame: s.frames[0].frame,
+        start_s: at(s.frames[0].time_ns),
+        names: s.names,
+        positions,
+    })
+}
+
+/// The rate of a stream without one (ROS 2), from the median frame interval.
+fn median_rate(
+    path: &Path,
+    s: &MarkerStream,
+    at: impl Fn(i128) -> f64,
+) -> Result<f64, IngestError> {
+    if s.frames.len() < 2 {
+        return Err(stream_err(
+            path,
+            &s.topic,
+            at(s.frames[0].time_ns),
+            "one marker frame: no rate".into(),
+        ));
+    }
+    let mut d: Vec<i128> = s
+        .frames
+        .windows(2)
+        .map(|w| w[1].time_ns - w[0].time_ns)
+        .collect();
+    d.sort_unstable();
+    let med = d[d.len() / 2];
+    if med <= 0 {
+        return Err(stream_err(
+            path,
+            &s.topic,
+            at(s.frames[0].time_ns),
+            "frames share one time stamp".into(),
+        ));
+    }
+    Ok(1e9 / med as f64)
+}
+
+/// Check that frame numbers follow each other at the period of `rate` (± [`JITTER`]).
+fn check_marker_frames(
+    path: &Path,
+    s: &MarkerStream,
+    rate: f64,
+    at: impl Fn(i128) -> f64,
+) -> Result<(), IngestError> {
     let period = 1e9 / rate;
     for w in s.frames.windows(2) {
         if w[1].frame != w[0].frame + 1 {
@@ -637,6 +749,11 @@ fn assemble_markers(
             ));
         }
     }
+    Ok(())
+}
+
+/// Each marker's positions by frame (NaN where a frame lacks it).
+fn marker_positions(s: &MarkerStream) -> Vec<Vec<[f64; 3]>> {
     let n = s.frames.len();
     let mut positions = vec![vec![[f64::NAN; 3]; n]; s.names.len()];
     for (f, frame) in s.frames.iter().enumerate() {
@@ -644,13 +761,7 @@ fn assemble_markers(
             positions[k][f] = p;
         }
     }
-    Ok(Markers {
-        rate_hz: rate,
-        first_frame: s.frames[0].frame,
-        start_s: at(s.frames[0].time_ns),
-        names: s.names,
-        positions,
-    })
+    positions
 }
 
 /// The `spinelab.trial` record of a trial (what session discovery reads back
@@ -694,78 +805,12 @@ pub fn write<W: Write + Seek>(
         .profile("spinelab")
         .library(concat!("spinelab ", env!("CARGO_PKG_VERSION")))
         .create(w)?;
-    let ns = |t: f64| WRITER_ORIGIN_NS.wrapping_add_signed((t * 1e9).round() as i64);
     let mut buf: Vec<u8> = Vec::new();
     if let Some(m) = markers {
-        let schema =
-            out.add_schema(MARKERS_SCHEMA, "jsonschema", MARKERS_JSON_SCHEMA.as_bytes())?;
-        let mut md = BTreeMap::new();
-        md.insert("rate_hz".to_string(), format!("{:?}", m.rate_hz));
-        md.insert("up_axis".to_string(), "z".to_string());
-        let ch = out.add_channel(schema, "/markers", "json", &md)?;
-        for f in 0..m.frames() {
-            buf.clear();
-            // the markers object in the model's order
-            buf.extend_from_slice(
-                format!(
-                    "{{\"frame\":{},\"unit\":\"m\",\"markers\":{{",
-                    m.first_frame + f as i64
-                )
-                .as_bytes(),
-            );
-            for (k, name) in m.names.iter().enumerate() {
-                if k > 0 {
-                    buf.push(b',');
-                }
-                serde_json::to_writer(&mut buf, name).map_err(json_err)?;
-                buf.push(b':');
-                let p = m.positions[k][f];
-                if p.iter().any(|v| v.is_nan()) {
-                    buf.extend_from_slice(b"null");
-                } else {
-                    serde_json::to_writer(&mut buf, &p).map_err(json_err)?;
-                }
-            }
-            buf.extend_from_slice(b"}}");
-            let t = ns(m.time_of(f));
-            out.write_to_known_channel(
-                &MessageHeader {
-                    channel_id: ch,
-                    sequence: f as u32,
-                    log_time: t,
-                    publish_time: t,
-                },
-                &buf,
-            )?;
-        }
+        write_markers(&mut out, m, &mut buf)?;
     }
     if let Some(s) = signal {
-        let schema = out.add_schema(EMG_SCHEMA, "jsonschema", EMG_JSON_SCHEMA.as_bytes())?;
-        let mut md = BTreeMap::new();
-        md.insert("rate_hz".to_string(), format!("{:?}", s.rate_hz));
-        let ch = out.add_channel(schema, "/emg", "json", &md)?;
-        let names: Vec<&str> = s.channels.iter().map(|c| c.name.as_str()).collect();
-        let block = meta.block.max(1);
-        for (k, start) in (0..s.len()).step_by(block).enumerate() {
-            let end = (start + block).min(s.len());
-            let t0 = ns(s.time_of(start));
-            let samples: Vec<&[f64]> = s.channels.iter().map(|c| &c.data[start..end]).collect();
-            buf.clear();
-            serde_json::to_writer(
-                &mut buf,
-                &serde_json::json!({"t0_ns": t0, "rate_hz": s.rate_hz, "unit": "V", "channels": names, "samples": samples}),
-            )
-            .map_err(json_err)?;
-            out.write_to_known_channel(
-                &MessageHeader {
-                    channel_id: ch,
-                    sequence: k as u32,
-                    log_time: t0,
-                    publish_time: t0,
-                },
-                &buf,
-            )?;
-        }
+        write_emg(&mut out, s, meta.block.max(1), &mut buf)?;
     }
     let mut trial = meta.trial.clone();
     trial.insert("time_origin_ns".into(), WRITER_ORIGIN_NS.to_string());
@@ -774,6 +819,95 @@ pub fn write<W: Write + Seek>(
         metadata: trial,
     })?;
     out.finish()?;
+    Ok(())
+}
+
+/// The writer's time stamp of `t` seconds: `WRITER_ORIGIN_NS + t`, in ns.
+fn writer_ns(t: f64) -> u64 {
+    WRITER_ORIGIN_NS.wrapping_add_signed((t * 1e9).round() as i64)
+}
+
+/// Write the `/markers` channel: one message per frame (`buf` is reused).
+fn write_markers<W: Write + Seek>(
+    out: &mut ::mcap::Writer<W>,
+    m: &Markers,
+    buf: &mut Vec<u8>,
+) -> Result<(), ::mcap::McapError> {
+    let schema = out.add_schema(MARKERS_SCHEMA, "jsonschema", MARKERS_JSON_SCHEMA.as_bytes())?;
+    let mut md = BTreeMap::new();
+    md.insert("rate_hz".to_string(), format!("{:?}", m.rate_hz));
+    md.insert("up_axis".to_string(), "z".to_string());
+    let ch = out.add_channel(schema, "/markers", "json", &md)?;
+    for f in 0..m.frames() {
+        buf.clear();
+        // the markers object in the model's order
+        buf.extend_from_slice(
+            format!(
+                "{{\"frame\":{},\"unit\":\"m\",\"markers\":{{",
+                m.first_frame + f as i64
+            )
+            .as_bytes(),
+        );
+        for (k, name) in m.names.iter().enumerate() {
+            if k > 0 {
+                buf.push(b',');
+            }
+            serde_json::to_writer(&mut *buf, name).map_err(json_err)?;
+            buf.push(b':');
+            let p = m.positions[k][f];
+            if p.iter().any(|v| v.is_nan()) {
+                buf.extend_from_slice(b"null");
+            } else {
+                serde_json::to_writer(&mut *buf, &p).map_err(json_err)?;
+            }
+        }
+        buf.extend_from_slice(b"}}");
+        let t = writer_ns(m.time_of(f));
+        out.write_to_known_channel(
+            &MessageHeader {
+                channel_id: ch,
+                sequence: f as u32,
+                log_time: t,
+                publish_time: t,
+            },
+            buf,
+        )?;
+    }
+    Ok(())
+}
+
+/// Write the `/emg` channel: one message per `block` samples (`buf` is reused).
+fn write_emg<W: Write + Seek>(
+    out: &mut ::mcap::Writer<W>,
+    s: &Signal,
+    block: usize,
+    buf: &mut Vec<u8>,
+) -> Result<(), ::mcap::McapError> {
+    let schema = out.add_schema(EMG_SCHEMA, "jsonschema", EMG_JSON_SCHEMA.as_bytes())?;
+    let mut md = BTreeMap::new();
+    md.insert("rate_hz".to_string(), format!("{:?}", s.rate_hz));
+    let ch = out.add_channel(schema, "/emg", "json", &md)?;
+    let names: Vec<&str> = s.channels.iter().map(|c| c.name.as_str()).collect();
+    for (k, start) in (0..s.len()).step_by(block).enumerate() {
+        let end = (start + block).min(s.len());
+        let t0 = writer_ns(s.time_of(start));
+        let samples: Vec<&[f64]> = s.channels.iter().map(|c| &c.data[start..end]).collect();
+        buf.clear();
+        serde_json::to_writer(
+            &mut *buf,
+            &serde_json::json!({"t0_ns": t0, "rate_hz": s.rate_hz, "unit": "V", "channels": names, "samples": samples}),
+        )
+        .map_err(json_err)?;
+        out.write_to_known_channel(
+            &MessageHeader {
+                channel_id: ch,
+                sequence: k as u32,
+                log_time: t0,
+                publish_time: t0,
+            },
+            buf,
+        )?;
+    }
     Ok(())
 }
 
