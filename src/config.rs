@@ -220,7 +220,10 @@ mod tests {
         let text = "order = -1\n";
         let e = toml::from_str::<S>(text).unwrap_err();
         let msg = ConfigError::from_toml(Path::new("p.toml"), text, &e).to_string();
-        assert!(msg.contains("expected a whole number >= 0") && !msg.contains("usize"), "{msg}");
+        assert!(
+            msg.contains("expected a whole number >= 0") && !msg.contains("usize"),
+            "{msg}"
+        );
     }
 
     #[test]

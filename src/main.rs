@@ -16,12 +16,14 @@ use spinelab::run::{self, Progress, Quiet, RunError, RunOptions};
 /// From lumbar-exoskeleton study recordings to the statistics a paper reports.
 ///
 /// A study folder holds one folder per subject session (session.toml plus the
-/// trial files: Vicon Nexus CSV exports or tidy CSV). `spinelab run STUDY`
-/// processes every session — EMG band-pass, rectification, RMS, %MVC; marker
-/// gap filling, filtering, sagittal angles and cycles; Gordon joint torques —
-/// then compares exo vs no exo per muscle and load with normality tests and
-/// paired tests, and writes tables, figures, a methods text and provenance.
-/// Every parameter is in the pipeline file (default: pipelines/lumbar-exo.toml).
+/// trial files: Vicon Nexus CSV exports, C3D files, MCAP files or tidy CSV).
+/// `spinelab run STUDY` processes every session — EMG band-pass,
+/// rectification, RMS, %MVC; marker gap filling, filtering, sagittal angles
+/// and cycles; Gordon joint torques — then compares exo vs no exo per muscle
+/// and load with normality tests and paired tests, and writes tables,
+/// figures, a methods text and provenance. Every parameter is in the pipeline
+/// file (default: the built-in lumbar-exo, as pipelines/lumbar-exo.toml).
+/// Files or folders a run does not use are named in warnings.
 #[derive(Debug, Parser)]
 #[command(name = "spinelab", version, about, long_about)]
 struct Cli {
@@ -32,88 +34,28 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Process every session of a study, then the statistics.
-    Run {
-        /// Study folder (one subfolder with a session.toml per subject).
-        study: PathBuf,
-        /// Pipeline file (default: study.toml's `pipeline`, else lumbar-exo).
-        #[arg(long)]
-        pipeline: Option<PathBuf>,
-        /// Output folder: replaced as a whole by this run's outputs (a folder
-        /// holding anything but spinelab outputs is refused).
-        #[arg(long, default_value = "spinelab-out")]
-        out: PathBuf,
-        /// Also write full-rate signals per trial (sessions/<id>/signals/).
-        #[arg(long)]
-        signals: bool,
-        /// Treat every warning (an unused file, a folder without session.toml,
-        /// a table pattern that matches nothing) as an error.
-        #[arg(long)]
-        strict: bool,
-        /// No progress output.
-        #[arg(long, short)]
-        quiet: bool,
-    },
+    Run(RunArgs),
     /// Process one session folder (its metrics, MVC audit, QC and curves).
-    Process {
-        /// Session folder with a session.toml.
-        session: PathBuf,
-        /// Pipeline file (default: the study.toml `pipeline` of the folder
-        /// above the session, as `run` would use, else lumbar-exo).
-        #[arg(long)]
-        pipeline: Option<PathBuf>,
-        /// Output folder; OUT/sessions/<subject>/ is replaced as a whole.
-        #[arg(long, default_value = "spinelab-out")]
-        out: PathBuf,
-        /// Also write full-rate signals per trial.
-        #[arg(long)]
-        signals: bool,
-        /// Treat every warning (an unused file) as an error.
-        #[arg(long)]
-        strict: bool,
-        /// No summary line.
-        #[arg(long, short)]
-        quiet: bool,
-    },
-    /// Regenerate OUT/tables/ from OUT/sessions/*/trials.csv alone.
+    Process(ProcessArgs),
+    /// Regenerate OUT/tables/ from OUT/sessions/*/ (trials.csv, qc.csv) alone.
     Stats {
         /// A run's output folder.
         out: PathBuf,
-        /// Pipeline file (default: the one recorded in OUT/provenance.json, else lumbar-exo).
+        /// Pipeline file or built-in name (default: the one recorded in
+        /// OUT/provenance.json, else lumbar-exo).
         #[arg(long)]
         pipeline: Option<PathBuf>,
     },
     /// The EMG chain on a tidy CSV: band-pass, rectify, moving RMS, %MVC.
-    Emg {
-        /// Tidy CSV: optional `t` column (s), one column per channel.
-        input: PathBuf,
-        /// Sample rate in Hz (required without a time column).
-        #[arg(long)]
-        fs: Option<f64>,
-        /// Band-pass edges in Hz.
-        #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [20.0, 450.0])]
-        band: Vec<f64>,
-        /// Butterworth order N (the band-pass has 2N poles).
-        #[arg(long, default_value_t = 4)]
-        order: usize,
-        /// Moving RMS window in ms (centred).
-        #[arg(long, default_value_t = 50.0)]
-        rms_ms: f64,
-        /// MVC tidy CSV with the same columns: %MVC = 100 x envelope / its peak.
-        #[arg(long)]
-        mvc: Option<PathBuf>,
-        /// Stage to write (default: pct-mvc with --mvc, else rms).
-        #[arg(long, value_enum)]
-        stage: Option<OutStage>,
-        /// Output CSV.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Emg(EmgCli),
     /// Show what a file holds: format, sections, rates, frames, channels, gaps.
     ///
-    /// For MCAP: profile, schemas, channels with their message counts, time
-    /// range, rates and time gaps; topics spinelab does not read are listed.
+    /// Vicon Nexus CSV, tidy CSV, C3D (points and analogs, any encoding) and
+    /// MCAP. For MCAP: profile, schemas, channels with their message counts,
+    /// time range, rates and time gaps; topics spinelab does not read are
+    /// listed.
     Inspect {
-        /// A Vicon Nexus CSV export, a tidy CSV or an MCAP file.
+        /// A Vicon Nexus CSV export, a tidy CSV, a C3D or an MCAP file.
         file: PathBuf,
         /// Print one JSON object (see the README for its shape).
         #[arg(long)]
@@ -139,40 +81,7 @@ enum Command {
         force: bool,
     },
     /// Write a synthetic study with known truth (truth.json).
-    Synth {
-        /// Folder to write the study into (new or empty, unless --force).
-        dir: PathBuf,
-        /// Write into DIR even if it is not empty (files of the same names are replaced).
-        #[arg(long)]
-        force: bool,
-        /// File format of the trials: Vicon Nexus CSV, MCAP (JSON profile) or C3D.
-        #[arg(long, value_enum, default_value_t = TrialFormat::Csv)]
-        format: TrialFormat,
-        /// Number of subjects.
-        #[arg(long, default_value_t = 8)]
-        subjects: usize,
-        /// Random seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Repetitions per condition.
-        #[arg(long, default_value_t = 6)]
-        reps: u32,
-        /// Hand loads in kg.
-        #[arg(long, value_delimiter = ',', default_values_t = [0.0, 8.0])]
-        loads: Vec<f64>,
-        /// Camera rate in Hz.
-        #[arg(long, default_value_t = 200.0)]
-        marker_rate: f64,
-        /// Duration of the flexion and of the extension phase in s.
-        #[arg(long, default_value_t = 2.0)]
-        phase_s: f64,
-        /// Standing before and after the stoop in s.
-        #[arg(long, default_value_t = 0.75)]
-        standing_s: f64,
-        /// One MVC trial per subject for all muscles instead of one per muscle.
-        #[arg(long)]
-        single_mvc: bool,
-    },
+    Synth(SynthArgs),
     /// Synthesise an 8-subject study, run it, print the main table.
     Demo {
         /// Where to put the study and the outputs (default: a new temporary
@@ -185,6 +94,123 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+}
+
+/// `spinelab run`.
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// Study folder (one subfolder with a session.toml per subject).
+    study: PathBuf,
+    /// Pipeline file or built-in name (lumbar-exo, gordon-spine); default:
+    /// study.toml's `pipeline`, else lumbar-exo.
+    #[arg(long)]
+    pipeline: Option<PathBuf>,
+    /// Output folder: replaced as a whole by this run's outputs (a folder
+    /// holding anything but spinelab outputs is refused).
+    #[arg(long, default_value = "spinelab-out")]
+    out: PathBuf,
+    /// Also write full-rate signals per trial (sessions/<id>/signals/).
+    #[arg(long)]
+    signals: bool,
+    /// Treat every warning (an unused file, a folder without session.toml,
+    /// a table pattern that matches nothing) as an error.
+    #[arg(long)]
+    strict: bool,
+    /// No progress output.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// `spinelab process`.
+#[derive(Debug, clap::Args)]
+struct ProcessArgs {
+    /// Session folder with a session.toml.
+    session: PathBuf,
+    /// Pipeline file or built-in name (default: the study.toml `pipeline` of
+    /// the folder above the session, as `run` would use, else lumbar-exo).
+    #[arg(long)]
+    pipeline: Option<PathBuf>,
+    /// Output folder; OUT/sessions/<subject>/ is replaced as a whole.
+    #[arg(long, default_value = "spinelab-out")]
+    out: PathBuf,
+    /// Also write full-rate signals per trial.
+    #[arg(long)]
+    signals: bool,
+    /// Treat every warning (an unused file) as an error.
+    #[arg(long)]
+    strict: bool,
+    /// No summary line.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// `spinelab emg`.
+#[derive(Debug, clap::Args)]
+struct EmgCli {
+    /// Tidy CSV: optional `t` column (s), one column per channel.
+    input: PathBuf,
+    /// Sample rate in Hz (required without a time column; with one, it must
+    /// agree with it unless --force-rate).
+    #[arg(long)]
+    fs: Option<f64>,
+    /// Use --fs even where the file's time column gives another rate.
+    #[arg(long)]
+    force_rate: bool,
+    /// Band-pass edges in Hz.
+    #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [20.0, 450.0])]
+    band: Vec<f64>,
+    /// Butterworth order N (the band-pass has 2N poles).
+    #[arg(long, default_value_t = 4)]
+    order: usize,
+    /// Moving RMS window in ms (centred).
+    #[arg(long, default_value_t = 50.0)]
+    rms_ms: f64,
+    /// MVC tidy CSV with the same columns: %MVC = 100 x envelope / its peak.
+    #[arg(long)]
+    mvc: Option<PathBuf>,
+    /// Stage to write (default: pct-mvc with --mvc, else rms).
+    #[arg(long, value_enum)]
+    stage: Option<OutStage>,
+    /// Output CSV.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `spinelab synth`.
+#[derive(Debug, clap::Args)]
+struct SynthArgs {
+    /// Folder to write the study into (new or empty, unless --force).
+    dir: PathBuf,
+    /// Write into DIR even if it is not empty (files of the same names are replaced).
+    #[arg(long)]
+    force: bool,
+    /// File format of the trials: Vicon Nexus CSV, MCAP (JSON profile) or C3D.
+    #[arg(long, value_enum, default_value_t = TrialFormat::Csv)]
+    format: TrialFormat,
+    /// Number of subjects.
+    #[arg(long, default_value_t = 8)]
+    subjects: usize,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Repetitions per condition.
+    #[arg(long, default_value_t = 6)]
+    reps: u32,
+    /// Hand loads in kg.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 8.0])]
+    loads: Vec<f64>,
+    /// Camera rate in Hz.
+    #[arg(long, default_value_t = 200.0)]
+    marker_rate: f64,
+    /// Duration of the flexion and of the extension phase in s.
+    #[arg(long, default_value_t = 2.0)]
+    phase_s: f64,
+    /// Standing before and after the stoop in s.
+    #[arg(long, default_value_t = 0.75)]
+    standing_s: f64,
+    /// One MVC trial per subject for all muscles instead of one per muscle.
+    #[arg(long)]
+    single_mvc: bool,
 }
 
 /// Trial file format of `synth`.
@@ -213,58 +239,10 @@ fn main() -> ExitCode {
 
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Run {
-            study,
-            pipeline,
-            out,
-            signals,
-            strict,
-            quiet,
-        } => {
-            let opts = RunOptions {
-                out,
-                signals,
-                base: None,
-                strict,
-            };
-            cmd_run(&study, pipeline.as_deref(), &opts, quiet)
-        }
-        Command::Process {
-            session,
-            pipeline,
-            out,
-            signals,
-            strict,
-            quiet,
-        } => {
-            let opts = RunOptions {
-                out,
-                signals,
-                base: None,
-                strict,
-            };
-            cmd_process(&session, pipeline.as_deref(), &opts, quiet)
-        }
+        Command::Run(a) => cmd_run(a),
+        Command::Process(a) => cmd_process(a),
         Command::Stats { out, pipeline } => cmd_stats(&out, pipeline.as_deref()),
-        Command::Emg {
-            input,
-            fs,
-            band,
-            order,
-            rms_ms,
-            mvc,
-            stage,
-            out,
-        } => cmd_emg(EmgArgs {
-            input,
-            fs,
-            band: [band[0], band[1]],
-            order,
-            rms_ms,
-            mvc,
-            stage,
-            out,
-        }),
+        Command::Emg(a) => cmd_emg(a),
         Command::Inspect {
             file,
             json,
@@ -276,32 +254,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             keep_prefix,
             force,
         } => cmd_convert(&input, &output, keep_prefix, force),
-        Command::Synth {
-            dir,
-            force,
-            format,
-            subjects,
-            seed,
-            reps,
-            loads,
-            marker_rate,
-            phase_s,
-            standing_s,
-            single_mvc,
-        } => {
-            let opts = spinelab::synth::SynthOptions {
-                subjects,
-                seed,
-                reps,
-                loads,
-                marker_rate,
-                phase_s,
-                standing_s,
-                single_mvc,
-                ..Default::default()
-            };
-            cmd_synth(&dir, format, &opts, force)
-        }
+        Command::Synth(a) => cmd_synth(a),
         Command::Demo { dir, seed, force } => cmd_demo(dir, seed, force),
     }
 }
@@ -337,21 +290,20 @@ fn qc_summary(qc: &[spinelab::outcome::QcCount]) {
     }
 }
 
-fn cmd_run(
-    study: &Path,
-    pipeline: Option<&Path>,
-    opts: &RunOptions,
-    quiet: bool,
-) -> anyhow::Result<()> {
-    let p = run::resolve_pipeline(pipeline, Some(study))?;
+fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
+    let p = run::resolve_pipeline(a.pipeline.as_deref(), Some(&a.study))?;
+    let opts = RunOptions {
+        out: a.out,
+        signals: a.signals,
+        base: None,
+        strict: a.strict,
+    };
     let terminal = progress::Terminal::default();
-    let shown: &dyn Progress = if quiet { &Quiet } else { &terminal };
-    let r = run::run_study(study, &p, opts, shown)?;
+    let shown: &dyn Progress = if a.quiet { &Quiet } else { &terminal };
+    let r = run::run_study(&a.study, &p, &opts, shown)?;
     warn(&r.warnings);
-    if !quiet {
+    if !a.quiet {
         qc_summary(&r.qc);
-    }
-    if !quiet {
         eprintln!(
             "spinelab: {}, {}; outputs in {}",
             count(r.sessions.len(), "session", "sessions"),
@@ -362,16 +314,17 @@ fn cmd_run(
     incomplete(&r.failures)
 }
 
-fn cmd_process(
-    session: &Path,
-    pipeline: Option<&Path>,
-    opts: &RunOptions,
-    quiet: bool,
-) -> anyhow::Result<()> {
-    let p = run::resolve_pipeline(pipeline, session.parent())?;
-    let s = run::run_session(session, &p, opts)?;
+fn cmd_process(a: ProcessArgs) -> anyhow::Result<()> {
+    let p = run::resolve_pipeline(a.pipeline.as_deref(), a.session.parent())?;
+    let opts = RunOptions {
+        out: a.out,
+        signals: a.signals,
+        base: None,
+        strict: a.strict,
+    };
+    let s = run::run_session(&a.session, &p, &opts)?;
     warn(&s.warnings);
-    if !quiet {
+    if !a.quiet {
         eprintln!(
             "spinelab: {}: {}; outputs in {}",
             s.subject.id,
@@ -396,7 +349,18 @@ fn cmd_stats(out: &Path, pipeline: Option<&Path>) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn cmd_emg(args: EmgArgs) -> anyhow::Result<()> {
+fn cmd_emg(a: EmgCli) -> anyhow::Result<()> {
+    let args = EmgArgs {
+        input: a.input,
+        fs: a.fs,
+        force_rate: a.force_rate,
+        band: [a.band[0], a.band[1]],
+        order: a.order,
+        rms_ms: a.rms_ms,
+        mvc: a.mvc,
+        stage: a.stage,
+        out: a.out,
+    };
     let rows = run::emg_tool::run(&args)?;
     eprintln!("spinelab: {rows} rows written to {}", args.out.display());
     Ok(())
@@ -439,14 +403,21 @@ fn cmd_convert(input: &Path, output: &Path, keep_prefix: bool, force: bool) -> a
     Ok(())
 }
 
-fn cmd_synth(
-    dir: &Path,
-    format: TrialFormat,
-    opts: &spinelab::synth::SynthOptions,
-    force: bool,
-) -> anyhow::Result<()> {
-    let mut s = spinelab::synth::synthesize(opts);
-    match format {
+fn cmd_synth(a: SynthArgs) -> anyhow::Result<()> {
+    let opts = spinelab::synth::SynthOptions {
+        subjects: a.subjects,
+        seed: a.seed,
+        reps: a.reps,
+        loads: a.loads,
+        marker_rate: a.marker_rate,
+        phase_s: a.phase_s,
+        standing_s: a.standing_s,
+        single_mvc: a.single_mvc,
+        ..Default::default()
+    };
+    let (dir, force) = (a.dir.as_path(), a.force);
+    let mut s = spinelab::synth::synthesize(&opts);
+    match a.format {
         TrialFormat::Csv => {}
         TrialFormat::Mcap => s.files = run::convert::study_to_mcap(s.files)?,
         TrialFormat::C3d => s.files = run::convert::study_to_c3d(s.files)?,

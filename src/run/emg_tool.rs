@@ -24,6 +24,8 @@ pub struct EmgArgs {
     pub input: PathBuf,
     /// Sample rate, Hz (required when the file has no time column).
     pub fs: Option<f64>,
+    /// Use `fs` even where the file's time column gives another rate.
+    pub force_rate: bool,
     /// Band edges, Hz.
     pub band: [f64; 2],
     /// Butterworth order N.
@@ -51,12 +53,34 @@ pub enum OutStage {
     PctMvc,
 }
 
-fn read(path: &Path, fs: Option<f64>) -> Result<(tidy_csv::Tidy, Signal), RunError> {
+/// The rate a time column gives: (n − 1) / (t_last − t_0).
+fn column_rate(time: &[f64]) -> Option<f64> {
+    let (first, last) = (time.first()?, time.last()?);
+    (time.len() > 1 && last > first).then(|| (time.len() - 1) as f64 / (last - first))
+}
+
+fn read(
+    path: &Path,
+    fs: Option<f64>,
+    force_rate: bool,
+) -> Result<(tidy_csv::Tidy, Signal), RunError> {
     let opts = tidy_csv::TidyOptions {
         rate_hz: fs,
         ..tidy_csv::TidyOptions::default()
     };
     let t = tidy_csv::read(path, &opts)?;
+    if let (Some(fs), Some(file)) = (fs, t.time.as_deref().and_then(column_rate))
+        && (file - fs).abs() > 1e-6 * fs
+        && !force_rate
+    {
+        return Err(RunError::Config(ConfigError::invalid(
+            path,
+            "--fs",
+            format!(
+                "{fs} Hz, but the file's time column gives {file} Hz; leave --fs out to use the file's rate, or add --force-rate"
+            ),
+        )));
+    }
     let s = t.signal.clone().ok_or_else(|| {
         RunError::Ingest(IngestError::file(
             path,
@@ -67,6 +91,19 @@ fn read(path: &Path, fs: Option<f64>) -> Result<(tidy_csv::Tidy, Signal), RunErr
 }
 
 fn emg_error(path: &Path, source: EmgError) -> RunError {
+    // a filter design names the option it came from, as typed
+    let source = match source {
+        EmgError::Design { key, fs_hz, source } => EmgError::Design {
+            key: match key {
+                "emg.bandpass_hz" => "--band",
+                "emg.order" => "--order",
+                other => other,
+            },
+            fs_hz,
+            source,
+        },
+        other => other,
+    };
     RunError::Session(Cause::stage(path, TrialError::EmgSetup(source)))
 }
 
@@ -104,7 +141,7 @@ fn references(
     fs: Option<f64>,
     cfg: &EmgCfg,
 ) -> Result<Vec<f64>, RunError> {
-    let (_, ms) = read(mvc_path, fs)?;
+    let (_, ms) = read(mvc_path, fs, true)?;
     let (menv, served, d) = envelope_of(mvc_path, &ms, cfg, Stage::Envelope)?;
     let wanted: Vec<String> = out.channels.iter().map(|c| c.name.clone()).collect();
     let mut best = MvcBest::new(&wanted);
@@ -144,8 +181,27 @@ fn settings(a: &EmgArgs) -> Result<EmgCfg, RunError> {
     };
     let mut problems = Problems::new(&a.input);
     cfg.validate(&mut problems);
-    problems.finish()?;
+    problems.finish().map_err(flag_names)?;
     Ok(cfg)
+}
+
+/// The pipeline keys of the EMG section as the command line spells them.
+fn flag_names(e: ConfigError) -> ConfigError {
+    let flag = |key: &str| match key {
+        "emg.bandpass_hz" => "--band".to_string(),
+        "emg.order" => "--order".to_string(),
+        "emg.rms_window_ms" => "--rms-ms".to_string(),
+        other => other.to_string(),
+    };
+    match e {
+        ConfigError::Invalid { path, key, message } => ConfigError::Invalid {
+            path,
+            key: flag(&key),
+            message,
+        },
+        ConfigError::Many(list) => ConfigError::Many(list.into_iter().map(flag_names).collect()),
+        other => other,
+    }
 }
 
 /// The stage to write: the one asked, else pct-mvc with `--mvc`, else rms.
@@ -169,7 +225,7 @@ fn stage_of(a: &EmgArgs) -> Result<OutStage, RunError> {
 pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
     let cfg = settings(a)?;
     let stage = stage_of(a)?;
-    let (tidy, s) = read(&a.input, a.fs)?;
+    let (tidy, s) = read(&a.input, a.fs, a.force_rate)?;
     let inner = match stage {
         OutStage::Bandpass => Stage::Bandpass,
         OutStage::Rectified => Stage::Rectified,

@@ -43,8 +43,14 @@ pub fn load_study(dir: &Path) -> Result<StudyFile, ConfigError> {
 /// The pipelines shipped with spinelab, usable by name (`--pipeline
 /// lumbar-exo`): the files of `pipelines/`, built into the binary.
 pub const BUILTIN: [(&str, &str); 2] = [
-    ("lumbar-exo", include_str!("../../pipelines/lumbar-exo.toml")),
-    ("gordon-spine", include_str!("../../pipelines/gordon-spine.toml")),
+    (
+        "lumbar-exo",
+        include_str!("../../pipelines/lumbar-exo.toml"),
+    ),
+    (
+        "gordon-spine",
+        include_str!("../../pipelines/gordon-spine.toml"),
+    ),
 ];
 
 /// A built-in pipeline by name.

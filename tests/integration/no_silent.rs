@@ -226,3 +226,63 @@ fn a_pipeline_with_several_mistakes_reports_each_on_its_line() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_emg_command_checks_its_rate_and_names_its_own_options() {
+    let dir = temp("emg");
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("in.csv");
+    let mut text = String::from("t,LES\n");
+    for i in 0..2000 {
+        let t = i as f64 / 1000.0;
+        text.push_str(&format!("{t},{}\n", (t * 313.0).sin() * 1e-4));
+    }
+    std::fs::write(&input, text).unwrap();
+    let out = dir.join("out.csv");
+    let o = spinelab(&["emg", "--fs", "2000", "--out"], &[&out, &input]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`--fs`: 2000 Hz, but the file's time column gives 1000 Hz"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    let o = spinelab(
+        &["emg", "--fs", "2000", "--force-rate", "--out"],
+        &[&out, &input],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = spinelab(&["emg", "--band", "20", "600", "--out"], &[&out, &input]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`--band` at 1000 Hz"), "{}", stderr(&o));
+    let o = spinelab(&["emg", "--order", "0", "--out"], &[&out, &input]);
+    assert!(stderr(&o).contains("`--order`"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn built_in_pipelines_by_name_and_plural_words() {
+    let study = temp("named");
+    copy_study(&study);
+    let out = temp("named-out");
+    let o = spinelab(
+        &["run", "--pipeline", "lumbar-exo", "--out"],
+        &[&out, &study],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("3 sessions, "), "{}", stderr(&o));
+    let one = study.join("S01");
+    let o = spinelab(
+        &["process", "--pipeline", "lumbar-exo", "--out"],
+        &[&out, &one],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = spinelab(&["process", "-q", "--out"], &[&out, &one]);
+    assert!(
+        o.status.success() && stderr(&o).is_empty(),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_dir_all(&study).unwrap();
+    std::fs::remove_dir_all(&out).unwrap();
+}
