@@ -269,7 +269,9 @@ fn check_limits(sh: &Shape, markers: Option<&Markers>) -> Result<(), WriteError>
 }
 
 /// ANALOG:LABELS: `device.component` where the name is a device and a
-/// component (as Nexus labels them), else the name itself.
+/// component (as Nexus labels them: `EMG - TES` -> `EMG.TES`), else the name
+/// itself; a name that is already `device.component` (read from a C3D file)
+/// is kept as it is.
 fn analog_labels(signal: Option<&Signal>) -> Vec<String> {
     let label = |c: &crate::model::Channel| {
         let device = c
@@ -277,7 +279,7 @@ fn analog_labels(signal: Option<&Signal>) -> Vec<String> {
             .strip_suffix(&c.component)
             .map(|d| d.trim_end_matches([' ', '-']))
             .unwrap_or("");
-        if device.is_empty() || c.component.contains('.') {
+        if device.is_empty() || device.ends_with('.') || c.component.contains('.') {
             c.name.clone()
         } else {
             format!("{device}.{}", c.component)
@@ -407,6 +409,26 @@ mod tests {
     use crate::ingest::c3d::parse;
     use crate::model::Channel;
     use crate::units::Unit;
+
+    #[test]
+    fn labels_read_from_c3d_keep_their_one_dot() {
+        let ch = |name: &str, component: &str| Channel {
+            name: name.into(),
+            component: component.into(),
+            unit: Unit::volt(),
+            data: vec![0.0],
+        };
+        let s = Signal {
+            rate_hz: 1000.0,
+            start_s: 0.0,
+            channels: vec![
+                ch("Delt_ant.EMG1", "EMG1"),
+                ch("EMG - TES", "TES"),
+                ch("LES", "LES"),
+            ],
+        };
+        assert_eq!(analog_labels(Some(&s)), ["Delt_ant.EMG1", "EMG.TES", "LES"]);
+    }
 
     fn trial(points: usize, channels: usize, frames: usize, spf: usize) -> (Markers, Signal) {
         let markers = Markers {
