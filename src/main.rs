@@ -9,7 +9,6 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use spinelab::format::count;
 use spinelab::ingest::IngestCfg;
-use spinelab::pipeline::Pipeline;
 use spinelab::run::emg_tool::{EmgArgs, OutStage};
 use spinelab::run::{self, Progress, Quiet, RunError, RunOptions};
 
@@ -37,10 +36,18 @@ enum Command {
     Run(RunArgs),
     /// Process one session folder (its metrics, MVC audit, QC and curves).
     Process(ProcessArgs),
-    /// Regenerate OUT/tables/ from OUT/sessions/*/ (trials.csv, qc.csv) alone.
+    /// Rebuild the statistics of a run's output folder from OUT/sessions/*/.
+    ///
+    /// With the sessions' provenance.json (written by run and process), the
+    /// tables, figures, METHODS.md and provenance.json are rewritten, the same
+    /// bytes run writes for those sessions; otherwise only tables/.
     Stats {
-        /// A run's output folder.
+        /// A run's output folder (or one that `process` wrote sessions into).
         out: PathBuf,
+        /// Use a pipeline whose processing settings differ from those the
+        /// sessions were processed with.
+        #[arg(long)]
+        force: bool,
         /// Pipeline file or built-in name (default: the one recorded in
         /// OUT/provenance.json, else lumbar-exo).
         #[arg(long)]
@@ -241,7 +248,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Run(a) => cmd_run(a),
         Command::Process(a) => cmd_process(a),
-        Command::Stats { out, pipeline } => cmd_stats(&out, pipeline.as_deref()),
+        Command::Stats {
+            out,
+            pipeline,
+            force,
+        } => cmd_stats(&out, pipeline.as_deref(), force),
         Command::Emg(a) => cmd_emg(a),
         Command::Inspect {
             file,
@@ -335,16 +346,22 @@ fn cmd_process(a: ProcessArgs) -> anyhow::Result<()> {
     incomplete(&s.failures)
 }
 
-fn cmd_stats(out: &Path, pipeline: Option<&Path>) -> anyhow::Result<()> {
+fn cmd_stats(out: &Path, pipeline: Option<&Path>, force: bool) -> anyhow::Result<()> {
     let p = match pipeline {
         Some(path) => run::read_pipeline(path)?,
-        None => recorded_pipeline(out)?,
+        None => run::readback::recorded_pipeline(out)?,
     };
-    let tables = run::stats_from_out(out, &p)?;
+    let r = run::stats_from_out(out, &p, force)?;
+    let what = if r.tables_only {
+        "tables only: the session folders have no provenance.json"
+    } else {
+        "tables, figures, METHODS.md and provenance.json"
+    };
     eprintln!(
-        "spinelab: {} tables in {}",
-        tables.len(),
-        out.join("tables").display()
+        "spinelab: {} from {}: {what}, in {}",
+        count(r.tables.len(), "table", "tables"),
+        count(r.sessions, "session", "sessions"),
+        out.display()
     );
     Ok(())
 }
@@ -460,22 +477,6 @@ fn cmd_demo(dir: Option<PathBuf>, seed: u64, force: bool) -> anyhow::Result<()> 
         out.display()
     );
     incomplete(&r.failures)
-}
-
-/// The pipeline recorded in a run's provenance.json, else the default.
-fn recorded_pipeline(out: &Path) -> anyhow::Result<Pipeline> {
-    let path = out.join("provenance.json");
-    if !path.is_file() {
-        return Ok(Pipeline::default());
-    }
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let doc: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-    let p: Pipeline = serde_json::from_value(doc["pipeline"].clone())
-        .with_context(|| format!("{}: the recorded pipeline", path.display()))?;
-    p.validate(&path)?;
-    Ok(p)
 }
 
 /// The error and its causes, each cause once (the typed errors

@@ -69,6 +69,10 @@ pub enum Cause {
     /// An input file that cannot be read (it names itself).
     #[error(transparent)]
     Ingest(#[from] ingest::IngestError),
+    /// A failure as an earlier run recorded it (read back by `spinelab
+    /// stats` from a session's provenance).
+    #[error("{0}")]
+    Recorded(String),
     /// A stage failed on the data of `file`.
     #[error("{}: {source}", file.display())]
     Stage {
@@ -125,6 +129,8 @@ pub enum Warning {
         /// The muscles.
         muscles: Vec<String>,
     },
+    /// A warning as an earlier run recorded it (read back by `spinelab stats`).
+    Recorded(String),
     /// A metric pattern of a statistics table that matches no metric.
     UnmatchedPattern {
         /// The table.
@@ -174,6 +180,7 @@ impl fmt::Display for Warning {
                 muscles.join(", "),
                 if muscles.len() == 1 { "it" } else { "them" }
             ),
+            Warning::Recorded(text) => f.write_str(text),
             Warning::UnmatchedPattern { table, pattern } => write!(
                 f,
                 "table `{table}`: metric pattern `{pattern}` matches no metric (rows and Holm family without it)"

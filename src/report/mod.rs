@@ -45,16 +45,36 @@ pub enum ReportError {
     Frames(#[from] FrameError),
 }
 
-/// Every output of a study run: the sessions' files, the tables, the
-/// figures, METHODS.md and provenance.json (input paths relative to `base`).
+/// Every output of a study run: each session's files (with its own
+/// provenance; `session_qc[k]` are the QC counts of session `k`) and the
+/// study's summary ([`render_summary`]). Input paths are made relative to
+/// `base`.
 pub fn render_study(
+    r: &StudyResult,
+    rows: &[MetricRow],
+    session_qc: &[Vec<QcCount>],
+    p: &Pipeline,
+    base: &Path,
+) -> Result<Vec<OutputFile>, ReportError> {
+    let mut files: Vec<OutputFile> = r
+        .sessions
+        .iter()
+        .zip(session_qc)
+        .flat_map(|(s, qc)| render_session(s, qc, p, base))
+        .collect();
+    files.extend(render_summary(r, rows, p, base)?);
+    Ok(files)
+}
+
+/// The study's own outputs, from its sessions' results: the tables, the
+/// figures, METHODS.md and provenance.json (what `spinelab stats` rewrites).
+pub fn render_summary(
     r: &StudyResult,
     rows: &[MetricRow],
     p: &Pipeline,
     base: &Path,
 ) -> Result<Vec<OutputFile>, ReportError> {
-    let mut files: Vec<OutputFile> = r.sessions.iter().flat_map(session::files).collect();
-    files.extend(render_tables(&r.tables, rows, p)?);
+    let mut files = render_tables(&r.tables, rows, p)?;
     for (name, svg) in figures::study_figures(&r.sessions, p) {
         files.push(OutputFile::new(Path::new("figures").join(name), svg));
     }
@@ -98,8 +118,9 @@ pub fn render_tables(
     Ok(files)
 }
 
-/// `spinelab process`: one session's files and its provenance beside them.
-pub fn render_process(
+/// One session's files and its provenance beside them (`spinelab process`
+/// writes these; `spinelab run` writes them for every session).
+pub fn render_session(
     s: &SessionResult,
     qc: &[QcCount],
     p: &Pipeline,

@@ -269,18 +269,136 @@ pub fn run_study(
         qc,
     };
     let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
-    let files = report::render_study(&result, &rows, p, &base)?;
+    let session_qc: Vec<_> = result
+        .sessions
+        .iter()
+        .map(|s| analysis::qc::counts(std::slice::from_ref(s)))
+        .collect();
+    let files = report::render_study(&result, &rows, &session_qc, p, &base)?;
     files::replace_dir(&opts.out, &files)?;
     Ok(result)
 }
 
-/// `spinelab stats OUT`: regenerate `OUT/tables/` from `OUT/sessions/*/`
-/// (`trials.csv` for the numbers, `qc.csv` for the QC notes).
-pub fn stats_from_out(out: &Path, p: &Pipeline) -> Result<Vec<StatsTable>, RunError> {
+/// What `spinelab stats` rebuilt.
+#[derive(Debug)]
+pub struct Restated {
+    /// The tables.
+    pub tables: Vec<StatsTable>,
+    /// Sessions read back whole (with their provenance): then METHODS.md,
+    /// figures/ and provenance.json were rewritten too.
+    pub sessions: usize,
+    /// Whether only tables/ could be rebuilt (sessions without provenance).
+    pub tables_only: bool,
+}
+
+/// `spinelab stats OUT`: rebuild the study's outputs from `OUT/sessions/*/`.
+/// Where every session folder has its provenance (as `run` and `process`
+/// write them), the tables, figures, METHODS.md and provenance.json are
+/// rendered from the sessions read back, the bytes `run` writes for the same
+/// sessions; a pipeline whose processing sections differ from the ones a
+/// session was processed with is refused unless `force`. Otherwise (session
+/// folders of trials.csv files alone) only `tables/` is rebuilt.
+pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated, RunError> {
+    let folders = readback::session_folders(out)?;
+    if !folders.iter().all(|d| d.join("provenance.json").is_file()) {
+        return tables_only(out, &folders, p);
+    }
+    let mut sessions = Vec::new();
+    for dir in &folders {
+        let (s, recorded) = readback::session_result(dir)?;
+        if !force {
+            same_processing(&dir.join("provenance.json"), &recorded, p)?;
+        }
+        sessions.push(s);
+    }
+    let rows: Vec<MetricRow> = sessions.iter().flat_map(|s| s.metrics().cloned()).collect();
+    let (mut tables, unmatched) = study_tables(&rows, p)?;
+    let qc = analysis::qc::counts(&sessions);
+    analysis::qc::annotate(&mut tables, &qc);
+    let failures = sessions
+        .iter()
+        .flat_map(|s| s.failures.iter().cloned())
+        .collect();
+    let mut warnings: Vec<Warning> = sessions
+        .iter()
+        .flat_map(|s| s.warnings.iter().cloned())
+        .collect();
+    warnings.extend(unmatched);
+    let n = sessions.len();
+    let r = StudyResult {
+        sessions,
+        failures,
+        tables,
+        warnings,
+        qc,
+    };
+    let files = report::render_summary(&r, &rows, p, Path::new(""))?;
+    publish_summary(out, files, &["tables", "figures"])?;
+    Ok(Restated {
+        tables: r.tables,
+        sessions: n,
+        tables_only: false,
+    })
+}
+
+/// Write a study's summary into `out`: each of `replace` (`tables`,
+/// `figures`) replaced as a folder, other files atomically.
+fn publish_summary(
+    out: &Path,
+    files: Vec<OutputFile>,
+    replace: &[&'static str],
+) -> Result<(), RunError> {
+    let mut folders: Vec<(&str, Vec<OutputFile>)> =
+        replace.iter().map(|d| (*d, Vec::new())).collect();
+    for f in files {
+        match folders.iter_mut().find(|(d, _)| f.path.starts_with(d)) {
+            Some((d, list)) => {
+                let path = f.path.strip_prefix(*d).unwrap_or(&f.path).to_path_buf();
+                list.push(OutputFile::new(path, f.bytes));
+            }
+            None => write_atomic(&out.join(&f.path), &f.bytes)?,
+        }
+    }
+    for (d, list) in folders {
+        files::replace_dir(&out.join(d), &list)?;
+    }
+    Ok(())
+}
+
+/// Refuse a pipeline whose processing sections (everything but `name` and
+/// `[stats]`) differ from those a session was processed with.
+fn same_processing(
+    prov: &Path,
+    recorded: &serde_json::Value,
+    p: &Pipeline,
+) -> Result<(), RunError> {
+    let now = serde_json::to_value(p).expect("a pipeline serialises");
+    let differ: Vec<String> = now
+        .as_object()
+        .into_iter()
+        .flatten()
+        .filter(|(k, _)| !["name", "stats"].contains(&k.as_str()))
+        .filter(|(k, v)| recorded.get(k.as_str()) != Some(*v))
+        .map(|(k, _)| format!("[{k}]"))
+        .collect();
+    if differ.is_empty() {
+        return Ok(());
+    }
+    Err(RunError::Refused {
+        path: prov.to_path_buf(),
+        why: format!(
+            "the session was processed with other {} settings than this pipeline's; rerun the sessions, or use --force to build the statistics anyway",
+            differ.join(", ")
+        ),
+    })
+}
+
+/// Only `tables/`, from `trials.csv` and `qc.csv` of each folder.
+fn tables_only(out: &Path, folders: &[PathBuf], p: &Pipeline) -> Result<Restated, RunError> {
     let mut rows = Vec::new();
     let mut trials_qc = Vec::new();
-    for dir in readback::session_folders(out)? {
-        let r = readback::session(&dir)?;
+    for dir in folders {
+        let r = readback::session(dir)?;
         rows.extend(r.rows);
         trials_qc.extend(r.trials);
     }
@@ -288,12 +406,12 @@ pub fn stats_from_out(out: &Path, p: &Pipeline) -> Result<Vec<StatsTable>, RunEr
     let qc = analysis::qc::counts_of(trials_qc.iter().map(|(e, l, q)| (*e, *l, q.as_slice())));
     analysis::qc::annotate(&mut tables, &qc);
     let files = report::render_tables(&tables, &rows, p)?;
-    let in_tables: Vec<OutputFile> = files
-        .into_iter()
-        .map(|f| OutputFile::new(f.path.strip_prefix("tables").unwrap_or(&f.path), f.bytes))
-        .collect();
-    files::replace_dir(&out.join("tables"), &in_tables)?;
-    Ok(tables)
+    publish_summary(out, files, &["tables"])?;
+    Ok(Restated {
+        tables,
+        sessions: folders.len(),
+        tables_only: true,
+    })
 }
 
 /// `spinelab process SESSION`: one session's files and its provenance.
@@ -306,7 +424,7 @@ pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<Sessio
             .map_or_else(|| dir.to_path_buf(), Path::to_path_buf)
     });
     let folder = report::session::folder(&s);
-    let in_folder: Vec<OutputFile> = report::render_process(
+    let in_folder: Vec<OutputFile> = report::render_session(
         &s,
         &analysis::qc::counts(std::slice::from_ref(&s)),
         p,

@@ -29,7 +29,9 @@ fn tables_match_scipy_and_the_golden_copies() {
     let out = std::env::temp_dir().join(format!("spinelab-handmade-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     copy_dir(&root().join("fixtures/stats-handmade"), &out);
-    let tables = stats_from_out(&out, &Pipeline::default()).unwrap();
+    let tables = stats_from_out(&out, &Pipeline::default(), false)
+        .unwrap()
+        .tables;
     // against scipy
     let r = reference("handmade.json");
     let mut w = Worst::default();

@@ -258,7 +258,7 @@ fn stats_regenerates_the_tables_from_trials_csv_alone() {
     let mut before = BTreeMap::new();
     files_under(&out.join("tables"), &out, &mut before);
     std::fs::remove_dir_all(out.join("tables")).unwrap();
-    spinelab::run::stats_from_out(&out, &Pipeline::default()).unwrap();
+    spinelab::run::stats_from_out(&out, &Pipeline::default(), false).unwrap();
     let mut after = BTreeMap::new();
     files_under(&out.join("tables"), &out, &mut after);
     for (k, v) in &before {
@@ -324,4 +324,66 @@ fn a_failing_session_does_not_stop_the_others() {
     assert!(out.join("sessions/S01/trials.csv").is_file());
     std::fs::remove_dir_all(&out).unwrap();
     std::fs::remove_dir_all(&study).unwrap();
+}
+
+#[test]
+fn process_per_session_then_stats_equals_run() {
+    // the cohort contract: sessions processed as separate jobs (in reverse
+    // order, two at once), then `stats`, give run's outputs byte for byte
+    let whole = temp("contract-run");
+    let jobs = temp("contract-jobs");
+    let bin = env!("CARGO_BIN_EXE_spinelab");
+    let run = std::process::Command::new(bin)
+        .args(["run", "-q", "--out"])
+        .arg(&whole)
+        .arg(fixture())
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let spawn = |s: &str| {
+        std::process::Command::new(bin)
+            .args(["process", "-q", "--out"])
+            .arg(&jobs)
+            .arg(fixture().join(s))
+            .spawn()
+            .unwrap()
+    };
+    let (mut a, mut b) = (spawn("S03"), spawn("S02"));
+    assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+    assert!(spawn("S01").wait().unwrap().success());
+    let stats = std::process::Command::new(bin)
+        .arg("stats")
+        .arg(&jobs)
+        .output()
+        .unwrap();
+    assert!(
+        stats.status.success(),
+        "{}",
+        String::from_utf8_lossy(&stats.stderr)
+    );
+    let (mut fw, mut fj) = (BTreeMap::new(), BTreeMap::new());
+    files_under(&whole, &whole, &mut fw);
+    files_under(&jobs, &jobs, &mut fj);
+    assert_eq!(fw.keys().collect::<Vec<_>>(), fj.keys().collect::<Vec<_>>());
+    for (k, v) in &fw {
+        assert!(v == &fj[k], "{k} differs between run and process + stats");
+    }
+    // a pipeline with other processing settings is refused, --force overrides
+    let other = jobs.join("other.toml");
+    std::fs::write(&other, "[emg]\nrms_window_ms = 100.0\n").unwrap();
+    let refused = std::process::Command::new(bin)
+        .args(["stats", "--pipeline"])
+        .arg(&other)
+        .arg(&jobs)
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("processed with other [emg] settings"), "{err}");
+    std::fs::remove_dir_all(&whole).unwrap();
+    std::fs::remove_dir_all(&jobs).unwrap();
 }
