@@ -345,89 +345,163 @@ pub fn synthesize(opts: &SynthOptions) -> SynthStudy {
     let mut truth_subjects = Vec::new();
     let mut truth_conditions = Vec::new();
     for sp in &subjects {
-        let sid = &sp.subject.id;
-        let dir = PathBuf::from(sid);
-        let toml = format!(
-            "# synthetic subject (spinelab synth, seed {})\nsubject = \"{sid}\"\nmass_kg = {}\nheight_m = {}\n",
-            opts.seed, sp.subject.mass_kg, sp.subject.height_m
-        );
-        files.push((dir.join("session.toml"), toml.into_bytes()));
-        // MVC trials: 3 s (2 s when shortened), a plateau of full activation for
-        // the target muscle(s)
-        let targets: Vec<(String, Vec<usize>)> = if opts.single_mvc {
-            vec![("all".into(), vec![0, 1, 2])]
-        } else {
-            (0..3)
-                .map(|m| (MUSCLES[m].0.to_string(), vec![m]))
-                .collect()
-        };
-        let mvc_s = if opts.phase_s < 2.0 { 2.0 } else { 3.0 };
-        for (name, muscles) in targets {
-            let n_frames = (mvc_s * opts.marker_rate) as usize;
-            let n = n_frames * (opts.emg_rate / opts.marker_rate).round() as usize;
-            let emg: Vec<Vec<f64>> = (0..3)
-                .map(|c| {
-                    let noise = emg_noise(n, opts.emg_rate, &mut rng);
-                    (0..n)
-                        .map(|i| {
-                            let t = i as f64 / opts.emg_rate;
-                            let a = if muscles.contains(&c) {
-                                smooth_step((t - 0.3) / 0.3)
-                                    * (1.0 - smooth_step((t - (mvc_s - 0.6)) / 0.3))
-                            } else {
-                                0.05
-                            };
-                            sp.mvc_sd[c] * a.max(0.02) * noise[i] + 2e-4
-                        })
-                        .collect()
-                })
-                .collect();
-            let markers = still_markers(sp, n_frames, &mut rng);
-            files.push((
-                dir.join(format!("mvc_{name}.csv")),
-                vicon_csv(sid, &emg, opts.emg_rate, &markers, opts.marker_rate, 1),
-            ));
-        }
-        truth_subjects.push(json!({
-            "subject": sid,
-            "mass_kg": sp.subject.mass_kg,
-            "height_m": sp.subject.height_m,
-            "lumbar_share": sp.lumbar_share,
-            "trunk_max_deg": sp.trunk_max_deg,
-            "exo_effect_pct": {"TES": 100.0 * sp.exo_effect[0], "LES": 100.0 * sp.exo_effect[1], "RA": 100.0 * sp.exo_effect[2]},
-        }));
+        let dir = PathBuf::from(&sp.subject.id);
+        files.push((dir.join("session.toml"), session_toml(opts, sp)));
+        files.extend(mvc_trials(sp, opts, &mut rng));
+        truth_subjects.push(subject_truth(sp));
         for &load in &opts.loads {
             for exo in [false, true] {
-                let mut acc: Vec<(Variable, Vec<f64>)> = Vec::new();
-                for rep in 1..=opts.reps {
-                    let (bytes, truth) = task_trial(sp, opts, &p, load, exo, rep, &mut rng);
-                    let name = format!(
-                        "{}_{}kg_{rep}.csv",
-                        if exo { "exo" } else { "noexo" },
-                        crate::format::fixed(load, 0)
-                    );
-                    files.push((dir.join(name), bytes));
-                    for (k, v) in truth {
-                        match acc.iter_mut().find(|(n, _)| *n == k) {
-                            Some((_, vals)) => vals.push(v),
-                            None => acc.push((k, vec![v])),
-                        }
-                    }
-                }
-                let mut cond = serde_json::Map::new();
-                cond.insert("subject".into(), json!(sid));
-                cond.insert("exo".into(), json!(exo));
-                cond.insert("load_kg".into(), json!(load));
-                for (k, vals) in acc {
-                    cond.insert(
-                        k.to_string(),
-                        json!(vals.iter().sum::<f64>() / vals.len() as f64),
-                    );
-                }
-                truth_conditions.push(serde_json::Value::Object(cond));
+                let (trials, cond) = condition_trials(sp, opts, &p, load, exo, &mut rng);
+                files.extend(trials);
+                truth_conditions.push(cond);
             }
         }
     }
+    files.push((
+        PathBuf::from("truth.json"),
+        truth_json(opts, truth_subjects, truth_conditions),
+    ));
+    files.push((
+        PathBuf::from("study.toml"),
+        format!("# synthetic study (spinelab synth --subjects {} --seed {})\nname = \"synthetic lumbar-exo study\"\n", opts.subjects, opts.seed).into_bytes(),
+    ));
+    SynthStudy { files }
+}
+
+/// The `session.toml` of a synthetic subject.
+fn session_toml(opts: &SynthOptions, sp: &SubjectParams) -> Vec<u8> {
+    let sid = &sp.subject.id;
+    let toml = format!(
+        "# synthetic subject (spinelab synth, seed {})\nsubject = \"{sid}\"\nmass_kg = {}\nheight_m = {}\n",
+        opts.seed, sp.subject.mass_kg, sp.subject.height_m
+    );
+    toml.into_bytes()
+}
+
+/// A subject's MVC trials, in order: one per muscle, or one for all.
+fn mvc_trials(sp: &SubjectParams, opts: &SynthOptions, rng: &mut Rng) -> Vec<(PathBuf, Vec<u8>)> {
+    let sid = &sp.subject.id;
+    let dir = PathBuf::from(sid);
+    // MVC trials: 3 s (2 s when shortened), a plateau of full activation for
+    // the target muscle(s)
+    let targets: Vec<(String, Vec<usize>)> = if opts.single_mvc {
+        vec![("all".into(), vec![0, 1, 2])]
+    } else {
+        (0..3)
+            .map(|m| (MUSCLES[m].0.to_string(), vec![m]))
+            .collect()
+    };
+    let mvc_s = if opts.phase_s < 2.0 { 2.0 } else { 3.0 };
+    let mut files = Vec::new();
+    for (name, muscles) in targets {
+        let n_frames = (mvc_s * opts.marker_rate) as usize;
+        let n = n_frames * (opts.emg_rate / opts.marker_rate).round() as usize;
+        let emg = mvc_emg(sp, opts, &muscles, mvc_s, n, rng);
+        let markers = still_markers(sp, n_frames, rng);
+        files.push((
+            dir.join(format!("mvc_{name}.csv")),
+            vicon_csv(sid, &emg, opts.emg_rate, &markers, opts.marker_rate, 1),
+        ));
+    }
+    files
+}
+
+/// The three EMG channels of an MVC trial of `n` samples lasting `mvc_s`.
+fn mvc_emg(
+    sp: &SubjectParams,
+    opts: &SynthOptions,
+    muscles: &[usize],
+    mvc_s: f64,
+    n: usize,
+    rng: &mut Rng,
+) -> Vec<Vec<f64>> {
+    (0..3)
+        .map(|c| {
+            let noise = emg_noise(n, opts.emg_rate, rng);
+            (0..n)
+                .map(|i| {
+                    let t = i as f64 / opts.emg_rate;
+                    let a = if muscles.contains(&c) {
+                        smooth_step((t - 0.3) / 0.3)
+                            * (1.0 - smooth_step((t - (mvc_s - 0.6)) / 0.3))
+                    } else {
+                        0.05
+                    };
+                    sp.mvc_sd[c] * a.max(0.02) * noise[i] + 2e-4
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// A subject's entry in `truth.json`.
+fn subject_truth(sp: &SubjectParams) -> serde_json::Value {
+    json!({
+        "subject": sp.subject.id,
+        "mass_kg": sp.subject.mass_kg,
+        "height_m": sp.subject.height_m,
+        "lumbar_share": sp.lumbar_share,
+        "trunk_max_deg": sp.trunk_max_deg,
+        "exo_effect_pct": {"TES": 100.0 * sp.exo_effect[0], "LES": 100.0 * sp.exo_effect[1], "RA": 100.0 * sp.exo_effect[2]},
+    })
+}
+
+/// The repetitions of one condition: their files and the condition's truth.
+fn condition_trials(
+    sp: &SubjectParams,
+    opts: &SynthOptions,
+    p: &Pipeline,
+    load: f64,
+    exo: bool,
+    rng: &mut Rng,
+) -> (Vec<(PathBuf, Vec<u8>)>, serde_json::Value) {
+    let dir = PathBuf::from(&sp.subject.id);
+    let mut files = Vec::new();
+    let mut acc: Vec<(Variable, Vec<f64>)> = Vec::new();
+    for rep in 1..=opts.reps {
+        let (bytes, truth) = task_trial(sp, opts, p, load, exo, rep, rng);
+        let name = format!(
+            "{}_{}kg_{rep}.csv",
+            if exo { "exo" } else { "noexo" },
+            crate::format::fixed(load, 0)
+        );
+        files.push((dir.join(name), bytes));
+        for (k, v) in truth {
+            match acc.iter_mut().find(|(n, _)| *n == k) {
+                Some((_, vals)) => vals.push(v),
+                None => acc.push((k, vec![v])),
+            }
+        }
+    }
+    (files, condition_truth(&sp.subject.id, exo, load, acc))
+}
+
+/// A condition's entry in `truth.json`: the means over its repetitions.
+fn condition_truth(
+    sid: &str,
+    exo: bool,
+    load: f64,
+    acc: Vec<(Variable, Vec<f64>)>,
+) -> serde_json::Value {
+    let mut cond = serde_json::Map::new();
+    cond.insert("subject".into(), json!(sid));
+    cond.insert("exo".into(), json!(exo));
+    cond.insert("load_kg".into(), json!(load));
+    for (k, vals) in acc {
+        cond.insert(
+            k.to_string(),
+            json!(vals.iter().sum::<f64>() / vals.len() as f64),
+        );
+    }
+    serde_json::Value::Object(cond)
+}
+
+/// The text of `truth.json`.
+fn truth_json(
+    opts: &SynthOptions,
+    truth_subjects: Vec<serde_json::Value>,
+    truth_conditions: Vec<serde_json::Value>,
+) -> Vec<u8> {
     let truth = json!({
         "generator": format!("spinelab {} synth", env!("CARGO_PKG_VERSION")),
         "seed": opts.seed,
@@ -439,12 +513,7 @@ pub fn synthesize(opts: &SynthOptions) -> SynthStudy {
     });
     let mut text = serde_json::to_string_pretty(&truth).expect("JSON");
     text.push('\n');
-    files.push((PathBuf::from("truth.json"), text.into_bytes()));
-    files.push((
-        PathBuf::from("study.toml"),
-        format!("# synthetic study (spinelab synth --subjects {} --seed {})\nname = \"synthetic lumbar-exo study\"\n", opts.subjects, opts.seed).into_bytes(),
-    ));
-    SynthStudy { files }
+    text.into_bytes()
 }
 
 /// Lab coordinates of planar marker positions.
@@ -475,6 +544,7 @@ fn still_markers(sp: &SubjectParams, frames: usize, rng: &mut Rng) -> Vec<Vec<[f
 
 type Truth = Vec<(Variable, f64)>;
 
+/// One task trial: its Vicon CSV export and its true values.
 fn task_trial(
     sp: &SubjectParams,
     opts: &SynthOptions,
@@ -484,46 +554,122 @@ fn task_trial(
     rep: u32,
     rng: &mut Rng,
 ) -> (Vec<u8>, Truth) {
-    let h = sp.subject.height_m;
-    let timing = {
-        let flex = opts.phase_s * (1.0 + 0.04 * rng.normal());
-        let ext = opts.phase_s * (1.0 + 0.04 * rng.normal());
-        let stand = opts.standing_s;
-        Timing {
-            stand,
-            flex,
-            ext,
-            total: stand + flex + ext + stand,
-        }
-    };
-    let amp = sp.trunk_max_deg
-        * (1.0 + 0.03 * rng.normal())
-        * if load > 0.0 { 0.97 } else { 1.0 }
-        * if exo { 0.98 } else { 1.0 };
-    let knee_amp = sp.knee_max_deg * (1.0 + 0.05 * rng.normal());
+    let timing = trial_timing(opts, rng);
+    let (amp, knee_amp) = trial_amplitudes(sp, load, exo, rng);
     let rate = opts.marker_rate;
     let frames = (timing.total * rate).round() as usize;
     let per = (opts.emg_rate / rate).round() as usize;
     let n = frames * per;
     let first_frame: i64 = if rep.is_multiple_of(2) { 1 } else { 101 };
     let t0 = (first_frame - 1) as f64 / rate;
-    let geometry = |t: f64| {
-        let (s, _) = timing.at(t - t0);
-        planar_markers(
-            h,
-            sp.lumbar_share,
-            (amp * s).to_radians(),
-            (knee_amp * s).to_radians(),
-        )
+    let geometry = TrialGeometry {
+        sp,
+        timing,
+        t0,
+        amp,
+        knee_amp,
     };
     // markers with noise and occlusion gaps
+    let mut markers = noisy_markers(&geometry, frames, rate, rng);
+    occlude(&mut markers, &timing, rate, frames, rng);
+    // EMG
+    let mut emg = Vec::with_capacity(3);
+    let mut truth: Truth = Vec::new();
+    for m in 0..3 {
+        let (data, peak) = muscle_emg(sp, opts, &timing, m, load, exo, n, rng);
+        truth.push((Variable::PeakPctMvc(MUSCLES[m].0.into()), 100.0 * peak));
+        emg.push(data);
+    }
+    true_angles(&geometry, &mut truth);
+    true_torques(sp, p, &geometry, rate, load, &mut truth);
+    (
+        vicon_csv(
+            &sp.subject.id,
+            &emg,
+            opts.emg_rate,
+            &markers,
+            rate,
+            first_frame,
+        ),
+        truth,
+    )
+}
+
+/// A trial's timeline, with jittered flexion and extension durations.
+fn trial_timing(opts: &SynthOptions, rng: &mut Rng) -> Timing {
+    let flex = opts.phase_s * (1.0 + 0.04 * rng.normal());
+    let ext = opts.phase_s * (1.0 + 0.04 * rng.normal());
+    let stand = opts.standing_s;
+    Timing {
+        stand,
+        flex,
+        ext,
+        total: stand + flex + ext + stand,
+    }
+}
+
+/// A trial's trunk and knee amplitudes (deg), jittered around the subject's.
+fn trial_amplitudes(sp: &SubjectParams, load: f64, exo: bool, rng: &mut Rng) -> (f64, f64) {
+    let amp = sp.trunk_max_deg
+        * (1.0 + 0.03 * rng.normal())
+        * if load > 0.0 { 0.97 } else { 1.0 }
+        * if exo { 0.98 } else { 1.0 };
+    let knee_amp = sp.knee_max_deg * (1.0 + 0.05 * rng.normal());
+    (amp, knee_amp)
+}
+
+/// The noise-free planar geometry of one trial over time.
+struct TrialGeometry<'a> {
+    /// The subject.
+    sp: &'a SubjectParams,
+    /// The trial's timeline.
+    timing: Timing,
+    /// Time of the first frame, s.
+    t0: f64,
+    /// Trunk amplitude, deg.
+    amp: f64,
+    /// Knee amplitude, deg.
+    knee_amp: f64,
+}
+
+impl TrialGeometry<'_> {
+    /// Planar marker positions at time `t` (s; the first frame is at `t0`).
+    fn at(&self, t: f64) -> [[f64; 2]; 11] {
+        let (s, _) = self.timing.at(t - self.t0);
+        planar_markers(
+            self.sp.subject.height_m,
+            self.sp.lumbar_share,
+            (self.amp * s).to_radians(),
+            (self.knee_amp * s).to_radians(),
+        )
+    }
+}
+
+/// Lab marker trajectories of a trial with 0.3 mm noise, frame by frame.
+fn noisy_markers(
+    geometry: &TrialGeometry<'_>,
+    frames: usize,
+    rate: f64,
+    rng: &mut Rng,
+) -> Vec<Vec<[f64; 3]>> {
     let mut markers: Vec<Vec<[f64; 3]>> = (0..11).map(|_| Vec::with_capacity(frames)).collect();
     for f in 0..frames {
-        let lab = to_lab(sp, &geometry(t0 + f as f64 / rate));
+        let lab = to_lab(geometry.sp, &geometry.at(geometry.t0 + f as f64 / rate));
         for k in 0..11 {
             markers[k].push(lab[k].map(|v| v + 3e-4 * rng.normal()));
         }
     }
+    markers
+}
+
+/// Perhaps (40 %) an occlusion gap in one leg marker during the stoop.
+fn occlude(
+    markers: &mut [Vec<[f64; 3]>],
+    timing: &Timing,
+    rate: f64,
+    frames: usize,
+    rng: &mut Rng,
+) {
     if rng.uniform() < 0.4 {
         let k = [6usize, 8, 10, 7][(rng.uniform() * 4.0) as usize % 4];
         let len = 4 + (rng.uniform() * 12.0) as usize;
@@ -533,34 +679,45 @@ fn task_trial(
             markers[k][f] = [f64::NAN; 3];
         }
     }
-    // EMG
-    let mut emg = Vec::with_capacity(3);
-    let mut truth: Truth = Vec::new();
-    for m in 0..3 {
-        let noise = emg_noise(n, opts.emg_rate, rng);
-        let rep_gain = 1.0 + 0.04 * rng.normal();
-        let gain = rep_gain * if exo { 1.0 + sp.exo_effect[m] } else { 1.0 };
-        let phase_line = rng.uniform() * 6.0;
-        let mut peak: f64 = 0.0;
-        let data: Vec<f64> = (0..n)
-            .map(|i| {
-                let t = i as f64 / opts.emg_rate;
-                let (_, phase) = timing.at(t);
-                let a = gain * activation(m, phase, load);
-                peak = peak.max(a);
-                let line = 0.04
-                    * sp.mvc_sd[m]
-                    * (2.0 * std::f64::consts::PI * 50.0 * t + phase_line).sin();
-                sp.mvc_sd[m] * a * noise[i] + line + 2e-4
-            })
-            .collect();
-        truth.push((Variable::PeakPctMvc(MUSCLES[m].0.into()), 100.0 * peak));
-        emg.push(data);
-    }
-    // true angles from the noise-free geometry
+}
+
+/// One muscle's EMG of a task trial and its true peak activation (fraction of MVC).
+#[allow(clippy::too_many_arguments)]
+fn muscle_emg(
+    sp: &SubjectParams,
+    opts: &SynthOptions,
+    timing: &Timing,
+    m: usize,
+    load: f64,
+    exo: bool,
+    n: usize,
+    rng: &mut Rng,
+) -> (Vec<f64>, f64) {
+    let noise = emg_noise(n, opts.emg_rate, rng);
+    let rep_gain = 1.0 + 0.04 * rng.normal();
+    let gain = rep_gain * if exo { 1.0 + sp.exo_effect[m] } else { 1.0 };
+    let phase_line = rng.uniform() * 6.0;
+    let mut peak: f64 = 0.0;
+    let data: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / opts.emg_rate;
+            let (_, phase) = timing.at(t);
+            let a = gain * activation(m, phase, load);
+            peak = peak.max(a);
+            let line =
+                0.04 * sp.mvc_sd[m] * (2.0 * std::f64::consts::PI * 50.0 * t + phase_line).sin();
+            sp.mvc_sd[m] * a * noise[i] + line + 2e-4
+        })
+        .collect();
+    (data, peak)
+}
+
+/// True peak angles (trunk, lumbar, hip, knee) from the noise-free geometry.
+fn true_angles(geometry: &TrialGeometry<'_>, truth: &mut Truth) {
+    let (t0, timing) = (geometry.t0, geometry.timing);
     let incl = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).atan2(b[1] - a[1]);
-    let rest = geometry(t0);
-    let peak_g = geometry(t0 + timing.stand + timing.flex);
+    let rest = geometry.at(t0);
+    let peak_g = geometry.at(t0 + timing.stand + timing.flex);
     let ang = |g: &[[f64; 2]; 11]| {
         let pel = incl(g[3], g[4]);
         [
@@ -576,13 +733,24 @@ fn task_trial(
             - std::f64::consts::PI;
         truth.push((Variable::PeakAngle(name.to_string()), d.to_degrees()));
     }
-    // true torques: Gordon on the noise-free motion at 10x the camera rate
+}
+
+/// True peak torque and CLBL: Gordon on the noise-free motion at 10x the camera rate.
+fn true_torques(
+    sp: &SubjectParams,
+    p: &Pipeline,
+    geometry: &TrialGeometry<'_>,
+    rate: f64,
+    load: f64,
+    truth: &mut Truth,
+) {
+    let (t0, timing) = (geometry.t0, geometry.timing);
     let fine = 10.0 * rate;
     let nf = (timing.total * fine).round() as usize;
     let pts: Vec<Vec<[f64; 2]>> = {
         let mut pts: Vec<Vec<[f64; 2]>> = (0..3).map(|_| Vec::with_capacity(nf)).collect();
         for f in 0..nf {
-            let g = geometry(t0 + f as f64 / fine);
+            let g = geometry.at(t0 + f as f64 / fine);
             pts[0].push(g[2]);
             pts[1].push(g[1]);
             pts[2].push(g[0]);
@@ -606,19 +774,7 @@ fn task_trial(
         let clbl = integral_abs(&tau.tau[0], fine, 0, nf);
         truth.push((Variable::Clbl(joint), clbl));
     }
-    (
-        vicon_csv(
-            &sp.subject.id,
-            &emg,
-            opts.emg_rate,
-            &markers,
-            rate,
-            first_frame,
-        ),
-        truth,
-    )
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
