@@ -153,12 +153,28 @@ struct Prepared {
     bad: BTreeSet<String>,
 }
 
+/// Resolve, gap-fill, complete (virtual markers) and low-pass the markers a pipeline needs.
 fn prepare(markers: &Markers, p: KinCfg<'_>, lowpass: &Sos) -> Result<Prepared, KinError> {
     let needed = needed(p);
-    // base markers (virtual ones are replaced by their parts)
+    let base_needed_by = base_markers(&needed, p);
+    let mut pr = Prepared {
+        sub: resolve_markers(markers, p, &base_needed_by)?,
+        filled: Vec::new(),
+        flags: Vec::new(),
+        bad: BTreeSet::new(),
+    };
+    pr.fill_gaps(p)?;
+    pr.add_virtual_markers(&needed, p);
+    pr.lowpass(lowpass)?;
+    Ok(pr)
+}
+
+/// The base markers needed (virtual ones replaced by their parts), in order of
+/// first need, with what needs them.
+fn base_markers(needed: &[(String, String)], p: KinCfg<'_>) -> Vec<(String, String)> {
     let mut base: BTreeSet<String> = BTreeSet::new();
     let mut base_needed_by: Vec<(String, String)> = Vec::new();
-    for (m, by) in &needed {
+    for (m, by) in needed {
         match p.markers.virtual_markers.get(m) {
             Some(parts) => {
                 for part in parts {
@@ -175,6 +191,16 @@ fn prepare(markers: &Markers, p: KinCfg<'_>, lowpass: &Sos) -> Result<Prepared, 
             }
         }
     }
+    base_needed_by
+}
+
+/// The base markers looked up by file label, under their pipeline names; the
+/// first missing one is an error.
+fn resolve_markers(
+    markers: &Markers,
+    p: KinCfg<'_>,
+    base_needed_by: &[(String, String)],
+) -> Result<Markers, KinError> {
     let mut sub = Markers {
         rate_hz: markers.rate_hz,
         first_frame: markers.first_frame,
@@ -182,7 +208,7 @@ fn prepare(markers: &Markers, p: KinCfg<'_>, lowpass: &Sos) -> Result<Prepared, 
         names: Vec::new(),
         positions: Vec::new(),
     };
-    for (m, by) in &base_needed_by {
+    for (m, by) in base_needed_by {
         let label = p.markers.labels.get(m).map_or(m.as_str(), String::as_str);
         let Some(i) = markers.index(label) else {
             let mut avail: Vec<&str> = markers.names.iter().map(String::as_str).take(30).collect();
@@ -199,91 +225,99 @@ fn prepare(markers: &Markers, p: KinCfg<'_>, lowpass: &Sos) -> Result<Prepared, 
         sub.names.push(m.clone());
         sub.positions.push(markers.positions[i].clone());
     }
+    Ok(sub)
+}
 
-    // gaps
-    let mut filled = Vec::new();
-    let mut flags = Vec::new();
-    let mut bad: BTreeSet<String> = BTreeSet::new();
-    for m in 0..sub.names.len() {
-        let r = gaps::fill_marker(&mut sub, m, p.markers.max_gap_frames);
-        filled.push((sub.names[m].clone(), r.filled));
-        if let Some(first) = r.unfilled.first() {
-            match p.markers.on_long_gap {
-                LongGap::Fail => {
-                    return Err(KinError::Gap {
-                        gap: first.clone(),
-                        max: p.markers.max_gap_frames,
-                    });
+/// Midpoints of the markers `idx`, frame by frame.
+fn midpoints(sub: &Markers, idx: &[usize]) -> Vec<[f64; 3]> {
+    let n = sub.frames();
+    let k = idx.len() as f64;
+    (0..n)
+        .map(|f| {
+            let mut s = [0.0; 3];
+            for &i in idx {
+                for a in 0..3 {
+                    s[a] += sub.positions[i][f][a];
                 }
-                LongGap::Flag => {
-                    for g in &r.unfilled {
-                        flags.push(g.to_string());
+            }
+            s.map(|v| v / k)
+        })
+        .collect()
+}
+
+impl Prepared {
+    /// Fill the gaps of every marker; an unfillable gap fails or flags the marker.
+    fn fill_gaps(&mut self, p: KinCfg<'_>) -> Result<(), KinError> {
+        let sub = &mut self.sub;
+        for m in 0..sub.names.len() {
+            let r = gaps::fill_marker(sub, m, p.markers.max_gap_frames);
+            self.filled.push((sub.names[m].clone(), r.filled));
+            if let Some(first) = r.unfilled.first() {
+                match p.markers.on_long_gap {
+                    LongGap::Fail => {
+                        return Err(KinError::Gap {
+                            gap: first.clone(),
+                            max: p.markers.max_gap_frames,
+                        });
                     }
-                    bad.insert(sub.names[m].clone());
+                    LongGap::Flag => {
+                        for g in &r.unfilled {
+                            self.flags.push(g.to_string());
+                        }
+                        self.bad.insert(sub.names[m].clone());
+                    }
                 }
             }
         }
+        Ok(())
     }
 
-    // virtual markers: midpoints
-    for (name, parts) in &p.markers.virtual_markers {
-        if !needed.iter().any(|(n, _)| n == name) {
-            continue;
+    /// Add the needed virtual markers (midpoints); bad when a part is bad.
+    fn add_virtual_markers(&mut self, needed: &[(String, String)], p: KinCfg<'_>) {
+        for (name, parts) in &p.markers.virtual_markers {
+            if !needed.iter().any(|(n, _)| n == name) {
+                continue;
+            }
+            let idx: Vec<usize> = parts
+                .iter()
+                .map(|q| self.sub.index(q).expect("parts were resolved"))
+                .collect();
+            if parts.iter().any(|q| self.bad.contains(q)) {
+                self.bad.insert(name.clone());
+            }
+            let mid = midpoints(&self.sub, &idx);
+            self.sub.names.push(name.clone());
+            self.sub.positions.push(mid);
         }
-        let idx: Vec<usize> = parts
-            .iter()
-            .map(|q| sub.index(q).expect("parts were resolved"))
-            .collect();
-        if parts.iter().any(|q| bad.contains(q)) {
-            bad.insert(name.clone());
-        }
-        let n = sub.frames();
-        let k = idx.len() as f64;
-        let mid: Vec<[f64; 3]> = (0..n)
-            .map(|f| {
-                let mut s = [0.0; 3];
-                for &i in &idx {
-                    for a in 0..3 {
-                        s[a] += sub.positions[i][f][a];
-                    }
-                }
-                s.map(|v| v / k)
-            })
-            .collect();
-        sub.names.push(name.clone());
-        sub.positions.push(mid);
     }
 
-    // low-pass the usable markers
-    let good: Vec<usize> = (0..sub.names.len())
-        .filter(|&m| !bad.contains(&sub.names[m]))
-        .collect();
-    let mut chans: Vec<Vec<f64>> = Vec::with_capacity(3 * good.len());
-    for &m in &good {
-        for a in 0..3 {
-            chans.push(sub.positions[m].iter().map(|p| p[a]).collect());
-        }
-    }
-    sosfiltfilt_many(lowpass, &mut chans, Padding::default()).map_err(|(c, source)| {
-        KinError::Filter {
-            marker: sub.names[good[c / 3]].clone(),
-            source,
-        }
-    })?;
-    for (k, &m) in good.iter().enumerate() {
-        for (f, pos) in sub.positions[m].iter_mut().enumerate() {
+    /// Low-pass the usable (not bad) markers in place.
+    fn lowpass(&mut self, lowpass: &Sos) -> Result<(), KinError> {
+        let sub = &mut self.sub;
+        let good: Vec<usize> = (0..sub.names.len())
+            .filter(|&m| !self.bad.contains(&sub.names[m]))
+            .collect();
+        let mut chans: Vec<Vec<f64>> = Vec::with_capacity(3 * good.len());
+        for &m in &good {
             for a in 0..3 {
-                pos[a] = chans[3 * k + a][f];
+                chans.push(sub.positions[m].iter().map(|p| p[a]).collect());
             }
         }
+        sosfiltfilt_many(lowpass, &mut chans, Padding::default()).map_err(|(c, source)| {
+            KinError::Filter {
+                marker: sub.names[good[c / 3]].clone(),
+                source,
+            }
+        })?;
+        for (k, &m) in good.iter().enumerate() {
+            for (f, pos) in sub.positions[m].iter_mut().enumerate() {
+                for a in 0..3 {
+                    pos[a] = chans[3 * k + a][f];
+                }
+            }
+        }
+        Ok(())
     }
-
-    Ok(Prepared {
-        sub,
-        filled,
-        flags,
-        bad,
-    })
 }
 
 /// The standing reference from a static trial: the sagittal frame and each
