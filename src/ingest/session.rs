@@ -91,6 +91,54 @@ pub fn parse_session(
 ) -> Result<Session, ConfigError> {
     let f: SessionFile =
         toml::from_str(text).map_err(|e| ConfigError::from_toml(path, text, &e))?;
+    check_subject(&f, path)?;
+    let discovered = if f.trial.is_empty() || f.mvc.is_empty() {
+        discover(dir, path, &f.subject, rules)?
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    let mut trials = if f.trial.is_empty() {
+        discovered.0
+    } else {
+        listed_trials(&f, dir, path)?
+    };
+    let mvc = if f.mvc.is_empty() {
+        discovered.1
+    } else {
+        listed_mvc(&f, dir, path, rules.muscles)?
+    };
+    check_files(&trials, &mvc, dir, path)?;
+    if trials.is_empty() {
+        return Err(ConfigError::invalid(
+            path,
+            "trial",
+            format!(
+                "no trials: none listed and no file matches session.trial_pattern `{}`",
+                rules.session.trial_pattern.as_str()
+            ),
+        ));
+    }
+    trials.sort_by(|a, b| {
+        (a.exo, a.load_kg, a.repetition)
+            .partial_cmp(&(b.exo, b.load_kg, b.repetition))
+            .expect("loads are finite")
+    });
+    let static_trial = static_trial(&f, dir, path)?;
+    Ok(Session {
+        static_trial,
+        subject: Subject {
+            id: f.subject,
+            mass_kg: f.mass_kg,
+            height_m: f.height_m,
+        },
+        dir: dir.to_path_buf(),
+        trials,
+        mvc,
+    })
+}
+
+/// Check the subject id, mass and height, in that order.
+fn check_subject(f: &SessionFile, path: &Path) -> Result<(), ConfigError> {
     let invalid = |key: String, msg: String| ConfigError::invalid(path, key, msg);
     if f.subject.trim().is_empty() || f.subject.contains(['/', '\\']) {
         return Err(invalid(
@@ -110,49 +158,63 @@ pub fn parse_session(
             format!("must be in (0, 3) m, got {}", f.height_m),
         ));
     }
-    let muscles = rules.muscles;
+    Ok(())
+}
+
+/// The task trials listed as `[[trial]]`, each checked in turn.
+fn listed_trials(f: &SessionFile, dir: &Path, path: &Path) -> Result<Vec<TrialMeta>, ConfigError> {
+    let invalid = |key: String, msg: String| ConfigError::invalid(path, key, msg);
     let mut trials = Vec::new();
+    for (i, t) in f.trial.iter().enumerate() {
+        let key = format!("trial[{i}]");
+        let file = checked_path(dir, path, &format!("{key}.file"), &t.file)?;
+        if !(t.load_kg >= 0.0 && t.load_kg.is_finite()) {
+            return Err(invalid(
+                format!("{key}.load_kg"),
+                format!("must be >= 0 kg, got {}", t.load_kg),
+            ));
+        }
+        if t.repetition == 0 {
+            return Err(invalid(
+                format!("{key}.repetition"),
+                "repetitions count from 1".into(),
+            ));
+        }
+        trials.push(task_trial(&f.subject, file, t.exo, t.load_kg, t.repetition));
+    }
+    Ok(trials)
+}
+
+/// The MVC trials listed as `[[mvc]]` (no `muscles` = all of `muscles`).
+fn listed_mvc(
+    f: &SessionFile,
+    dir: &Path,
+    path: &Path,
+    muscles: &[String],
+) -> Result<Vec<TrialMeta>, ConfigError> {
+    let invalid = |key: String, msg: String| ConfigError::invalid(path, key, msg);
     let mut mvc = Vec::new();
-    let discovered = if f.trial.is_empty() || f.mvc.is_empty() {
-        discover(dir, path, &f.subject, rules)?
-    } else {
-        (Vec::new(), Vec::new())
-    };
-    if f.trial.is_empty() {
-        trials = discovered.0;
-    } else {
-        for (i, t) in f.trial.iter().enumerate() {
-            let key = format!("trial[{i}]");
-            let file = checked_path(dir, path, &format!("{key}.file"), &t.file)?;
-            if !(t.load_kg >= 0.0 && t.load_kg.is_finite()) {
-                return Err(invalid(
-                    format!("{key}.load_kg"),
-                    format!("must be >= 0 kg, got {}", t.load_kg),
-                ));
-            }
-            if t.repetition == 0 {
-                return Err(invalid(
-                    format!("{key}.repetition"),
-                    "repetitions count from 1".into(),
-                ));
-            }
-            trials.push(task_trial(&f.subject, file, t.exo, t.load_kg, t.repetition));
-        }
+    for (i, m) in f.mvc.iter().enumerate() {
+        let key = format!("mvc[{i}]");
+        let file = checked_path(dir, path, &format!("{key}.file"), &m.file)?;
+        let list = m.muscles.clone().unwrap_or_else(|| muscles.to_vec());
+        mvc.push(
+            mvc_trial(&f.subject, file, list, muscles)
+                .map_err(|e| invalid(format!("{key}.muscles"), e))?,
+        );
     }
-    if f.mvc.is_empty() {
-        mvc = discovered.1;
-    } else {
-        for (i, m) in f.mvc.iter().enumerate() {
-            let key = format!("mvc[{i}]");
-            let file = checked_path(dir, path, &format!("{key}.file"), &m.file)?;
-            let list = m.muscles.clone().unwrap_or_else(|| muscles.to_vec());
-            mvc.push(
-                mvc_trial(&f.subject, file, list, muscles)
-                    .map_err(|e| invalid(format!("{key}.muscles"), e))?,
-            );
-        }
-    }
-    // duplicates: one file once, one condition x repetition once
+    Ok(mvc)
+}
+
+/// Trials then MVC trials, each in turn: one file once, one condition x
+/// repetition once, and the file present in the session folder.
+fn check_files(
+    trials: &[TrialMeta],
+    mvc: &[TrialMeta],
+    dir: &Path,
+    path: &Path,
+) -> Result<(), ConfigError> {
+    let invalid = |key: String, msg: String| ConfigError::invalid(path, key, msg);
     let mut files = BTreeSet::new();
     let mut conditions = BTreeSet::new();
     for (i, t) in trials.iter().chain(mvc.iter()).enumerate() {
@@ -184,44 +246,25 @@ pub fn parse_session(
             ));
         }
     }
-    if trials.is_empty() {
-        return Err(invalid(
-            "trial".into(),
-            format!(
-                "no trials: none listed and no file matches session.trial_pattern `{}`",
-                rules.session.trial_pattern.as_str()
-            ),
-        ));
-    }
-    trials.sort_by(|a, b| {
-        (a.exo, a.load_kg, a.repetition)
-            .partial_cmp(&(b.exo, b.load_kg, b.repetition))
-            .expect("loads are finite")
-    });
-    let static_trial = match &f.static_trial {
+    Ok(())
+}
+
+/// The `static` trial, checked and present in the session folder, if any.
+fn static_trial(f: &SessionFile, dir: &Path, path: &Path) -> Result<Option<PathBuf>, ConfigError> {
+    match &f.static_trial {
         Some(file) => {
             let p = checked_path(dir, path, "static", file)?;
             if !dir.join(&p).is_file() {
-                return Err(invalid(
-                    "static".into(),
+                return Err(ConfigError::invalid(
+                    path,
+                    "static",
                     format!("`{file}` not found in the session folder"),
                 ));
             }
-            Some(p)
+            Ok(Some(p))
         }
-        None => None,
-    };
-    Ok(Session {
-        static_trial,
-        subject: Subject {
-            id: f.subject,
-            mass_kg: f.mass_kg,
-            height_m: f.height_m,
-        },
-        dir: dir.to_path_buf(),
-        trials,
-        mvc,
-    })
+        None => Ok(None),
+    }
 }
 
 fn trial_id(file: &Path) -> String {
