@@ -115,17 +115,25 @@ mod with_polars {
             "has_cycle",
         ];
         let g1 = df.group_by_stable(keys1)?.select(["value"]).mean()?;
-        let (subject, trial, exo, load, variable, unit, has_cycle, value) = (
+        let chosen = trial_values(&g1)?;
+        let stage2 = picked(&g1, &chosen)?;
+        // stage 2: mean over the trials of each subject and condition
+        let keys2 = ["subject", "exo", "load_kg", "variable", "unit"];
+        let mean = stage2.group_by_stable(keys2)?.select(["value"]).mean()?;
+        let count = stage2.group_by_stable(keys2)?.select(["value"]).count()?;
+        means_of(&mean, &count)
+    }
+
+    /// The rows of the stage-1 frame that stand for their trial: the cycle
+    /// mean where a trial has cycles, else its whole-trial value; in frame
+    /// order.
+    fn trial_values(g1: &DataFrame) -> PolarsResult<Vec<usize>> {
+        let (subject, trial, variable, has_cycle) = (
             g1.column("subject")?.str()?,
             g1.column("trial")?.str()?,
-            g1.column("exo")?.bool()?,
-            g1.column("load_kg")?.f64()?,
             g1.column("variable")?.str()?,
-            g1.column("unit")?.str()?,
             g1.column("has_cycle")?.bool()?,
-            g1.column("value_mean")?.f64()?,
         );
-        // the cycle mean where a trial has cycles, else its whole-trial value
         let mut per_trial: BTreeMap<(String, String, String), (usize, bool)> = BTreeMap::new();
         for i in 0..g1.height() {
             let key = (
@@ -141,42 +149,50 @@ mod with_polars {
         }
         let mut chosen: Vec<usize> = per_trial.values().map(|(i, _)| *i).collect();
         chosen.sort_unstable();
-        let pick = |ca: &StringChunked| -> PolarsResult<Vec<String>> {
+        Ok(chosen)
+    }
+
+    /// The stage-2 frame: the `chosen` rows of the stage-1 frame, one value
+    /// per trial.
+    fn picked(g1: &DataFrame, chosen: &[usize]) -> PolarsResult<DataFrame> {
+        let (subject, exo, load, variable, unit, value) = (
+            g1.column("subject")?.str()?,
+            g1.column("exo")?.bool()?,
+            g1.column("load_kg")?.f64()?,
+            g1.column("variable")?.str()?,
+            g1.column("unit")?.str()?,
+            g1.column("value_mean")?.f64()?,
+        );
+        let text = |ca: &StringChunked| -> PolarsResult<Vec<String>> {
             chosen
                 .iter()
                 .map(|&i| ca.get(i).map(str::to_string).ok_or_else(missing))
                 .collect()
         };
-        let stage2 = DataFrame::new_infer_height(vec![
-            Column::new("subject".into(), pick(subject)?),
-            Column::new(
-                "exo".into(),
-                chosen
-                    .iter()
-                    .map(|&i| exo.get(i).ok_or_else(missing))
-                    .collect::<PolarsResult<Vec<bool>>>()?,
-            ),
-            Column::new(
-                "load_kg".into(),
-                chosen
-                    .iter()
-                    .map(|&i| load.get(i).ok_or_else(missing))
-                    .collect::<PolarsResult<Vec<f64>>>()?,
-            ),
-            Column::new("variable".into(), pick(variable)?),
-            Column::new("unit".into(), pick(unit)?),
-            Column::new(
-                "value".into(),
-                chosen
-                    .iter()
-                    .map(|&i| value.get(i).ok_or_else(missing))
-                    .collect::<PolarsResult<Vec<f64>>>()?,
-            ),
-        ])?;
-        // stage 2: mean over the trials of each subject and condition
-        let keys2 = ["subject", "exo", "load_kg", "variable", "unit"];
-        let mean = stage2.group_by_stable(keys2)?.select(["value"]).mean()?;
-        let count = stage2.group_by_stable(keys2)?.select(["value"]).count()?;
+        let exo: Vec<bool> = chosen
+            .iter()
+            .map(|&i| exo.get(i).ok_or_else(missing))
+            .collect::<PolarsResult<_>>()?;
+        let load: Vec<f64> = chosen
+            .iter()
+            .map(|&i| load.get(i).ok_or_else(missing))
+            .collect::<PolarsResult<_>>()?;
+        let value: Vec<f64> = chosen
+            .iter()
+            .map(|&i| value.get(i).ok_or_else(missing))
+            .collect::<PolarsResult<_>>()?;
+        DataFrame::new_infer_height(vec![
+            Column::new("subject".into(), text(subject)?),
+            Column::new("exo".into(), exo),
+            Column::new("load_kg".into(), load),
+            Column::new("variable".into(), text(variable)?),
+            Column::new("unit".into(), text(unit)?),
+            Column::new("value".into(), value),
+        ])
+    }
+
+    /// The subject means of the stage-2 group-by (`mean` and `count` frames).
+    fn means_of(mean: &DataFrame, count: &DataFrame) -> PolarsResult<Vec<SubjectMean>> {
         let (subject, exo, load, variable, unit, value, trials) = (
             mean.column("subject")?.str()?,
             mean.column("exo")?.bool()?,
