@@ -50,6 +50,16 @@ pub fn segment_angle(p: &Planar, a: usize, b: usize) -> Vec<f64> {
     out
 }
 
+/// `x` in degrees brought into (−180, 180] by whole turns; a value already
+/// there is returned unchanged (bit for bit).
+pub fn wrap_deg(x: f64) -> f64 {
+    if x > -180.0 && x <= 180.0 || !x.is_finite() {
+        return x;
+    }
+    let y = x - 360.0 * ((x - 180.0) / 360.0).ceil();
+    if y <= -180.0 { y + 360.0 } else { y }
+}
+
 /// Subtract the mean of the first `standing` samples.
 pub fn zero_on(x: &mut [f64], standing: usize) {
     let k = standing.clamp(1, x.len().max(1));
@@ -85,6 +95,24 @@ pub fn derivatives(x: &[f64], rate_hz: f64) -> (Vec<f64>, Vec<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wrapping_keeps_the_range_and_the_bits() {
+        for (x, want) in [
+            (190.0, -170.0),
+            (540.0, 180.0),
+            (-190.0, 170.0),
+            (-180.0, 180.0),
+            (-540.0, 180.0),
+            (359.5, -0.5),
+            (-357.7, 2.3000000000000114),
+        ] {
+            assert_eq!(wrap_deg(x), want, "{x}");
+        }
+        for x in [0.1, -179.999, 180.0, 12.345678901234567] {
+            assert_eq!(wrap_deg(x).to_bits(), x.to_bits());
+        }
+    }
 
     #[test]
     fn unwrap_removes_jumps() {

@@ -445,8 +445,11 @@ pub fn process_with(
         };
         match zero.and_then(|z| z.offsets.iter().find(|(n, _)| n == name)) {
             Some((_, offset)) => {
+                // the static and the task trial may sit on different
+                // branches of atan2 (a thigh near the +-180 deg cut): the
+                // difference is only known modulo 360 deg
                 for v in a.iter_mut() {
-                    *v -= offset;
+                    *v = angles::wrap_deg(*v - offset);
                 }
             }
             None => angles::zero_on(&mut a, standing),

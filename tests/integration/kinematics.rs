@@ -289,3 +289,59 @@ fn a_static_trial_gives_the_zero() {
         );
     }
 }
+
+#[test]
+fn a_thigh_across_the_180_deg_cut_between_static_and_task_trial() {
+    // static: knee 1.15 deg flexed, the thigh (HIP -> KNEE, pointing down)
+    // just on the +180 side of atan2; task: it starts 1.15 deg the other way,
+    // on the -180 side. Hip and knee relative to the static trial must be the
+    // true differences, not 360 deg off.
+    let p = pipeline();
+    let lowpass = butter(2, Band::Lowpass(6.0), RATE).unwrap();
+    let k0 = 0.02;
+    let markers = |frames: usize, at: &dyn Fn(usize) -> (f64, f64, f64)| -> Markers {
+        let mut names = Vec::new();
+        let mut positions: Vec<Vec<[f64; 3]>> = Vec::new();
+        for f in 0..frames {
+            let (pe, l, k) = at(f);
+            let (pts, _) = planar(pe, l, k);
+            if f == 0 {
+                names = pts.iter().map(|(n, _)| n.to_string()).collect();
+                positions = vec![Vec::with_capacity(frames); pts.len()];
+            }
+            for (i, (_, xy)) in pts.iter().enumerate() {
+                let lat = if i >= 5 { 0.1 } else { 0.0 };
+                positions[i].push([xy[0], lat, xy[1]]);
+            }
+        }
+        Markers {
+            rate_hz: RATE,
+            first_frame: 1,
+            start_s: 0.0,
+            names,
+            positions,
+        }
+    };
+    let upright =
+        kinematics::static_reference(&markers(400, &|_| (0.0, 0.0, k0)), p.kinematics(), &lowpass)
+            .unwrap();
+    let task_at = |f: usize| {
+        let (pe, l, k) = motion(f as f64 / RATE);
+        (pe, l, k - k0)
+    };
+    let m = markers(1200, &task_at);
+    let k = kinematics::process_with(&m, p.kinematics(), &lowpass, Some(&upright)).unwrap();
+    let (_, still) = planar(0.0, 0.0, k0);
+    for f in [0usize, 600, 1199] {
+        let (pe, l, kk) = task_at(f);
+        let (_, truth) = planar(pe, l, kk);
+        for (name, j) in [("hip", 2), ("knee", 3)] {
+            let got = k.angle(name).unwrap().values[f];
+            let want = truth[j] - still[j];
+            assert!(
+                (got - want).abs() < 0.05,
+                "{name} at frame {f}: {got} vs {want}"
+            );
+        }
+    }
+}
