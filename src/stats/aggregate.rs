@@ -113,7 +113,8 @@ pub fn subject_means_plain(rows: &[MetricRow]) -> Vec<SubjectMean> {
 }
 
 /// Subject means (the polars group-by with the `tables` feature, the plain
-/// rule otherwise; the two are the same numbers, tested against each other).
+/// rule otherwise; the two agree to a few units in the last place, tested
+/// against each other).
 pub fn subject_means(rows: &[MetricRow]) -> Result<Vec<SubjectMean>, super::frames::FrameError> {
     #[cfg(feature = "tables")]
     {
@@ -175,6 +176,59 @@ mod tests {
         assert_eq!(m[1].subject, "S01");
         assert!(!m[1].exo && m[1].value == 7.0);
         assert_eq!(m[2].value, 5.0);
+    }
+
+    /// A study-sized set of rows: 8 subjects × 2 conditions × 6 trials × 3
+    /// cycles × 5 variables, values that are not short binary fractions.
+    fn study_sized() -> Vec<MetricRow> {
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut rows = Vec::new();
+        for s in 0..8 {
+            for exo in [false, true] {
+                for t in 0..6 {
+                    for v in 0..5 {
+                        for c in 1..=3 {
+                            let trial = format!("{}_{t}", if exo { "exo" } else { "noexo" });
+                            let value = 10.0 + 90.0 * next();
+                            let var = format!("v{v}");
+                            rows.push(row(&format!("S{s}"), &trial, exo, Some(c), &var, value));
+                        }
+                    }
+                }
+            }
+        }
+        rows
+    }
+
+    #[cfg(feature = "tables")]
+    #[test]
+    fn polars_and_plain_agree_to_the_last_places_on_a_study_sized_set() {
+        let rows = study_sized();
+        let plain = subject_means_plain(&rows);
+        let mut polars = crate::stats::frames::subject_means(&rows).unwrap();
+        sort_means(&mut polars, &variable_order(&rows));
+        assert_eq!(plain.len(), polars.len());
+        let (mut worst, mut differ) = (0.0f64, 0);
+        for (a, b) in plain.iter().zip(&polars) {
+            differ += usize::from(a.value != b.value);
+            assert_eq!(
+                (&a.subject, &a.variable, a.exo, a.trials),
+                (&b.subject, &b.variable, b.exo, b.trials)
+            );
+            worst = worst.max((a.value - b.value).abs() / a.value.abs());
+        }
+        // not bit for bit (the sums run in another order), but within 4 ulp
+        println!(
+            "{differ} of {} means differ; largest relative difference {worst:e}",
+            plain.len()
+        );
+        assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Every use of polars in spinelab, in one place (the `tables` feature): the
 //! group-by of the subject means, the Parquet copy of the long metrics, and
 //! the CSV writer of the comparison tables. Each has a plain twin outside
-//! this module that gives the same numbers and bytes (tested against it);
+//! this module (tested against it: the CSV bytes are the same; the subject
+//! means agree to a few units in the last place, polars summing in another
+//! order);
 //! without the feature only the twins are built. A polars error is carried
 //! to the caller as a [`FrameError`], never replaced silently by the twin.
 

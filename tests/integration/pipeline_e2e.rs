@@ -387,3 +387,53 @@ fn process_per_session_then_stats_equals_run() {
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&jobs).unwrap();
 }
+
+#[test]
+fn polars_and_plain_subject_means_agree_on_the_fixture_study() {
+    // the polars group-by against the plain rule on real metrics (not only a
+    // hand-made sample): the same keys in the same order, values to a few
+    // units in the last place (polars sums in another order)
+    let out = temp("polars-plain");
+    let r = run_into(&out, 2);
+    let rows: Vec<_> = r
+        .sessions
+        .iter()
+        .flat_map(|s| s.metrics().cloned())
+        .collect();
+    let plain = spinelab::stats::aggregate::subject_means_plain(&rows);
+    let chosen = spinelab::stats::aggregate::subject_means(&rows).unwrap();
+    assert_eq!(plain.len(), chosen.len());
+    let (mut worst, mut differ) = (0.0f64, 0usize);
+    for (a, b) in plain.iter().zip(&chosen) {
+        assert_eq!(
+            (
+                &a.subject,
+                &a.variable,
+                a.exo,
+                a.load_kg.to_bits(),
+                a.trials
+            ),
+            (
+                &b.subject,
+                &b.variable,
+                b.exo,
+                b.load_kg.to_bits(),
+                b.trials
+            )
+        );
+        if a.value.is_nan() {
+            assert!(b.value.is_nan());
+            continue;
+        }
+        let rel = (a.value - b.value).abs() / a.value.abs().max(1e-300);
+        worst = worst.max(rel);
+        differ += usize::from(a.value != b.value);
+    }
+    println!(
+        "subject means: {} of {}, largest relative difference {worst:e}",
+        differ,
+        plain.len()
+    );
+    assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
