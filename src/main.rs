@@ -100,6 +100,9 @@ enum Command {
         /// Random seed of the synthetic study.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// No progress or QC lines (the table and the summary are printed).
+        #[arg(long, short)]
+        quiet: bool,
     },
 }
 
@@ -266,7 +269,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             force,
         } => cmd_convert(&input, &output, keep_prefix, force),
         Command::Synth(a) => cmd_synth(a),
-        Command::Demo { dir, seed, force } => cmd_demo(dir, seed, force),
+        Command::Demo {
+            dir,
+            seed,
+            force,
+            quiet,
+        } => cmd_demo(dir, seed, force, quiet),
     }
 }
 
@@ -448,7 +456,7 @@ fn cmd_synth(a: SynthArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn cmd_demo(dir: Option<PathBuf>, seed: u64, force: bool) -> anyhow::Result<()> {
+fn cmd_demo(dir: Option<PathBuf>, seed: u64, force: bool, quiet: bool) -> anyhow::Result<()> {
     let dir = dir.unwrap_or_else(|| {
         std::env::temp_dir().join(format!("spinelab-demo-{}", std::process::id()))
     });
@@ -457,10 +465,14 @@ fn cmd_demo(dir: Option<PathBuf>, seed: u64, force: bool) -> anyhow::Result<()> 
         ..Default::default()
     };
     let start = std::time::Instant::now();
-    let (r, out) = run::demo(&dir, &opts, &progress::Terminal::default(), force)?;
+    let terminal = progress::Terminal::default();
+    let shown: &dyn Progress = if quiet { &Quiet } else { &terminal };
+    let (r, out) = run::demo(&dir, &opts, shown, force)?;
     let elapsed = start.elapsed();
     warn(&r.warnings);
-    qc_summary(&r.qc);
+    if !quiet {
+        qc_summary(&r.qc);
+    }
     if let Some(t) = r.tables.first() {
         let main_table = out.join("tables").join(format!("{}.md", t.name));
         print!(
