@@ -69,21 +69,25 @@ impl Worst {
     }
 }
 
-/// Real data folder `../shared/data/real`, or None (with a notice) when absent.
-/// With `CI=true` a missing folder is a failure.
+/// Real data folder `../shared/data/real`. A missing folder fails the test
+/// (a check that cannot run must not pass); `SPINELAB_WITHOUT_SHARED=1` is the
+/// explicit opt-out, which skips the real-file checks with a notice.
 pub fn real_data() -> Option<PathBuf> {
     let dir = root().join("../shared/data/real");
     if dir.is_dir() {
         return Some(dir);
     }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("CI=true but {} is missing", dir.display());
+    if std::env::var("SPINELAB_WITHOUT_SHARED").is_ok_and(|v| v == "1") {
+        eprintln!(
+            "notice: {} is absent and SPINELAB_WITHOUT_SHARED=1: skipping the real-file checks",
+            dir.display()
+        );
+        return None;
     }
-    eprintln!(
-        "notice: {} is absent; skipping the real-file tests",
+    panic!(
+        "{} is missing: the real-file tests need it (set SPINELAB_WITHOUT_SHARED=1 to skip them knowingly)",
         dir.display()
     );
-    None
 }
 
 /// A deterministic pseudo-random generator for test inputs and damage

@@ -1,6 +1,6 @@
 //! The readers on the public files of `../shared/data/real/` (see its README for
-//! each file's origin and the counts checked here). Skipped with a notice when the
-//! folder is absent; a failure under `CI=true`.
+//! each file's origin and the counts checked here). A missing folder fails them,
+//! unless `SPINELAB_WITHOUT_SHARED=1` skips them knowingly (with a notice).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
