@@ -8,6 +8,7 @@
 //! are made relative to the session folder only when a failure is rendered
 //! ([`Failure::message`]).
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -298,6 +299,11 @@ pub struct QcRow {
     pub note: String,
 }
 
+/// A condition whose flagged share of trials reaches this is worth a table
+/// note when the other condition's count differs (spinelab's default: one
+/// trial in ten).
+pub const QC_NOTE_SHARE: f64 = 0.1;
+
 /// How many processed trials of one condition carry a QC flag.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct QcCount {
@@ -318,6 +324,66 @@ pub struct QcCount {
 
 fn item_name<S: serde::Serializer>(item: &QcItem, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(item.as_str())
+}
+
+/// Flagged trials per (item, name, exo, load), over the processed trials of
+/// that condition; only items flagged at least once appear, in item, name,
+/// load, exo order.
+pub fn qc_counts(sessions: &[SessionResult]) -> Vec<QcCount> {
+    qc_counts_of(
+        sessions
+            .iter()
+            .flat_map(|s| &s.trials)
+            .map(|t| (t.meta.exo, t.meta.load_kg, t.qc.as_slice())),
+    )
+}
+
+/// [`qc_counts`] of processed trials given as (exo, load, QC rows): the same
+/// rule for a run and for `spinelab stats`, which reads the rows back.
+pub fn qc_counts_of<'a>(
+    trials_qc: impl IntoIterator<Item = (bool, f64, &'a [QcRow])>,
+) -> Vec<QcCount> {
+    let mut trials: BTreeMap<(bool, u64), usize> = BTreeMap::new();
+    let mut flagged: BTreeMap<(QcItem, String, u64, bool), usize> = BTreeMap::new();
+    for (exo, load_kg, qc) in trials_qc {
+        let cond = (exo, load_kg.to_bits());
+        *trials.entry(cond).or_default() += 1;
+        let mut seen: Vec<(QcItem, &str)> = Vec::new();
+        for q in qc.iter().filter(|q| q.flag && q.item != QcItem::Failed) {
+            if !seen.contains(&(q.item, q.name.as_str())) {
+                seen.push((q.item, q.name.as_str()));
+                *flagged
+                    .entry((q.item, q.name.clone(), cond.1, cond.0))
+                    .or_default() += 1;
+            }
+        }
+    }
+    let items: Vec<(QcItem, String, u64)> = {
+        let mut v: Vec<_> = flagged
+            .keys()
+            .map(|(i, n, l, _)| (*i, n.clone(), *l))
+            .collect();
+        v.dedup();
+        v
+    };
+    let mut out = Vec::new();
+    for (item, name, load) in items {
+        for exo in [false, true] {
+            let n = trials.get(&(exo, load)).copied().unwrap_or(0);
+            out.push(QcCount {
+                item,
+                name: name.clone(),
+                exo,
+                load_kg: f64::from_bits(load),
+                flagged: flagged
+                    .get(&(item, name.clone(), load, exo))
+                    .copied()
+                    .unwrap_or(0),
+                trials: n,
+            });
+        }
+    }
+    out
 }
 
 /// Normalised curves of one trial: `values[variable][cycle][point]`.

@@ -25,7 +25,7 @@ use crate::kinematics::{self, StandingRef};
 use crate::model::{Markers, Session, Signal, TrialKind, TrialMeta};
 use crate::outcome::{Cause, Failure, MvcAudit, SessionResult, TrialError, TrialResult, Warning};
 use crate::pipeline::Pipeline;
-use mvc::{MvcBest, MvcProblem};
+use mvc::MvcBest;
 use trial::{Designs, emg_envelopes, process_trial};
 
 /// The EMG/analog signal and the markers of a file.
@@ -168,8 +168,8 @@ fn mvc_references(
             mvc_trial(session, meta, &known, p, planner, source, &mut best)?;
         }
     }
-    let audit = best.finish_partial().map_err(|problem| match problem {
-        MvcProblem::Zero(b) => Cause::stage(
+    let audit = best.finish_partial().map_err(|b| {
+        Cause::stage(
             &session.dir.join(&b.trial),
             TrialError::EmgSetup(EmgError::ZeroReference {
                 session: sid.clone(),
@@ -177,8 +177,7 @@ fn mvc_references(
                 trial: b.trial.clone(),
                 value: b.value_v,
             }),
-        ),
-        MvcProblem::Missing(_) => unreachable!("finish_partial keeps missing muscles"),
+        )
     })?;
     let missing: Vec<String> = p
         .emg

@@ -53,12 +53,11 @@ impl MvcBest {
     }
 
     /// The references in the order of the muscles, `None` for a muscle no
-    /// MVC trial served; a reference that is not positive is refused.
-    pub fn finish_partial(self) -> Result<Vec<Option<MvcAudit>>, MvcProblem> {
-        for b in self.best.iter().flatten() {
-            if !(b.value_v > 0.0) {
-                return Err(MvcProblem::Zero(b.clone()));
-            }
+    /// MVC trial served; a reference that is not positive is refused (the
+    /// error is that reference).
+    pub fn finish_partial(self) -> Result<Vec<Option<MvcAudit>>, MvcAudit> {
+        if let Some(b) = self.best.iter().flatten().find(|b| !(b.value_v > 0.0)) {
+            return Err(b.clone());
         }
         Ok(self.best)
     }
@@ -67,7 +66,7 @@ impl MvcBest {
     /// muscle without MVC included).
     pub fn finish(self) -> Result<Vec<MvcAudit>, MvcProblem> {
         let muscles = self.muscles.clone();
-        let best = self.finish_partial()?;
+        let best = self.finish_partial().map_err(MvcProblem::Zero)?;
         muscles
             .into_iter()
             .zip(best)

@@ -1,80 +1,15 @@
-//! QC flags counted where people look: per condition (exo × load), for each
-//! flagged QC item and muscle (or marker), the number of processed trials
-//! with the flag. The counts go to the console, to `provenance.json`, and as
-//! a note onto the table rows they concern when the compared conditions
-//! differ ([`annotate`]): a flag that affects one condition far more than the
+//! QC flags where people look: the counts per condition
+//! ([`crate::outcome::qc_counts`]) go to the console and to
+//! `provenance.json`, and here as a note onto the table rows they concern
+//! when the compared conditions differ ([`annotate`]): a flag that affects one condition far more than the
 //! other can make a difference between them (a mains line that dominates a
 //! weaker signal pulls its median frequency towards 50 Hz).
 
-use std::collections::BTreeMap;
-
 use crate::model::Variable;
-use crate::outcome::{QcCount, QcItem, QcRow, SessionResult};
+use crate::outcome::{QcCount, QcItem};
 use crate::stats::table::StatsTable;
 
-/// A condition whose flagged share reaches this is worth a note when the
-/// other condition's share differs (spinelab's default: one trial in ten).
-pub const NOTE_SHARE: f64 = 0.1;
-
-/// Flagged trials per (item, name, exo, load), over the processed trials of
-/// that condition; only items flagged at least once appear, in item, name,
-/// load, exo order.
-pub fn counts(sessions: &[SessionResult]) -> Vec<QcCount> {
-    counts_of(
-        sessions
-            .iter()
-            .flat_map(|s| &s.trials)
-            .map(|t| (t.meta.exo, t.meta.load_kg, t.qc.as_slice())),
-    )
-}
-
-/// [`counts`] of processed trials given as (exo, load, QC rows): the same
-/// rule for a run and for `spinelab stats`, which reads the rows back.
-pub fn counts_of<'a>(
-    trials_qc: impl IntoIterator<Item = (bool, f64, &'a [QcRow])>,
-) -> Vec<QcCount> {
-    let mut trials: BTreeMap<(bool, u64), usize> = BTreeMap::new();
-    let mut flagged: BTreeMap<(QcItem, String, u64, bool), usize> = BTreeMap::new();
-    for (exo, load_kg, qc) in trials_qc {
-        let cond = (exo, load_kg.to_bits());
-        *trials.entry(cond).or_default() += 1;
-        let mut seen: Vec<(QcItem, &str)> = Vec::new();
-        for q in qc.iter().filter(|q| q.flag && q.item != QcItem::Failed) {
-            if !seen.contains(&(q.item, q.name.as_str())) {
-                seen.push((q.item, q.name.as_str()));
-                *flagged
-                    .entry((q.item, q.name.clone(), cond.1, cond.0))
-                    .or_default() += 1;
-            }
-        }
-    }
-    let items: Vec<(QcItem, String, u64)> = {
-        let mut v: Vec<_> = flagged
-            .keys()
-            .map(|(i, n, l, _)| (*i, n.clone(), *l))
-            .collect();
-        v.dedup();
-        v
-    };
-    let mut out = Vec::new();
-    for (item, name, load) in items {
-        for exo in [false, true] {
-            let n = trials.get(&(exo, load)).copied().unwrap_or(0);
-            out.push(QcCount {
-                item,
-                name: name.clone(),
-                exo,
-                load_kg: f64::from_bits(load),
-                flagged: flagged
-                    .get(&(item, name.clone(), load, exo))
-                    .copied()
-                    .unwrap_or(0),
-                trials: n,
-            });
-        }
-    }
-    out
-}
+pub use crate::outcome::QC_NOTE_SHARE as NOTE_SHARE;
 
 /// What a flag puts in doubt: the EMG variables of its muscle (spectral ones
 /// only for line noise).

@@ -148,7 +148,10 @@ fn vicon_options(cfg: &IngestCfg) -> vicon_csv::ViconOptions {
     }
 }
 
-/// Read the EMG/analog signal and the markers of one file.
+/// Read the EMG/analog signal and the markers of one file. The same dispatch
+/// as [`parse_parts`], through the streaming path readers, so that `inspect`
+/// and `convert` need not hold the whole file beside its parsed trial (a
+/// study run reads each file into memory once, to hash what it parses).
 pub fn read_parts(
     path: &Path,
     cfg: &IngestCfg,

@@ -12,7 +12,7 @@ pub mod tables;
 
 use std::path::{Path, PathBuf};
 
-use crate::outcome::{QcCount, SessionResult, StudyResult};
+use crate::outcome::{SessionResult, StudyResult};
 use crate::pipeline::Pipeline;
 use crate::stats::frames::FrameError;
 use crate::stats::metrics::MetricRow;
@@ -46,21 +46,19 @@ pub enum ReportError {
 }
 
 /// Every output of a study run: each session's files (with its own
-/// provenance; `session_qc[k]` are the QC counts of session `k`) and the
+/// provenance) and the
 /// study's summary ([`render_summary`]). Input paths are made relative to
 /// `base`.
 pub fn render_study(
     r: &StudyResult,
     rows: &[MetricRow],
-    session_qc: &[Vec<QcCount>],
     p: &Pipeline,
     base: &Path,
 ) -> Result<Vec<OutputFile>, ReportError> {
     let mut files: Vec<OutputFile> = r
         .sessions
         .iter()
-        .zip(session_qc)
-        .flat_map(|(s, qc)| render_session(s, qc, p, base))
+        .flat_map(|s| render_session(s, p, base))
         .collect();
     files.extend(render_summary(r, rows, p, base)?);
     Ok(files)
@@ -120,17 +118,13 @@ pub fn render_tables(
 
 /// One session's files and its provenance beside them (`spinelab process`
 /// writes these; `spinelab run` writes them for every session).
-pub fn render_session(
-    s: &SessionResult,
-    qc: &[QcCount],
-    p: &Pipeline,
-    base: &Path,
-) -> Vec<OutputFile> {
+pub fn render_session(s: &SessionResult, p: &Pipeline, base: &Path) -> Vec<OutputFile> {
     let mut files = session::files(s);
     let sessions = std::slice::from_ref(s);
+    let qc = crate::outcome::qc_counts(sessions);
     files.push(OutputFile::new(
         session::folder(s).join("provenance.json"),
-        provenance::provenance(p, sessions, &s.failures, &s.warnings, qc, base),
+        provenance::provenance(p, sessions, &s.failures, &s.warnings, &qc, base),
     ));
     files
 }

@@ -94,11 +94,7 @@ fn emg_error(path: &Path, source: EmgError) -> RunError {
     // a filter design names the option it came from, as typed
     let source = match source {
         EmgError::Design { key, fs_hz, source } => EmgError::Design {
-            key: match key {
-                "emg.bandpass_hz" => "--band",
-                "emg.order" => "--order",
-                other => other,
-            },
+            key: flag_of(key).unwrap_or(key),
             fs_hz,
             source,
         },
@@ -185,18 +181,22 @@ fn settings(a: &EmgArgs) -> Result<EmgCfg, RunError> {
     Ok(cfg)
 }
 
-/// The pipeline keys of the EMG section as the command line spells them.
+/// The option of `spinelab emg` that sets a pipeline key of the EMG section.
+fn flag_of(key: &str) -> Option<&'static str> {
+    match key {
+        "emg.bandpass_hz" => Some("--band"),
+        "emg.order" => Some("--order"),
+        "emg.rms_window_ms" => Some("--rms-ms"),
+        _ => None,
+    }
+}
+
+/// A settings error with the pipeline keys spelled as the command line's options.
 fn flag_names(e: ConfigError) -> ConfigError {
-    let flag = |key: &str| match key {
-        "emg.bandpass_hz" => "--band".to_string(),
-        "emg.order" => "--order".to_string(),
-        "emg.rms_window_ms" => "--rms-ms".to_string(),
-        other => other.to_string(),
-    };
     match e {
         ConfigError::Invalid { path, key, message } => ConfigError::Invalid {
             path,
-            key: flag(&key),
+            key: flag_of(&key).map_or(key, str::to_string),
             message,
         },
         ConfigError::Many(list) => ConfigError::Many(list.into_iter().map(flag_names).collect()),

@@ -161,7 +161,7 @@ fn analyse(
         .map(|t| t.file.as_path())
         .chain(session.static_trial.as_deref());
     result.inputs.extend(files.inputs(read_order));
-    result.warnings.splice(0..0, plan::unused_files(&session));
+    result.warnings.splice(0..0, planned.unused);
     Ok(result)
 }
 
@@ -256,7 +256,7 @@ pub fn run_study(
     }
     let rows: Vec<MetricRow> = sessions.iter().flat_map(|s| s.metrics().cloned()).collect();
     let (mut tables, unmatched) = study_tables(&rows, p)?;
-    let qc = analysis::qc::counts(&sessions);
+    let qc = crate::outcome::qc_counts(&sessions);
     analysis::qc::annotate(&mut tables, &qc);
     warnings.extend(sessions.iter().flat_map(|s| s.warnings.iter().cloned()));
     warnings.extend(unmatched);
@@ -269,12 +269,7 @@ pub fn run_study(
         qc,
     };
     let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
-    let session_qc: Vec<_> = result
-        .sessions
-        .iter()
-        .map(|s| analysis::qc::counts(std::slice::from_ref(s)))
-        .collect();
-    let files = report::render_study(&result, &rows, &session_qc, p, &base)?;
+    let files = report::render_study(&result, &rows, p, &base)?;
     files::replace_dir(&opts.out, &files)?;
     Ok(result)
 }
@@ -313,7 +308,7 @@ pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated,
     }
     let rows: Vec<MetricRow> = sessions.iter().flat_map(|s| s.metrics().cloned()).collect();
     let (mut tables, unmatched) = study_tables(&rows, p)?;
-    let qc = analysis::qc::counts(&sessions);
+    let qc = crate::outcome::qc_counts(&sessions);
     analysis::qc::annotate(&mut tables, &qc);
     let failures = sessions
         .iter()
@@ -403,7 +398,7 @@ fn tables_only(out: &Path, folders: &[PathBuf], p: &Pipeline) -> Result<Restated
         trials_qc.extend(r.trials);
     }
     let (mut tables, _) = study_tables(&rows, p)?;
-    let qc = analysis::qc::counts_of(trials_qc.iter().map(|(e, l, q)| (*e, *l, q.as_slice())));
+    let qc = crate::outcome::qc_counts_of(trials_qc.iter().map(|(e, l, q)| (*e, *l, q.as_slice())));
     analysis::qc::annotate(&mut tables, &qc);
     let files = report::render_tables(&tables, &rows, p)?;
     publish_summary(out, files, &["tables"])?;
@@ -424,15 +419,10 @@ pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<Sessio
             .map_or_else(|| dir.to_path_buf(), Path::to_path_buf)
     });
     let folder = report::session::folder(&s);
-    let in_folder: Vec<OutputFile> = report::render_session(
-        &s,
-        &analysis::qc::counts(std::slice::from_ref(&s)),
-        p,
-        &base,
-    )
-    .into_iter()
-    .map(|f| OutputFile::new(f.path.strip_prefix(&folder).unwrap_or(&f.path), f.bytes))
-    .collect();
+    let in_folder: Vec<OutputFile> = report::render_session(&s, p, &base)
+        .into_iter()
+        .map(|f| OutputFile::new(f.path.strip_prefix(&folder).unwrap_or(&f.path), f.bytes))
+        .collect();
     files::replace_dir(&opts.out.join(&folder), &in_folder)?;
     Ok(s)
 }

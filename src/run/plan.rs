@@ -189,6 +189,8 @@ pub struct Planned {
     pub session: Result<Session, Cause>,
     /// The bytes of `session.toml` that were parsed (for their hash).
     pub toml_sha256: Option<String>,
+    /// The folder's entries the session does not use ([`unused_files`]).
+    pub unused: Vec<Warning>,
 }
 
 impl Planned {
@@ -215,6 +217,7 @@ pub fn plan_session(dir: &Path, p: &Pipeline) -> Planned {
     match read {
         Ok((s, sha)) => Planned {
             dir: dir.to_path_buf(),
+            unused: unused_files(&s),
             session: Ok(s),
             toml_sha256: Some(sha),
         },
@@ -222,6 +225,7 @@ pub fn plan_session(dir: &Path, p: &Pipeline) -> Planned {
             dir: dir.to_path_buf(),
             session: Err(e),
             toml_sha256: None,
+            unused: Vec::new(),
         },
     }
 }
@@ -266,9 +270,7 @@ pub fn plan_study(study: &Path, p: &Pipeline) -> Result<StudyPlan, RunError> {
     }
     let mut warnings = not_sessions(study);
     for pl in &plans {
-        if let Ok(s) = &pl.session {
-            warnings.extend(unused_files(s));
-        }
+        warnings.extend(pl.unused.iter().cloned());
     }
     Ok(StudyPlan {
         sessions: plans,

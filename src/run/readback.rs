@@ -60,14 +60,7 @@ pub fn parse_qc(text: &str, path: &Path) -> Result<Vec<QcRow>, RunError> {
 
 /// Read `sessions/<id>/trials.csv` and `qc.csv` of a session folder.
 pub fn session(dir: &Path) -> Result<ReadBack, RunError> {
-    let trials_csv = dir.join("trials.csv");
-    let rows = metrics::parse_csv(&read_text(&trials_csv)?, &trials_csv)?;
-    let qc_csv = dir.join("qc.csv");
-    let qc = if qc_csv.is_file() {
-        parse_qc(&read_text(&qc_csv)?, &qc_csv)?
-    } else {
-        Vec::new()
-    };
+    let (rows, qc) = metrics_and_qc(dir)?;
     let mut conditions: Vec<(String, bool, f64)> = Vec::new();
     for r in &rows {
         if !conditions.iter().any(|(t, _, _)| *t == r.trial) {
@@ -86,6 +79,19 @@ pub fn session(dir: &Path) -> Result<ReadBack, RunError> {
         .map(|(t, exo, load)| (*exo, *load, by_trial.remove(t.as_str()).unwrap_or_default()))
         .collect();
     Ok(ReadBack { rows, trials })
+}
+
+/// The rows of a session folder's `trials.csv` and `qc.csv` (none without one).
+fn metrics_and_qc(dir: &Path) -> Result<(Vec<MetricRow>, Vec<QcRow>), RunError> {
+    let trials_csv = dir.join("trials.csv");
+    let rows = metrics::parse_csv(&read_text(&trials_csv)?, &trials_csv)?;
+    let qc_csv = dir.join("qc.csv");
+    let qc = if qc_csv.is_file() {
+        parse_qc(&read_text(&qc_csv)?, &qc_csv)?
+    } else {
+        Vec::new()
+    };
+    Ok((rows, qc))
 }
 
 /// The session folders of `out/sessions/` that hold a `trials.csv`, sorted.
@@ -128,10 +134,10 @@ pub fn session_result(dir: &Path) -> Result<(SessionResult, serde_json::Value), 
         mass_kg: s["mass_kg"].as_f64().ok_or_else(|| bad("mass_kg"))?,
         height_m: s["height_m"].as_f64().ok_or_else(|| bad("height_m"))?,
     };
-    let back = session(dir)?;
+    let (rows, qc) = metrics_and_qc(dir)?;
     let mvc_csv = dir.join("mvc.csv");
     let mvc = parse_mvc(&read_text(&mvc_csv)?, &mvc_csv)?;
-    let trials = trials_of(dir, &subject.id, back.rows)?;
+    let trials = trials_of(dir, &subject.id, rows, &qc)?;
     let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().to_string();
     let inputs = doc["inputs"]
         .as_array()
@@ -177,13 +183,8 @@ fn trials_of(
     dir: &Path,
     subject: &str,
     rows: Vec<MetricRow>,
+    qc: &[QcRow],
 ) -> Result<Vec<TrialResult>, RunError> {
-    let qc_csv = dir.join("qc.csv");
-    let qc = if qc_csv.is_file() {
-        parse_qc(&read_text(&qc_csv)?, &qc_csv)?
-    } else {
-        Vec::new()
-    };
     let mut trials: Vec<TrialResult> = Vec::new();
     for r in rows {
         if trials.last().is_none_or(|t| t.meta.id != r.trial) {

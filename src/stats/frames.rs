@@ -165,31 +165,18 @@ mod with_polars {
             g1.column("unit")?.str()?,
             g1.column("value_mean")?.f64()?,
         );
-        let text = |ca: &StringChunked| -> PolarsResult<Vec<String>> {
-            chosen
-                .iter()
-                .map(|&i| ca.get(i).map(str::to_string).ok_or_else(missing))
-                .collect()
-        };
-        let exo: Vec<bool> = chosen
-            .iter()
-            .map(|&i| exo.get(i).ok_or_else(missing))
-            .collect::<PolarsResult<_>>()?;
-        let load: Vec<f64> = chosen
-            .iter()
-            .map(|&i| load.get(i).ok_or_else(missing))
-            .collect::<PolarsResult<_>>()?;
-        let value: Vec<f64> = chosen
-            .iter()
-            .map(|&i| value.get(i).ok_or_else(missing))
-            .collect::<PolarsResult<_>>()?;
+        // the chosen rows of one column (a null is an error)
+        fn pick<T>(chosen: &[usize], get: impl Fn(usize) -> Option<T>) -> PolarsResult<Vec<T>> {
+            chosen.iter().map(|&i| get(i).ok_or_else(missing)).collect()
+        }
+        let text = |ca: &StringChunked| pick(chosen, |i| ca.get(i).map(str::to_string));
         DataFrame::new_infer_height(vec![
             Column::new("subject".into(), text(subject)?),
-            Column::new("exo".into(), exo),
-            Column::new("load_kg".into(), load),
+            Column::new("exo".into(), pick(chosen, |i| exo.get(i))?),
+            Column::new("load_kg".into(), pick(chosen, |i| load.get(i))?),
             Column::new("variable".into(), text(variable)?),
             Column::new("unit".into(), text(unit)?),
-            Column::new("value".into(), value),
+            Column::new("value".into(), pick(chosen, |i| value.get(i))?),
         ])
     }
 
