@@ -5,7 +5,10 @@
 //! - Lab frame as in the file (Vicon: Z up); the sagittal plane is spanned by the
 //!   pipeline's up axis and the anterior direction of the pelvis ([`plane`]).
 //! - Angles are degrees in outputs, positive in flexion, zeroed on the mean of
-//!   the standing phase at the start of the trial (`plane.standing_s`).
+//!   the standing phase at the start of the trial (`plane.standing_s`), or on
+//!   the session's static trial when it has one; an angle relative to a
+//!   static trial is wrapped into (−180°, 180°] (the two trials may sit on
+//!   different branches of atan2 for a segment pointing down, as the thigh).
 //! - Filtering is the zero-phase Butterworth of [`crate::signal`], the same code
 //!   as for EMG (default 6 Hz, 2nd order per pass).
 //! - Marker names are resolved once: pipeline names map to file labels through

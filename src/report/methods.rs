@@ -130,7 +130,7 @@ fn kinematics_section(t: &mut String, p: &Pipeline) {
         2 * m.lowpass_order
     ));
     t.push_str(&format!(
-        "Angles were measured in the sagittal plane spanned by the lab's `{}` axis and the anterior direction {}, as the inclination of marker segments from the vertical, relative to a second segment where defined, flexion positive, zeroed on the mean of the first {} s (standing). ",
+        "Angles were measured in the sagittal plane spanned by the lab's `{}` axis and the anterior direction {}, as the inclination of marker segments from the vertical, relative to a second segment where defined, flexion positive, zeroed on the mean of the first {} s (standing), or, where a session has a static standing trial, on that trial (its pelvis giving the sagittal frame; each angle relative to it wrapped into (−180°, 180°]). ",
         p.plane.up,
         match p.plane.anterior {
             Anterior::Auto => format!(
@@ -218,8 +218,9 @@ fn statistics_section(t: &mut String, p: &Pipeline) {
     let s = &p.stats;
     t.push_str("## Statistics\n\n");
     t.push_str(&format!(
-        "For each subject, variable and condition (exoskeleton × load), the repetitions were averaged (each repetition first averaged over its cycles); trials were not pooled across subjects. Pairs were formed by subject; a subject missing a condition was excluded from that comparison and listed. Normality of the paired differences (exo − no exo) and of each condition was tested with the Kolmogorov–Smirnov test on z-scored data (exact p), its Lilliefors-corrected p (statsmodels table), and the Shapiro–Wilk test (Royston's AS R94). Conditions were compared by paired t-tests (two-sided, α = {}) with the {} % confidence interval of the mean difference and effect sizes d_z (mean difference / SD of differences) and d_av (mean difference / mean of the two SDs); % change = (mean exo − mean no exo) / mean no exo × 100. Where Shapiro–Wilk rejected normality of the differences at α, the Wilcoxon signed-rank test (exact for small samples without ties, exact permutation with ties up to 13 pairs, else normal approximation with tie correction) is the test read. p-values were Holm-adjusted within each table.\n",
+        "For each subject, variable and condition (exoskeleton × load), the repetitions were averaged (each repetition first averaged over its cycles); trials were not pooled across subjects. Pairs were formed by subject; a subject missing a condition was excluded from that comparison and listed. Normality of the paired differences (exo − no exo) and of each condition was tested with the Kolmogorov–Smirnov test on z-scored data (exact p), its Lilliefors-corrected p (statsmodels table), and the Shapiro–Wilk test (Royston's AS R94). Conditions were compared by paired t-tests (two-sided, α = {}) with the {} % confidence interval of the mean difference and effect sizes d_z (mean difference / SD of differences) and d_av (mean difference / mean of the two SDs); % change = (mean exo − mean no exo) / mean no exo × 100. Where Shapiro–Wilk rejected normality of the differences at α, the Wilcoxon signed-rank test (exact for small samples without ties, exact permutation with ties up to 13 pairs, else normal approximation with tie correction) is the test read. p-values were Holm-adjusted within each table. QC flags (flat channel, clipping, mains interference, samples above 100 %MVC) were counted per condition (provenance.json); a table row carries a note where the two compared conditions differ in a flag's count and one of them reaches {} % of its trials. A muscle without an MVC trial in a session has no %MVC values for that session; its other metrics are kept.\n",
         g(s.alpha),
-        fixed(s.ci_level * 100.0, 0)
+        fixed(s.ci_level * 100.0, 0),
+        g(100.0 * crate::outcome::QC_NOTE_SHARE)
     ));
 }
