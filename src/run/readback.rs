@@ -50,7 +50,9 @@ pub fn parse_qc(text: &str, path: &Path) -> Result<Vec<QcRow>, RunError> {
             trial: c[0].clone(),
             item,
             name: c[2].clone(),
-            value: c[3].parse().unwrap_or(f64::NAN),
+            value: c[3]
+                .parse()
+                .map_err(|_| bad(format!("value `{}` is not a number", c[3])))?,
             flag: c[4] == "true",
             note: c[5].clone(),
         });
