@@ -35,12 +35,19 @@ enum Command {
     /// Process every session of a study, then the statistics.
     Run(RunArgs),
     /// Process one session folder (its metrics, MVC audit, QC and curves).
+    ///
+    /// Sessions are independent jobs: several process commands (one per
+    /// session, in any order, at the same time) may write into one --out,
+    /// then `spinelab stats OUT` gives the outputs `run` would have written
+    /// (tools/slurm-array.sh does this as a Slurm array).
     Process(ProcessArgs),
     /// Rebuild the statistics of a run's output folder from OUT/sessions/*/.
     ///
     /// With the sessions' provenance.json (written by run and process), the
     /// tables, figures, METHODS.md and provenance.json are rewritten, the same
-    /// bytes run writes for those sessions; otherwise only tables/.
+    /// bytes run writes for those sessions; otherwise only tables/. Trials
+    /// that failed when their session was processed are listed and make the
+    /// exit status non-zero after the outputs are written, as with run.
     Stats {
         /// A run's output folder (or one that `process` wrote sessions into).
         out: PathBuf,
@@ -379,7 +386,8 @@ fn cmd_stats(out: &Path, pipeline: Option<&Path>, force: bool) -> anyhow::Result
         count(r.sessions, "session", "sessions"),
         out.display()
     );
-    Ok(())
+    // trials that failed when the sessions were processed: as `run` ends
+    incomplete(&r.failures)
 }
 
 fn cmd_emg(a: EmgCli) -> anyhow::Result<()> {

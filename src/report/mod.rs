@@ -55,11 +55,10 @@ pub fn render_study(
     p: &Pipeline,
     base: &Path,
 ) -> Result<Vec<OutputFile>, ReportError> {
-    let mut files: Vec<OutputFile> = r
-        .sessions
-        .iter()
-        .flat_map(|s| render_session(s, p, base))
-        .collect();
+    let mut files = Vec::new();
+    for s in &r.sessions {
+        files.extend(render_session(s, p, base)?);
+    }
     files.extend(render_summary(r, rows, p, base)?);
     Ok(files)
 }
@@ -117,14 +116,27 @@ pub fn render_tables(
 }
 
 /// One session's files and its provenance beside them (`spinelab process`
-/// writes these; `spinelab run` writes them for every session).
-pub fn render_session(s: &SessionResult, p: &Pipeline, base: &Path) -> Vec<OutputFile> {
+/// writes these; `spinelab run` writes them for every session). With the
+/// `tables` feature the session's long metrics are also written as
+/// `metrics.parquet`, so that `sessions/*/metrics.parquet` is the cohort as
+/// one dataset partitioned by session (the same rows as
+/// `tables/metrics.parquet`, whichever way the sessions were processed).
+pub fn render_session(
+    s: &SessionResult,
+    p: &Pipeline,
+    base: &Path,
+) -> Result<Vec<OutputFile>, ReportError> {
     let mut files = session::files(s);
+    #[cfg(feature = "tables")]
+    files.push(OutputFile::new(
+        session::folder(s).join("metrics.parquet"),
+        crate::stats::frames::metrics_parquet(&s.metrics().cloned().collect::<Vec<_>>())?,
+    ));
     let sessions = std::slice::from_ref(s);
     let qc = crate::outcome::qc_counts(sessions);
     files.push(OutputFile::new(
         session::folder(s).join("provenance.json"),
         provenance::provenance(p, sessions, &s.failures, &s.warnings, &qc, base),
     ));
-    files
+    Ok(files)
 }

@@ -286,6 +286,9 @@ pub struct Restated {
     pub sessions: usize,
     /// Whether only tables/ could be rebuilt (sessions without provenance).
     pub tables_only: bool,
+    /// The failures the sessions' provenance records (trials that failed
+    /// when the sessions were processed); none when only tables/ was rebuilt.
+    pub failures: Vec<Failure>,
 }
 
 /// `spinelab stats OUT`: rebuild the study's outputs from `OUT/sessions/*/`.
@@ -336,6 +339,7 @@ pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated,
         tables: r.tables,
         sessions: n,
         tables_only: false,
+        failures: r.failures,
     })
 }
 
@@ -414,6 +418,7 @@ fn tables_only(out: &Path, folders: &[PathBuf], p: &Pipeline) -> Result<Restated
         tables,
         sessions: folders.len(),
         tables_only: true,
+        failures: Vec::new(),
     })
 }
 
@@ -427,7 +432,7 @@ pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<Sessio
             .map_or_else(|| dir.to_path_buf(), Path::to_path_buf)
     });
     let folder = report::session::folder(&s);
-    let in_folder: Vec<OutputFile> = report::render_session(&s, p, &base)
+    let in_folder: Vec<OutputFile> = report::render_session(&s, p, &base)?
         .into_iter()
         .map(|f| OutputFile::new(f.path.strip_prefix(&folder).unwrap_or(&f.path), f.bytes))
         .collect();
@@ -445,11 +450,15 @@ pub fn failure_summary(failures: &[Failure]) -> Option<String> {
     // (reason, who, the first failure's full text)
     let mut groups: Vec<(String, Vec<String>, String)> = Vec::new();
     for f in failures {
-        let (reason, who) = match &*f.error {
-            Cause::Stage { source, .. } if !f.trial.is_empty() => {
-                (source.to_string(), format!("{} / {}", f.session, f.trial))
-            }
-            _ => (f.full(), format!("session {}", f.session)),
+        let who = if f.trial.is_empty() {
+            format!("session {}", f.session)
+        } else {
+            format!("{} / {}", f.session, f.trial)
+        };
+        // a stage error groups by its reason alone (the file differs per trial)
+        let reason = match &*f.error {
+            Cause::Stage { source, .. } if !f.trial.is_empty() => source.to_string(),
+            _ => f.full(),
         };
         match groups.iter_mut().find(|(r, _, _)| *r == reason) {
             Some((_, list, _)) => list.push(who),

@@ -411,6 +411,20 @@ fn a_failing_session_does_not_stop_the_others() {
     assert!(s03.contains(",peak_time_s_LES,") && s03.contains(",mdf_hz_LES,"));
     assert!(!s03.contains("pct_mvc"), "{s03}");
     assert!(out.join("sessions/S01/trials.csv").is_file());
+    // `stats` afterwards (as the last job of a cohort) lists the failed trial
+    // the session's provenance records, and exits as `run` does (2: bad input)
+    let stats = std::process::Command::new(env!("CARGO_BIN_EXE_spinelab"))
+        .arg("stats")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&stats.stderr);
+    assert_eq!(stats.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("S02 / exo_8kg_1: ") && err.contains("exo_8kg_1.csv:9:3"),
+        "{err}"
+    );
+    assert!(out.join("tables/emg_peak.csv").is_file());
     std::fs::remove_dir_all(&out).unwrap();
     std::fs::remove_dir_all(&study).unwrap();
 }
@@ -475,6 +489,46 @@ fn process_per_session_then_stats_equals_run() {
     assert!(err.contains("processed with other [emg] settings"), "{err}");
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&jobs).unwrap();
+}
+
+#[cfg(feature = "tables")]
+#[test]
+fn the_session_parquet_files_are_the_cohort_as_one_dataset() {
+    // README's query, through the polars crate: the sessions' metrics.parquet
+    // files, read as one partitioned dataset (folder order), are the study's
+    // tables/metrics.parquet row for row
+    use polars::prelude::{ParquetReader, SerReader};
+    let out = temp("parquet");
+    let r = run_into(&out, 2);
+    let read = |p: &Path| {
+        ParquetReader::new(std::fs::File::open(p).unwrap())
+            .finish()
+            .unwrap()
+    };
+    let whole = read(&out.join("tables/metrics.parquet"));
+    let mut folders: Vec<PathBuf> = std::fs::read_dir(out.join("sessions"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    folders.sort();
+    assert_eq!(folders.len(), r.sessions.len());
+    let mut cohort: Option<polars::prelude::DataFrame> = None;
+    for d in &folders {
+        // each partition holds its own session's rows only
+        let part = read(&d.join("metrics.parquet"));
+        let subjects = part.column("subject").unwrap().str().unwrap().clone();
+        let id = d.file_name().unwrap().to_str();
+        assert!((0..part.height()).all(|i| subjects.get(i) == id), "{d:?}");
+        match cohort.as_mut() {
+            Some(c) => _ = c.vstack_mut(&part).unwrap(),
+            None => cohort = Some(part),
+        }
+    }
+    let cohort = cohort.unwrap();
+    assert!(whole.height() > 500, "{}", whole.height());
+    assert_eq!(cohort.shape(), whole.shape());
+    assert!(cohort.equals_missing(&whole), "{cohort}\n{whole}");
+    std::fs::remove_dir_all(&out).unwrap();
 }
 
 #[test]
