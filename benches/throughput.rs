@@ -206,6 +206,7 @@ fn main() {
                 .iter()
                 .enumerate()
                 .map(|(c, d)| Channel {
+                    description: String::new(),
                     name: format!("EMG{}", c + 1),
                     component: format!("EMG{}", c + 1),
                     unit: Unit::volt(),

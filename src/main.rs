@@ -432,7 +432,7 @@ fn cmd_convert(input: &Path, output: &Path, keep_prefix: bool, force: bool) -> a
         p.map(|(n, k)| format!("{n} {what} x {k} {unit}"))
     };
     let parts: Vec<String> = [
-        part("EMG channels", c.emg, "samples"),
+        part("analog channels", c.emg, "samples"),
         part("markers", c.markers, "frames"),
     ]
     .into_iter()

@@ -91,6 +91,7 @@ mod tests {
                 rate_hz: 10.0,
                 start_s: 0.0,
                 channels: vec![Channel {
+                    description: String::new(),
                     name: "LES".into(),
                     component: "LES".into(),
                     unit: Unit::volt(),

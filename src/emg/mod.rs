@@ -293,6 +293,7 @@ fn volt_signal(like: &Signal, names: &[String], data: Vec<Vec<f64>>) -> Signal {
             .iter()
             .zip(data)
             .map(|(n, data)| Channel {
+                description: String::new(),
                 name: n.clone(),
                 component: n.clone(),
                 unit: Unit::volt(),
@@ -687,6 +688,7 @@ mod tests {
             rate_hz: 2000.0,
             start_s: 1.0,
             channels: vec![Channel {
+                description: String::new(),
                 name: "EMG - LES".into(),
                 component: "LES".into(),
                 unit: Unit::volt(),
@@ -701,6 +703,7 @@ mod tests {
         );
         let short = Signal {
             channels: vec![Channel {
+                description: String::new(),
                 data: vec![0.0; 27],
                 ..s.channels[0].clone()
             }],
@@ -719,6 +722,7 @@ mod tests {
             rate_hz: 10.0,
             start_s: 0.0,
             channels: vec![Channel {
+                description: String::new(),
                 name: "LES".into(),
                 component: "LES".into(),
                 unit: Unit::volt(),

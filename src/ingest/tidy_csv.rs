@@ -383,6 +383,7 @@ fn assemble(
             .zip(l.channel_units)
             .zip(c.chans)
             .map(|((n, unit), data)| Channel {
+                description: String::new(),
                 name: n.clone(),
                 component: n.clone(),
                 unit,
@@ -391,6 +392,7 @@ fn assemble(
             .collect(),
     });
     let markers = (!l.marker_names.is_empty()).then(|| Markers {
+        descriptions: Vec::new(),
         rate_hz,
         first_frame: 1 + (start_s * rate_hz).round() as i64,
         start_s,

@@ -818,6 +818,7 @@ impl ViconCsv {
             );
         }
         Ok(Some(Markers {
+            descriptions: Vec::new(),
             rate_hz: s.rate_hz,
             first_frame: s.first_frame,
             start_s: (s.first_frame - 1) as f64 / s.rate_hz,
@@ -869,6 +870,7 @@ fn section_to_signal(s: Section, camera_hz: Option<f64>) -> Signal {
             .columns
             .into_iter()
             .map(|c| Channel {
+                description: String::new(),
                 name: if c.component.is_empty() {
                     c.group.clone()
                 } else {

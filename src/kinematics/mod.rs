@@ -207,6 +207,7 @@ fn resolve_markers(
     base_needed_by: &[(String, String)],
 ) -> Result<Markers, KinError> {
     let mut sub = Markers {
+        descriptions: Vec::new(),
         rate_hz: markers.rate_hz,
         first_frame: markers.first_frame,
         start_s: markers.start_s,

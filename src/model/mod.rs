@@ -29,8 +29,13 @@ pub struct Channel {
     pub name: String,
     /// The component alone (for Vicon device channels), used for short look-ups.
     pub component: String,
-    /// The SI unit the values are in.
+    /// The unit the file declared (`declared`, e.g. `N mm`), with its factor
+    /// to SI; the values are already in SI (`si_name`). Writers give the
+    /// declared unit back (C3D) or carry it (MCAP), so conversions keep it.
     pub unit: Unit,
+    /// What the file says the channel is (C3D `ANALOG:DESCRIPTIONS`); empty
+    /// when the format has no such field.
+    pub description: String,
     /// Samples.
     pub data: Vec<f64>,
 }
@@ -113,6 +118,9 @@ pub struct Markers {
     pub start_s: f64,
     /// Marker names (subject prefixes stripped unless asked to keep them).
     pub names: Vec<String>,
+    /// One description per marker (C3D `POINT:DESCRIPTIONS`), or empty when
+    /// the format has none.
+    pub descriptions: Vec<String>,
     /// `positions[m][f]` = marker `m` at frame `f`, metres; NaN = gap.
     pub positions: Vec<Vec<[f64; 3]>>,
 }

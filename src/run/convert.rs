@@ -23,7 +23,7 @@ pub const EMG_BLOCK: usize = 1000;
 /// What was converted.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Converted {
-    /// EMG channels and samples per channel.
+    /// Analog channels (EMG and any other) and samples per channel.
     pub emg: Option<(usize, usize)>,
     /// Markers and frames.
     pub markers: Option<(usize, usize)>,
@@ -34,7 +34,7 @@ pub fn to_mcap(
     signal: Option<&Signal>,
     markers: Option<&Markers>,
     trial: BTreeMap<String, String>,
-) -> Result<Vec<u8>, ::mcap::McapError> {
+) -> Result<Vec<u8>, profile::WriteError> {
     let mut out = Cursor::new(Vec::new());
     let meta = WriteMeta {
         trial,
@@ -100,9 +100,11 @@ pub fn convert(
             markers.as_ref(),
             BTreeMap::from([("source".to_string(), source)]),
         )
-        .map_err(|e| RunError::Io {
-            path: output.to_path_buf(),
-            source: std::io::Error::other(e),
+        .map_err(|e| {
+            RunError::Ingest(IngestError::file(
+                input,
+                ErrorKind::Other(format!("as MCAP: {e}")),
+            ))
         })?
     };
     write_atomic(output, &bytes)?;

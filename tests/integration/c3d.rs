@@ -470,3 +470,205 @@ fn a_study_converted_to_c3d_gives_the_same_metrics_to_float_precision() {
     println!("CSV and C3D study: {cells} trial metrics, largest relative difference {worst:e}");
     std::fs::remove_dir_all(&tmp).unwrap();
 }
+
+/// Every `.c3d` file under `dir`, sorted.
+fn c3d_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            c3d_files(&p, out);
+        } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("c3d")) {
+            out.push(p);
+        }
+    }
+    out.sort();
+}
+
+/// What a conversion must keep of an analog channel: name, unit as
+/// declared, its quantity and factor, description.
+fn channel_keys(s: &spinelab::model::Signal) -> Vec<(String, String, String, String)> {
+    s.channels
+        .iter()
+        .map(|c| {
+            let u = &c.unit;
+            let unit = format!("{:?} {}", u.quantity, u.to_si);
+            (
+                c.name.clone(),
+                u.declared.clone(),
+                unit,
+                c.description.clone(),
+            )
+        })
+        .collect()
+}
+
+/// A marker's description (empty where the file has none).
+fn described(m: &spinelab::model::Markers, k: usize) -> &str {
+    m.descriptions.get(k).map_or("", String::as_str)
+}
+
+#[test]
+fn real_c3d_files_survive_mcap_and_c3d_round_trips() {
+    // Every real C3D spinelab reads: C3D -> MCAP -> model must be the model
+    // read from the C3D bit for bit (labels, declared units, descriptions,
+    // values); that model -> C3D -> model the same up to float32 (the C3D
+    // writer stores 32-bit floats: 1.2e-7 relative of the channel's largest
+    // value, doubled). Markers: names, descriptions, gaps, positions.
+    let Some(real) = real_data() else { return };
+    let mut files = Vec::new();
+    c3d_files(&real, &mut files);
+    let (mut through_mcap, mut through_c3d, mut refused) = (0, 0, Vec::<String>::new());
+    let (mut described_channels, mut not_volts, mut described_markers) = (0, 0, 0);
+    for path in &files {
+        let Ok(c) = c3d::read(path, false) else {
+            continue; // the files spinelab refuses are checked elsewhere
+        };
+        let name = path.strip_prefix(&real).unwrap().display().to_string();
+        let (sig, mk) = (c.analog.as_ref(), c.markers.as_ref());
+        let chans = sig.iter().flat_map(|s| &s.channels);
+        described_channels += chans.clone().filter(|c| !c.description.is_empty()).count();
+        not_volts += chans.filter(|c| c.unit.declared != "V").count();
+        described_markers += mk.map_or(0, |m| {
+            m.descriptions.iter().filter(|d| !d.is_empty()).count()
+        });
+        let back = match spinelab::run::convert::to_mcap(sig, mk, Default::default()) {
+            Ok(bytes) => {
+                let len = bytes.len() as u64;
+                let cursor = std::io::Cursor::new(bytes);
+                let back = spinelab::ingest::mcap::profile::read_in(cursor, len, Path::new("x"))
+                    .unwrap_or_else(|e| panic!("{name} -> MCAP: {e}"));
+                let (s2, m2) = (back.signal.as_ref(), back.markers.as_ref());
+                same_trial_through_mcap(&name, sig, mk, s2, m2);
+                through_mcap += 1;
+                Some(back)
+            }
+            Err(e) => {
+                // only what the profile cannot hold, said so
+                assert!(e.to_string().contains("would be lost"), "{name}: {e}");
+                refused.push(format!("{name} as MCAP: {e}"));
+                None
+            }
+        };
+        // the trial read back from MCAP (or the C3D's own), written as C3D
+        let (sig2, mk2) = match &back {
+            Some(b) => (b.signal.as_ref(), b.markers.as_ref()),
+            None => (sig, mk),
+        };
+        match c3d::write::to_c3d(sig2, mk2) {
+            Ok(bytes) => {
+                let again = c3d::parse(&bytes, false).unwrap();
+                same_trial_to_f32(
+                    &name,
+                    sig,
+                    mk,
+                    again.analog.as_ref(),
+                    again.markers.as_ref(),
+                );
+                through_c3d += 1;
+            }
+            Err(e) => refused.push(format!("{name} as C3D: {e}")),
+        }
+    }
+    println!(
+        "{through_mcap} real C3D files through MCAP unchanged, {through_c3d} back to C3D to float32; refused: {refused:#?}"
+    );
+    assert!(through_mcap >= 30, "{through_mcap}");
+    assert!(through_c3d >= 30, "{through_c3d}: {refused:#?}");
+    // the round trips carried what they must keep, not only blanks and volts
+    println!(
+        "{described_channels} described channels, {not_volts} not in V, {described_markers} described markers"
+    );
+    assert!(described_channels > 100 && not_volts > 100 && described_markers > 100);
+}
+
+fn same_trial_through_mcap(
+    name: &str,
+    sig: Option<&spinelab::model::Signal>,
+    mk: Option<&spinelab::model::Markers>,
+    sig2: Option<&spinelab::model::Signal>,
+    mk2: Option<&spinelab::model::Markers>,
+) {
+    assert_eq!(sig.is_some(), sig2.is_some(), "{name}: analog");
+    if let (Some(a), Some(b)) = (sig, sig2) {
+        assert_eq!(channel_keys(a), channel_keys(b), "{name}: channels");
+        assert_eq!(a.rate_hz, b.rate_hz, "{name}");
+        assert!((a.start_s - b.start_s).abs() < 1e-9, "{name}");
+        for (x, y) in a.channels.iter().zip(&b.channels) {
+            let same = x.data.len() == y.data.len()
+                && x.data
+                    .iter()
+                    .zip(&y.data)
+                    .all(|(p, q)| p.to_bits() == q.to_bits());
+            assert!(same, "{name}: {} changed through MCAP", x.name);
+        }
+    }
+    assert_eq!(mk.is_some(), mk2.is_some(), "{name}: markers");
+    if let (Some(a), Some(b)) = (mk, mk2) {
+        assert_eq!(a.names, b.names, "{name}: marker names");
+        assert_eq!(
+            a.descriptions, b.descriptions,
+            "{name}: marker descriptions"
+        );
+        assert_eq!(a.positions.len(), b.positions.len());
+        for (k, (p, q)) in a.positions.iter().zip(&b.positions).enumerate() {
+            let same = p.len() == q.len()
+                && p.iter()
+                    .flatten()
+                    .zip(q.iter().flatten())
+                    .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()));
+            assert!(same, "{name}: marker {} changed through MCAP", a.names[k]);
+        }
+    }
+}
+
+fn same_trial_to_f32(
+    name: &str,
+    sig: Option<&spinelab::model::Signal>,
+    mk: Option<&spinelab::model::Markers>,
+    sig2: Option<&spinelab::model::Signal>,
+    mk2: Option<&spinelab::model::Markers>,
+) {
+    let (sig, sig2) = (
+        sig.filter(|s| !s.channels.is_empty()),
+        sig2.filter(|s| !s.channels.is_empty()),
+    );
+    assert_eq!(sig.is_some(), sig2.is_some(), "{name}: analog");
+    if let (Some(a), Some(b)) = (sig, sig2) {
+        assert_eq!(channel_keys(a), channel_keys(b), "{name}: channels");
+        for (x, y) in a.channels.iter().zip(&b.channels) {
+            let top = x.data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let worst = x
+                .data
+                .iter()
+                .zip(&y.data)
+                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+            assert_eq!(x.data.len(), y.data.len(), "{name}: {}", x.name);
+            assert!(
+                worst <= 2.4e-7 * top,
+                "{name}: {} off by {worst:e} of {top:e}",
+                x.name
+            );
+        }
+    }
+    let (mk, mk2) = (
+        mk.filter(|m| !m.names.is_empty()),
+        mk2.filter(|m| !m.names.is_empty()),
+    );
+    assert_eq!(mk.is_some(), mk2.is_some(), "{name}: markers");
+    if let (Some(a), Some(b)) = (mk, mk2) {
+        assert_eq!(a.names, b.names, "{name}: marker names");
+        for k in 0..a.names.len() {
+            assert_eq!(described(a, k), described(b, k), "{name}: {}", a.names[k]);
+            let top = a.positions[k].iter().flatten().filter(|v| !v.is_nan());
+            let top = top.fold(0.0f64, |m, v| m.max(v.abs()));
+            for (p, q) in a.positions[k].iter().zip(&b.positions[k]) {
+                for (x, y) in p.iter().zip(q) {
+                    assert_eq!(x.is_nan(), y.is_nan(), "{name}: {} gap", a.names[k]);
+                    if !x.is_nan() {
+                        assert!((x - y).abs() <= 2.4e-7 * top, "{name}: {}", a.names[k]);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -442,6 +442,7 @@ fn chain_markers(
         positions[7].push(lab(bx + 0.14, 0.0));
     }
     let markers = Markers {
+        descriptions: Vec::new(),
         rate_hz: rate,
         first_frame: 1,
         start_s: 0.0,

@@ -243,6 +243,7 @@ fn demo_trial() -> (Signal, Markers) {
             .iter()
             .enumerate()
             .map(|(c, name)| Channel {
+                description: String::new(),
                 name: name.to_string(),
                 component: name.to_string(),
                 unit: Unit::volt(),
@@ -268,6 +269,7 @@ fn demo_trial() -> (Signal, Markers) {
         .collect();
     positions[1][17] = [f64::NAN; 3];
     let markers = Markers {
+        descriptions: Vec::new(),
         rate_hz: 200.0,
         first_frame: 1,
         start_s: 0.0,
@@ -678,4 +680,86 @@ fn uncompressed_lz4_and_zstd_chunks_with_or_without_a_summary_read_alike() {
         }
     }
     assert_eq!(seen.len(), 6);
+}
+
+#[test]
+fn a_marker_named_twice_is_refused_both_ways() {
+    // writing: two markers of one name would become one key of the message
+    let (emg, mut markers) = demo_trial();
+    markers.names[1] = markers.names[0].clone();
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let e = profile::write(&mut buf, Some(&emg), Some(&markers), &Default::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("markers 1 and 2 are both named"), "{e}");
+    assert!(buf.get_ref().is_empty(), "nothing written");
+    // reading: a frame naming a marker twice (a JSON object with a repeated
+    // key) would keep one of the two positions
+    let path =
+        std::env::temp_dir().join(format!("spinelab-mcap-{}-twice.mcap", std::process::id()));
+    let mut w = ::mcap::WriteOptions::new()
+        .create(std::io::BufWriter::new(
+            std::fs::File::create(&path).unwrap(),
+        ))
+        .unwrap();
+    let schema = w
+        .add_schema(profile::MARKERS_SCHEMA, "jsonschema", b"{}")
+        .unwrap();
+    let md = BTreeMap::from([("rate_hz".into(), "100".into())]);
+    let ch = w.add_channel(schema, "/markers", "json", &md).unwrap();
+    for f in 0..3u64 {
+        let t = 1_000_000_000 + f * 10_000_000;
+        let body = format!(
+            "{{\"frame\": {}, \"unit\": \"mm\", \"markers\": {{\"T12\": [1, 2, 3], \"T12\": [4, 5, 6]}}}}",
+            f + 1
+        );
+        let h = ::mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: f as u32,
+            log_time: t,
+            publish_time: t,
+        };
+        w.write_to_known_channel(&h, body.as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+    drop(w);
+    let msg = profile::read(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("marker `T12` appears twice in frame 1"),
+        "{msg}"
+    );
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn per_channel_units_and_descriptions_travel() {
+    // force-plate channels in N and N mm beside EMG: units, file units and
+    // descriptions come back (SI values, the file unit recorded)
+    let (mut emg, _) = demo_trial();
+    emg.channels[1].unit = spinelab::units::parse_unit("N").unwrap();
+    emg.channels[2].unit = spinelab::units::parse_unit("N mm").unwrap();
+    emg.channels[2].description = "Force plate 1 moment".into();
+    let path = write_tmp("units", Some(&emg), None, 400);
+    let s = profile::read(&path).unwrap().signal.unwrap();
+    let got: Vec<(String, f64, String)> = s
+        .channels
+        .iter()
+        .map(|c| (c.unit.declared.clone(), c.unit.to_si, c.description.clone()))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("V".to_string(), 1.0, String::new()),
+            ("N".to_string(), 1.0, String::new()),
+            ("N mm".to_string(), 1e-3, "Force plate 1 moment".to_string()),
+        ]
+    );
+    for (a, b) in s.channels.iter().zip(&emg.channels) {
+        assert!(
+            same_bits(&a.data, &b.data),
+            "{}: values are SI both ways",
+            a.name
+        );
+    }
+    std::fs::remove_file(&path).unwrap();
 }

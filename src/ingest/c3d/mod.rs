@@ -382,9 +382,11 @@ fn read_points(
     let labels = params.string_list(b, "POINT", "LABELS");
     let keep = marker_indices(b, params, &labels, n_points);
     let names = marker_names(&labels, &keep, keep_prefix);
+    let descriptions = kept_descriptions(b, params, "POINT", &keep);
     let (to_m, int_scale) = (u.to_si, scale * u.to_si);
     let positions = decode_points(b, lay, &keep, to_m, int_scale);
     let markers = Markers {
+        descriptions,
         rate_hz: lay.rate_hz,
         first_frame: lay.first,
         start_s: (lay.first - 1) as f64 / lay.rate_hz,
@@ -392,6 +394,24 @@ fn read_points(
         positions,
     };
     Ok((markers, keep))
+}
+
+/// `GROUP:DESCRIPTIONS` (continued in `DESCRIPTIONS2`, ...) of the kept
+/// indices, an empty string where the list is short; empty without the
+/// parameter or when every kept description is blank.
+fn kept_descriptions(b: &Bytes, params: &Params, group: &str, keep: &[usize]) -> Vec<String> {
+    if params.get(group, "DESCRIPTIONS").is_none() {
+        return Vec::new();
+    }
+    let all = params.string_list(b, group, "DESCRIPTIONS");
+    let kept: Vec<String> = keep
+        .iter()
+        .map(|&i| all.get(i).cloned().unwrap_or_default())
+        .collect();
+    if kept.iter().all(String::is_empty) {
+        return Vec::new(); // blank descriptions say nothing
+    }
+    kept
 }
 
 /// The points that are markers: all but those a model-output group names.
@@ -498,6 +518,13 @@ fn read_analog(
     let offset = analog_offsets(b, params, channels, unsigned)?;
     let gen_scale = params.number(b, "ANALOG", "GEN_SCALE").unwrap_or(1.0);
     let mut out = analog_channels(&labels, &units, channels, lay.frames * spf);
+    let all: Vec<usize> = (0..channels).collect();
+    for (ch, d) in out
+        .iter_mut()
+        .zip(kept_descriptions(b, params, "ANALOG", &all))
+    {
+        ch.description = d;
+    }
     let factor: Vec<f64> = (0..channels)
         .map(|c| scale[c] * gen_scale * out[c].unit.to_si)
         .collect();
@@ -562,6 +589,7 @@ fn analog_channels(labels: &[String], units: &[String], channels: usize, n: usiz
                 to_si: 1.0,
             });
             Channel {
+                description: String::new(),
                 component: name
                     .rsplit_once('.')
                     .map_or(name.clone(), |(_, c)| c.to_string()),

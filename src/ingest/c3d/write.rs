@@ -2,11 +2,16 @@
 //!
 //! Enough of the format for every reader (ezc3d, py-c3d, Nexus, this crate's):
 //! the header, `POINT` (USED, SCALE -1, RATE, DATA_START, FRAMES, LABELS,
-//! DESCRIPTIONS, UNITS `mm`), `ANALOG` (USED, LABELS, DESCRIPTIONS = the
-//! channel names, UNITS, SCALE 1, OFFSET 0, GEN_SCALE 1, RATE) and `TRIAL:ACTUAL_START_FIELD`/`ACTUAL_END_FIELD`; lists longer than 255
+//! DESCRIPTIONS, UNITS `mm`), `ANALOG` (USED, LABELS, DESCRIPTIONS, UNITS,
+//! SCALE 1, OFFSET 0, GEN_SCALE 1, RATE) and
+//! `TRIAL:ACTUAL_START_FIELD`/`ACTUAL_END_FIELD`; lists longer than 255
 //! entries continue in `LABELS2`, `SCALE2`, ... Gaps are written as `0 0 0`
 //! with residual -1. Samples are stored as 32-bit floats (about 7 significant
-//! digits), analog values in SI units (`V` for EMG). An analog channel's label
+//! digits). Nothing is lost that the model holds: descriptions are the
+//! channels' and markers' own (empty strings for a trial from a format
+//! without them), and each analog channel is written in the unit its source
+//! declared (`ANALOG:UNITS`; a force plate's `N mm` moment stays in N mm,
+//! values divided by the unit's factor to SI). An analog channel's label
 //! is `<device>.<component>` so that reading it back gives the same component
 //! (a Nexus CSV channel `Noraxon - TES` becomes `Noraxon.TES`).
 
@@ -182,7 +187,7 @@ pub fn to_c3d(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Vec<
     let signal = signal.filter(|s| !s.channels.is_empty());
     let markers = markers.filter(|m| !m.names.is_empty());
     let shape = shape(signal, markers)?;
-    check_limits(&shape, markers)?;
+    check_limits(&shape, signal, markers)?;
     let labels = analog_labels(signal);
     if let Some(l) = labels.iter().find(|l| l.len() > 255) {
         return Err(limit("an analog label's length", l.len(), "255 bytes"));
@@ -246,7 +251,11 @@ fn samples_per_frame(s: &Signal, m: &Markers) -> Result<usize, WriteError> {
 }
 
 /// What the 16-bit header words and 255-byte names can hold.
-fn check_limits(sh: &Shape, markers: Option<&Markers>) -> Result<(), WriteError> {
+fn check_limits(
+    sh: &Shape,
+    signal: Option<&Signal>,
+    markers: Option<&Markers>,
+) -> Result<(), WriteError> {
     if !(1..=65535).contains(&sh.first) {
         return Err(limit("the first frame", sh.first, "1 to 65535"));
     }
@@ -260,9 +269,22 @@ fn check_limits(sh: &Shape, markers: Option<&Markers>) -> Result<(), WriteError>
     if sh.last > u32::MAX as i64 {
         return Err(limit("the last frame", sh.last, "2^32 - 1"));
     }
-    for n in markers.iter().flat_map(|m| &m.names) {
-        if n.len() > 255 {
-            return Err(limit("a marker name's length", n.len(), "255 bytes"));
+    let texts = markers
+        .iter()
+        .flat_map(|m| m.names.iter().chain(&m.descriptions))
+        .chain(
+            signal
+                .iter()
+                .flat_map(|s| &s.channels)
+                .flat_map(|c| [&c.name, &c.description, &c.unit.declared]),
+        );
+    for t in texts {
+        if t.len() > 255 {
+            return Err(limit(
+                "a label, description or unit's length",
+                t.len(),
+                "255 bytes",
+            ));
         }
     }
     Ok(())
@@ -309,7 +331,7 @@ fn parameters(
     sec.param(1, "UNITS", &Data::Text(vec!["mm".into()]));
     if let Some(m) = markers {
         sec.list(1, "LABELS", Data::Text(m.names.clone()));
-        sec.list(1, "DESCRIPTIONS", Data::Text(m.names.clone()));
+        sec.list(1, "DESCRIPTIONS", Data::Text(point_descriptions(m)));
     }
     analog_parameters(&mut sec, sh, signal, labels);
     let split = |f: i64| {
@@ -340,16 +362,22 @@ fn analog_parameters(sec: &mut Section, sh: &Shape, signal: Option<&Signal>, lab
     sec.param(2, "RATE", &Data::Float(vec![rate]));
     if let Some(s) = signal {
         sec.list(2, "LABELS", Data::Text(labels));
-        let names = s.channels.iter().map(|c| c.name.clone()).collect();
-        sec.list(2, "DESCRIPTIONS", Data::Text(names));
-        let units = s
-            .channels
-            .iter()
-            .map(|c| c.unit.si_name().to_string())
-            .collect();
+        let descriptions = s.channels.iter().map(|c| c.description.clone()).collect();
+        sec.list(2, "DESCRIPTIONS", Data::Text(descriptions));
+        let units = s.channels.iter().map(|c| c.unit.declared.clone()).collect();
         sec.list(2, "UNITS", Data::Text(units));
         sec.list(2, "SCALE", Data::Float(vec![1.0; channels]));
         sec.list(2, "OFFSET", Data::Int(vec![0; channels]));
+    }
+}
+
+/// POINT:DESCRIPTIONS: the markers' own, or empty strings when the trial
+/// came from a format without descriptions.
+fn point_descriptions(m: &Markers) -> Vec<String> {
+    if m.descriptions.len() == m.names.len() {
+        m.descriptions.clone()
+    } else {
+        vec![String::new(); m.names.len()]
     }
 }
 
@@ -396,7 +424,8 @@ fn write_frames(out: &mut Vec<u8>, sh: &Shape, signal: Option<&Signal>, markers:
         if let Some(s) = signal {
             for k in 0..sh.spf {
                 for c in &s.channels {
-                    put(c.data[f * sh.spf + k] as f32);
+                    // back in the unit the channel was declared in
+                    put((c.data[f * sh.spf + k] / c.unit.to_si) as f32);
                 }
             }
         }
@@ -413,6 +442,7 @@ mod tests {
     #[test]
     fn labels_read_from_c3d_keep_their_one_dot() {
         let ch = |name: &str, component: &str| Channel {
+            description: String::new(),
             name: name.into(),
             component: component.into(),
             unit: Unit::volt(),
@@ -432,6 +462,7 @@ mod tests {
 
     fn trial(points: usize, channels: usize, frames: usize, spf: usize) -> (Markers, Signal) {
         let markers = Markers {
+            descriptions: Vec::new(),
             rate_hz: 200.0,
             first_frame: 101,
             start_s: 100.0 / 200.0,
@@ -455,6 +486,7 @@ mod tests {
             start_s: 0.5,
             channels: (0..channels)
                 .map(|c| Channel {
+                    description: String::new(),
                     name: format!("Noraxon - E{c}"),
                     component: format!("E{c}"),
                     unit: Unit::volt(),
@@ -527,6 +559,7 @@ mod tests {
             };
             let rate = 100.0;
             let m = Markers {
+                descriptions: Vec::new(),
                 rate_hz: rate,
                 first_frame: first,
                 start_s: (first - 1) as f64 / rate,
@@ -547,6 +580,7 @@ mod tests {
                 start_s: m.start_s,
                 channels: (0..channels)
                     .map(|c| Channel {
+                        description: String::new(),
                         name: format!("Dev - C{c}"),
                         component: format!("C{c}"),
                         unit: Unit::volt(),

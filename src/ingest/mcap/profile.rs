@@ -4,6 +4,18 @@
 //! The writer stores SI values (`unit` `m` for markers, `V` for EMG) with
 //! the shortest decimal that reads back to the same `f64`, so a trial written
 //! and read again has the same bits.
+//!
+//! Beyond ../shared/spec/MCAP.md, so that nothing the trial model holds is
+//! lost in a conversion (all optional; files without them read as before):
+//! - an `/emg` block may carry, one entry per channel, `units` (the unit of
+//!   that channel's samples; then any unit spinelab knows, or one it keeps as
+//!   declared, not only volts: a C3D file's force-plate channels travel as
+//!   `N`, `N m`, `m`), `file_units` (the unit the original file declared,
+//!   e.g. `N mm`, which a C3D writer gives back) and `descriptions`; the
+//!   block's `unit` is then the first channel's, for readers of the plain
+//!   profile;
+//! - the `/markers` channel's metadata may hold `descriptions`, a JSON
+//!   object of marker name to description.
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -29,7 +41,7 @@ pub const TRIAL_METADATA: &str = "spinelab.trial";
 pub const WRITER_ORIGIN_NS: u64 = 1_700_000_000_000_000_000;
 
 const MARKERS_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.Markers","type":"object","required":["frame","unit","markers"],"properties":{"frame":{"type":"integer"},"unit":{"type":"string"},"markers":{"type":"object","additionalProperties":{"oneOf":[{"type":"null"},{"type":"array","items":{"type":"number"},"minItems":3,"maxItems":3}]}}}}"#;
-const EMG_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.EmgBlock","type":"object","required":["t0_ns","rate_hz","unit","channels","samples"],"properties":{"t0_ns":{"type":"integer"},"rate_hz":{"type":"number"},"unit":{"type":"string"},"channels":{"type":"array","items":{"type":"string"}},"samples":{"type":"array","items":{"type":"array","items":{"type":"number"}}}}}"#;
+const EMG_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.EmgBlock","type":"object","required":["t0_ns","rate_hz","unit","channels","samples"],"properties":{"t0_ns":{"type":"integer"},"rate_hz":{"type":"number"},"unit":{"type":"string"},"channels":{"type":"array","items":{"type":"string"}},"units":{"type":"array","items":{"type":"string"}},"file_units":{"type":"array","items":{"type":"string"}},"descriptions":{"type":"array","items":{"type":"string"}},"samples":{"type":"array","items":{"type":"array","items":{"type":"number"}}}}}"#;
 
 /// Marker frame interval jitter allowed, as a fraction of the frame period.
 pub const JITTER: f64 = 0.25;
@@ -82,6 +94,12 @@ struct EmgBlockRaw<'a> {
     rate_hz: f64,
     unit: String,
     channels: Vec<String>,
+    #[serde(default)]
+    units: Option<Vec<String>>,
+    #[serde(default)]
+    file_units: Option<Vec<String>>,
+    #[serde(default)]
+    descriptions: Option<Vec<String>>,
     #[serde(borrow)]
     samples: Vec<&'a serde_json::value::RawValue>,
 }
@@ -92,7 +110,32 @@ struct EmgBlock {
     rate_hz: f64,
     unit: String,
     channels: Vec<String>,
+    /// Per channel, when the block says: (units, file units, descriptions).
+    per_channel: PerChannel,
     samples: Vec<Vec<f64>>,
+}
+
+/// The optional per-channel lists of an EMG block.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct PerChannel {
+    units: Option<Vec<String>>,
+    file_units: Option<Vec<String>>,
+    descriptions: Option<Vec<String>>,
+}
+
+impl PerChannel {
+    /// A list whose length is not the number of channels, by its field name.
+    fn misfit(&self, channels: usize) -> Option<&'static str> {
+        let bad = |l: &Option<Vec<String>>| l.as_ref().is_some_and(|l| l.len() != channels);
+        [
+            ("units", &self.units),
+            ("file_units", &self.file_units),
+            ("descriptions", &self.descriptions),
+        ]
+        .into_iter()
+        .find(|(_, l)| bad(l))
+        .map(|(n, _)| n)
+    }
 }
 
 /// A JSON array of numbers, parsed with the CSV readers' exact number scanner
@@ -140,6 +183,8 @@ struct MarkerStream {
     topic: String,
     rate_hz: Option<f64>,
     names: Vec<String>,
+    /// The channel's `descriptions` metadata (marker name to description).
+    descriptions: Option<BTreeMap<String, String>>,
     frames: Vec<Frame>,
 }
 
@@ -297,10 +342,23 @@ impl Reading {
             }
             None => None,
         };
+        let descriptions = match c.metadata.get("descriptions") {
+            Some(d) => Some(serde_json::from_str(d).map_err(|e| {
+                IngestError::file(
+                    path,
+                    ErrorKind::Other(format!(
+                        "channel `{}`: `descriptions` metadata is not a JSON object of strings: {e}",
+                        c.topic
+                    )),
+                )
+            })?),
+            None => None,
+        };
         self.markers = Some(MarkerStream {
             topic: c.topic.clone(),
             rate_hz,
             names: Vec::new(),
+            descriptions,
             frames: Vec::new(),
         });
         Ok(())
@@ -489,11 +547,26 @@ fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
                     "channels of one block differ in length".into(),
                 ));
             }
+            let per_channel = PerChannel {
+                units: raw.units,
+                file_units: raw.file_units,
+                descriptions: raw.descriptions,
+            };
+            if let Some(field) = per_channel.misfit(raw.channels.len()) {
+                return Err(bad_msg(
+                    raw.t0_ns,
+                    format!(
+                        "`{field}` does not have one entry for each of the {} channels",
+                        raw.channels.len()
+                    ),
+                ));
+            }
             Ok(Decoded::Emg(EmgBlock {
                 t0_ns: raw.t0_ns,
                 rate_hz: raw.rate_hz,
                 unit: raw.unit,
                 channels: raw.channels,
+                per_channel,
                 samples,
             }))
         }
@@ -518,8 +591,18 @@ fn apply(
             Decoded::Markers(frame, time_ns, named) => {
                 let s = markers.as_mut().expect("marker stream declared");
                 let mut points = Vec::with_capacity(named.len());
+                let mut seen = vec![false; s.names.len() + named.len()];
                 for (name, p) in named {
                     let k = s.marker(&name);
+                    if std::mem::replace(&mut seen[k], true) {
+                        // one of the two positions would be dropped
+                        return Err(stream_err(
+                            path,
+                            &s.topic,
+                            time_ns as f64 * 1e-9,
+                            format!("marker `{name}` appears twice in frame {frame}"),
+                        ));
+                    }
                     if let Some(p) = p {
                         points.push((k, p));
                     }
@@ -555,36 +638,72 @@ fn assemble_emg(
             format!("rate_hz {rate} is not > 0"),
         ));
     }
-    let unit = parse_unit(&first.unit)
-        .filter(|u| u.quantity == Quantity::Voltage)
-        .ok_or_else(|| {
-            stream_err(
-                path,
-                topic,
-                at(first.t0_ns),
-                format!("EMG unit `{}` is not a voltage (V, mV, uV)", first.unit),
-            )
-        })?;
+    let units = channel_units(first).map_err(|e| stream_err(path, topic, at(first.t0_ns), e))?;
     let names = first.channels.clone();
+    let descriptions = first.per_channel.descriptions.clone();
     let total: usize = blocks.iter().map(|(_, b)| b.samples[0].len()).sum();
     let start = blocks[0].0;
     check_emg_blocks(path, topic, &blocks, at)?;
-    let data = emg_data(&mut blocks, names.len(), total, unit.to_si);
+    let scale: Vec<f64> = units.iter().map(|(k, _)| *k).collect();
+    let data = emg_data(&mut blocks, total, &scale);
     Ok(Signal {
         rate_hz: rate,
         start_s: at(start),
         channels: names
             .into_iter()
             .zip(data)
-            .map(|(name, data)| Channel {
+            .zip(units)
+            .enumerate()
+            .map(|(c, ((name, data), (_, unit)))| Channel {
+                description: descriptions
+                    .as_ref()
+                    .map_or_else(String::new, |d| d[c].clone()),
                 // `<device> - <component>` as in Vicon exports
                 component: name.rsplit(" - ").next().unwrap_or(&name).to_string(),
                 name,
-                unit: Unit::volt(),
+                unit,
                 data,
             })
             .collect(),
     })
+}
+
+/// Per channel of a block: the factor that takes its samples to SI, and the
+/// unit the model records (the original file's, where the block names it).
+/// Without `units`, the block's one `unit` must be a voltage (the plain
+/// profile's EMG).
+fn channel_units(b: &EmgBlock) -> Result<Vec<(f64, Unit)>, String> {
+    let Some(units) = &b.per_channel.units else {
+        let unit = parse_unit(&b.unit)
+            .filter(|u| u.quantity == Quantity::Voltage)
+            .ok_or_else(|| format!("EMG unit `{}` is not a voltage (V, mV, uV)", b.unit))?;
+        return Ok(vec![(unit.to_si, unit); b.channels.len()]);
+    };
+    let kept = |u: &str| {
+        parse_unit(u).unwrap_or(Unit {
+            quantity: Quantity::Other,
+            declared: u.to_string(),
+            to_si: 1.0,
+        })
+    };
+    Ok(units
+        .iter()
+        .enumerate()
+        .map(|(c, u)| {
+            let values = kept(u);
+            let recorded = match &b.per_channel.file_units {
+                Some(f) => Unit {
+                    quantity: values.quantity,
+                    declared: f[c].clone(),
+                    to_si: parse_unit(&f[c])
+                        .filter(|p| p.quantity == values.quantity)
+                        .map_or(1.0, |p| p.to_si),
+                },
+                None => values.clone(),
+            };
+            (values.to_si, recorded)
+        })
+        .collect())
 }
 
 /// Check that the sorted blocks agree with the first and follow each other.
@@ -600,12 +719,17 @@ fn check_emg_blocks(
     let start = blocks[0].0;
     let mut done = 0usize;
     for (t0, b) in blocks {
-        if b.rate_hz != rate || b.channels != first.channels || b.unit != first.unit {
+        if b.rate_hz != rate
+            || b.channels != first.channels
+            || b.unit != first.unit
+            || b.per_channel != first.per_channel
+        {
             return Err(stream_err(
                 path,
                 topic,
                 at(*t0),
-                "a block's rate, unit or channels differ from the first block's".into(),
+                "a block's rate, units, descriptions or channels differ from the first block's"
+                    .into(),
             ));
         }
         // where this block should start: right after the samples so far
@@ -632,17 +756,12 @@ fn check_emg_blocks(
     Ok(())
 }
 
-/// The blocks' samples joined per channel and scaled by `to_si`.
-fn emg_data(
-    blocks: &mut [(u64, EmgBlock)],
-    channels: usize,
-    total: usize,
-    to_si: f64,
-) -> Vec<Vec<f64>> {
+/// The blocks' samples joined per channel and scaled by the channel's `to_si`.
+fn emg_data(blocks: &mut [(u64, EmgBlock)], total: usize, to_si: &[f64]) -> Vec<Vec<f64>> {
     // channel by channel, freeing each block's samples as they are copied:
     // the peak stays near one copy of the signal
-    let mut data: Vec<Vec<f64>> = Vec::with_capacity(channels);
-    for c in 0..channels {
+    let mut data: Vec<Vec<f64>> = Vec::with_capacity(to_si.len());
+    for (c, &to_si) in to_si.iter().enumerate() {
         let mut d = Vec::with_capacity(total);
         for (_, b) in blocks.iter_mut() {
             let s = std::mem::take(&mut b.samples[c]);
@@ -671,7 +790,16 @@ fn assemble_markers(
     };
     check_marker_frames(path, &s, rate, at)?;
     let positions = marker_positions(&s);
+    let descriptions = match &s.descriptions {
+        Some(d) => s
+            .names
+            .iter()
+            .map(|n| d.get(n).cloned().unwrap_or_default())
+            .collect(),
+        None => Vec::new(),
+    };
     Ok(Markers {
+        descriptions,
         rate_hz: rate,
         first_frame: s.frames[0].frame,
         start_s: at(s.frames[0].time_ns),
@@ -792,14 +920,55 @@ pub struct WriteMeta {
     pub block: usize,
 }
 
+/// Why a trial cannot be written in the profile.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// Two markers share a name: the marker message is an object keyed by
+    /// name, so one of them would be lost.
+    #[error(
+        "markers {first} and {second} are both named `{name}`; the marker message keys markers by name, so one would be lost (rename one)"
+    )]
+    DuplicateMarker {
+        /// The name.
+        name: String,
+        /// Its first marker (1-based).
+        first: usize,
+        /// The second (1-based).
+        second: usize,
+    },
+    /// The MCAP writer failed.
+    #[error(transparent)]
+    Mcap(#[from] ::mcap::McapError),
+}
+
+/// The first marker name used twice, as a [`WriteError`].
+fn duplicate_marker(m: &Markers) -> Option<WriteError> {
+    let mut first: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, n) in m.names.iter().enumerate() {
+        if let Some(&j) = first.get(n.as_str()) {
+            return Some(WriteError::DuplicateMarker {
+                name: n.clone(),
+                first: j + 1,
+                second: i + 1,
+            });
+        }
+        first.insert(n, i);
+    }
+    None
+}
+
 /// Write a trial in the JSON profile: chunked, zstd, with summary and message
-/// indexes. Times are `WRITER_ORIGIN_NS + t`.
+/// indexes. Times are `WRITER_ORIGIN_NS + t`. Markers that share a name are
+/// refused ([`WriteError::DuplicateMarker`]) before anything is written.
 pub fn write<W: Write + Seek>(
     w: W,
     signal: Option<&Signal>,
     markers: Option<&Markers>,
     meta: &WriteMeta,
-) -> Result<(), ::mcap::McapError> {
+) -> Result<(), WriteError> {
+    if let Some(e) = markers.and_then(duplicate_marker) {
+        return Err(e);
+    }
     let mut out = ::mcap::WriteOptions::new()
         .compression(Some(::mcap::Compression::Zstd))
         .profile("spinelab")
@@ -837,6 +1006,18 @@ fn write_markers<W: Write + Seek>(
     let mut md = BTreeMap::new();
     md.insert("rate_hz".to_string(), format!("{:?}", m.rate_hz));
     md.insert("up_axis".to_string(), "z".to_string());
+    if m.descriptions.len() == m.names.len() && m.descriptions.iter().any(|d| !d.is_empty()) {
+        let d: BTreeMap<&str, &str> = m
+            .names
+            .iter()
+            .zip(&m.descriptions)
+            .map(|(n, d)| (n.as_str(), d.as_str()))
+            .collect();
+        md.insert(
+            "descriptions".to_string(),
+            serde_json::to_string(&d).map_err(json_err)?,
+        );
+    }
     let ch = out.add_channel(schema, "/markers", "json", &md)?;
     for f in 0..m.frames() {
         buf.clear();
@@ -888,6 +1069,15 @@ fn write_emg<W: Write + Seek>(
     md.insert("rate_hz".to_string(), format!("{:?}", s.rate_hz));
     let ch = out.add_channel(schema, "/emg", "json", &md)?;
     let names: Vec<&str> = s.channels.iter().map(|c| c.name.as_str()).collect();
+    // the samples are SI; the unit each came from and its description travel too
+    let units: Vec<&str> = s.channels.iter().map(|c| c.unit.si_name()).collect();
+    let file_units: Vec<&str> = s
+        .channels
+        .iter()
+        .map(|c| c.unit.declared.as_str())
+        .collect();
+    let descriptions: Vec<&str> = s.channels.iter().map(|c| c.description.as_str()).collect();
+    let unit = units.first().copied().unwrap_or("V");
     for (k, start) in (0..s.len()).step_by(block).enumerate() {
         let end = (start + block).min(s.len());
         let t0 = writer_ns(s.time_of(start));
@@ -895,7 +1085,9 @@ fn write_emg<W: Write + Seek>(
         buf.clear();
         serde_json::to_writer(
             &mut *buf,
-            &serde_json::json!({"t0_ns": t0, "rate_hz": s.rate_hz, "unit": "V", "channels": names, "samples": samples}),
+            &serde_json::json!({"t0_ns": t0, "rate_hz": s.rate_hz, "unit": unit, "channels": names,
+                "units": units, "file_units": file_units, "descriptions": descriptions,
+                "samples": samples}),
         )
         .map_err(json_err)?;
         out.write_to_known_channel(
@@ -913,4 +1105,64 @@ fn write_emg<W: Write + Seek>(
 
 fn json_err(e: serde_json::Error) -> ::mcap::McapError {
     ::mcap::McapError::Io(std::io::Error::other(e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn block(json: &str) -> Result<Decoded, IngestError> {
+        let p = Pending {
+            role: Role::Emg,
+            topic: "/emg".into(),
+            t: 0,
+            data: json.as_bytes().to_vec(),
+        };
+        decode(Path::new("t.mcap"), &p)
+    }
+
+    #[test]
+    fn per_channel_lists_must_have_one_entry_per_channel() {
+        let ok = r#"{"t0_ns":0,"rate_hz":10,"unit":"V","channels":["A","B"],"units":["V","N"],"samples":[[1],[2]]}"#;
+        assert!(block(ok).is_ok());
+        for field in ["units", "file_units", "descriptions"] {
+            let bad = format!(
+                r#"{{"t0_ns":0,"rate_hz":10,"unit":"V","channels":["A","B"],"{field}":["V"],"samples":[[1],[2]]}}"#
+            );
+            let Err(e) = block(&bad) else {
+                panic!("{field} of one entry for two channels was read")
+            };
+            let e = e.to_string();
+            assert!(
+                e.contains(&format!(
+                    "`{field}` does not have one entry for each of the 2 channels"
+                )),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn without_units_the_block_unit_must_be_a_voltage() {
+        let b = |unit: &str| EmgBlock {
+            t0_ns: 0,
+            rate_hz: 10.0,
+            unit: unit.into(),
+            channels: vec!["A".into()],
+            per_channel: PerChannel::default(),
+            samples: vec![vec![1.0]],
+        };
+        let mv = channel_units(&b("mV")).unwrap();
+        assert_eq!((mv[0].0, mv[0].1.declared.as_str()), (1e-3, "mV"));
+        assert!(
+            channel_units(&b("N"))
+                .unwrap_err()
+                .contains("is not a voltage")
+        );
+        // with `units`, any unit; an unknown one is kept as declared
+        let mut k = b("V");
+        k.per_channel.units = Some(vec!["furlong".into()]);
+        let u = channel_units(&k).unwrap();
+        assert_eq!((u[0].0, u[0].1.quantity), (1.0, Quantity::Other));
+    }
 }
