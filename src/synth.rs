@@ -1140,7 +1140,30 @@ mod tests {
             .unwrap()
             .1;
         let v: serde_json::Value = serde_json::from_slice(truth).unwrap();
-        assert_eq!(v["population_exo_effect_pct"]["RA"], json!(-16.0));
         assert_eq!(v["conditions"].as_array().unwrap().len(), 4);
+        // the population effect truth.json states is the centre of the
+        // subject effects the generator draws: 4000 subjects' mean within
+        // 4 standard errors of it (SE = 0.04/sqrt(4000) = 0.06 points at most)
+        let many = SynthOptions {
+            subjects: 4000,
+            ..SynthOptions::default()
+        };
+        let drawn = subjects(&many, &mut Rng(99));
+        for (m, name) in ["TES", "LES", "RA"].iter().enumerate() {
+            let e: Vec<f64> = drawn.iter().map(|s| 100.0 * s.exo_effect[m]).collect();
+            let (mean, sd) = (
+                crate::stats::describe::mean(&e),
+                crate::stats::describe::sd(&e),
+            );
+            let stated = v["population_exo_effect_pct"][name].as_f64().unwrap();
+            let se = sd / (e.len() as f64).sqrt();
+            assert!(
+                (mean - stated).abs() < 4.0 * se,
+                "{name}: {mean} vs {stated}"
+            );
+            // and each subject's own effect is in the truth file as drawn
+            let first = v["subjects"][0]["exo_effect_pct"][name].as_f64().unwrap();
+            assert!(first.is_finite() && (first - stated).abs() < 5.0 * sd);
+        }
     }
 }

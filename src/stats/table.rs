@@ -510,7 +510,19 @@ mod tests {
             .iter()
             .map(|v| row_of(&t, v).p_to_read())
             .collect();
-        let want = holm::holm(&p);
+        // Holm by hand (not the function under test): the k-th smallest of
+        // the three times 3 - k, made non-decreasing, capped at 1
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&i, &j| p[i].total_cmp(&p[j]));
+        let (mut want, mut run) = ([0.0f64; 3], 0.0f64);
+        for (k, &i) in order.iter().enumerate() {
+            run = run.max(((3 - k) as f64 * p[i]).min(1.0));
+            want[i] = run;
+        }
+        assert!(
+            want.iter().zip(&p).any(|(w, p)| w != p),
+            "the family changed something"
+        );
         for (v, w) in ["a", "b", "c"].iter().zip(want) {
             let r = row_of(&t, v);
             assert_eq!(
