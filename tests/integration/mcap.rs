@@ -763,3 +763,75 @@ fn per_channel_units_and_descriptions_travel() {
     }
     std::fs::remove_file(&path).unwrap();
 }
+
+#[test]
+fn blocks_and_frames_out_of_time_order_read_as_in_order() {
+    // the reader joins blocks and frames as they come while they follow each
+    // other; a file in another order takes the sorting path: same trial
+    let (emg, markers) = demo_trial();
+    let dir = std::env::temp_dir();
+    let path = dir.join(format!("spinelab-mcap-{}-order.mcap", std::process::id()));
+    let t = |s: usize| 5_000_000_000 + s as u64 * 500_000;
+    let blocks = [
+        (3000, 1000, t(3000)),
+        (0, 1000, t(0)),
+        (1000, 2000, t(1000)),
+    ];
+    write_emg_blocks(&path, ::mcap::WriteOptions::new(), &emg, &blocks, "V");
+    let s = profile::read(&path).unwrap().signal.unwrap();
+    assert_eq!(s.start_s, 0.0, "the earliest block is the start");
+    for (a, b) in s.channels.iter().zip(&emg.channels) {
+        assert!(same_bits(&a.data, &b.data), "{}", a.name);
+    }
+    // marker frames: the first 100 in order, then the rest from the last back
+    let mut w = ::mcap::WriteOptions::new()
+        .create(std::io::BufWriter::new(
+            std::fs::File::create(&path).unwrap(),
+        ))
+        .unwrap();
+    let schema = w
+        .add_schema(profile::MARKERS_SCHEMA, "jsonschema", b"{}")
+        .unwrap();
+    let md = BTreeMap::from([("rate_hz".into(), "200.0".into())]);
+    let ch = w.add_channel(schema, "/markers", "json", &md).unwrap();
+    let n = markers.frames();
+    let order: Vec<usize> = (0..100).chain((100..n).rev()).collect();
+    for (seq, &f) in order.iter().enumerate() {
+        let mut m = serde_json::Map::new();
+        for (k, name) in markers.names.iter().enumerate() {
+            let p = markers.positions[k][f];
+            let v = if p[0].is_nan() {
+                serde_json::Value::Null
+            } else {
+                serde_json::json!(p)
+            };
+            m.insert(name.clone(), v);
+        }
+        let body = serde_json::json!({"frame": f + 1, "unit": "m", "markers": m});
+        let t = 7_000_000_000 + f as u64 * 5_000_000;
+        let h = ::mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: seq as u32,
+            log_time: t,
+            publish_time: t,
+        };
+        w.write_to_known_channel(&h, &serde_json::to_vec(&body).unwrap())
+            .unwrap();
+    }
+    w.finish().unwrap();
+    drop(w);
+    let m = profile::read(&path).unwrap().markers.unwrap();
+    assert_eq!((m.first_frame, m.start_s, m.frames()), (1, 0.0, n));
+    // (the test's JSON objects list markers by name order)
+    assert_eq!(m.names, ["S1", "T12"]);
+    for (k, b) in markers.positions.iter().enumerate() {
+        let a = &m.positions[m.index(&markers.names[k]).unwrap()];
+        let same = a.iter().zip(b).all(|(p, q)| {
+            p.iter()
+                .zip(q)
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+        });
+        assert!(same);
+    }
+    std::fs::remove_file(&path).unwrap();
+}

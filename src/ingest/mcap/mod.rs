@@ -11,6 +11,7 @@
 //! and distinct schema and channel ids (schemas and channels may be repeated in
 //! the summary section). Unknown topics are listed and skipped by the reader.
 
+mod json;
 pub mod profile;
 pub mod ros2;
 pub mod scan;

@@ -18,13 +18,10 @@
 //!   object of marker name to description.
 
 use std::collections::BTreeMap;
-use std::fmt;
 use std::io::{Seek, Write};
 use std::path::Path;
 
 use ::mcap::records::{MessageHeader, Metadata, Record};
-use serde::Deserialize;
-use serde::de::{MapAccess, Visitor};
 
 use super::{Role, SchemaDecl, remember_schema, role_of, ros2, scan};
 use crate::ingest::error::{ErrorKind, IngestError};
@@ -57,53 +54,6 @@ pub struct McapTrial {
     pub metadata: BTreeMap<String, String>,
 }
 
-/// Marker names with positions in file order (`null` = gap).
-#[derive(Debug, Default)]
-struct OrderedMarkers(Vec<(String, Option<[f64; 3]>)>);
-
-impl<'de> Deserialize<'de> for OrderedMarkers {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = OrderedMarkers;
-            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("an object of marker names to [x, y, z] or null")
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Self::Value, A::Error> {
-                let mut out = Vec::new();
-                while let Some((k, v)) = m.next_entry::<String, Option<[f64; 3]>>()? {
-                    out.push((k, v));
-                }
-                Ok(OrderedMarkers(out))
-            }
-        }
-        d.deserialize_map(V)
-    }
-}
-
-#[derive(Deserialize)]
-struct MarkersMsg {
-    frame: i64,
-    unit: String,
-    markers: OrderedMarkers,
-}
-
-#[derive(Deserialize)]
-struct EmgBlockRaw<'a> {
-    t0_ns: u64,
-    rate_hz: f64,
-    unit: String,
-    channels: Vec<String>,
-    #[serde(default)]
-    units: Option<Vec<String>>,
-    #[serde(default)]
-    file_units: Option<Vec<String>>,
-    #[serde(default)]
-    descriptions: Option<Vec<String>>,
-    #[serde(borrow)]
-    samples: Vec<&'a serde_json::value::RawValue>,
-}
-
 /// A decoded EMG block.
 struct EmgBlock {
     t0_ns: u64,
@@ -113,6 +63,66 @@ struct EmgBlock {
     /// Per channel, when the block says: (units, file units, descriptions).
     per_channel: PerChannel,
     samples: Vec<Vec<f64>>,
+}
+
+/// EMG blocks as they arrive: joined into one run while each starts where
+/// the last ended (within half a sample) with the same rate, channels and
+/// units, as a file written in time order has them; any other block is kept
+/// whole and sorted in at the end ([`EmgStream::into_blocks`]), where the
+/// checks name a hole or an overlap.
+#[derive(Default)]
+struct EmgStream {
+    /// The run's start and its blocks joined (the first block's header, all
+    /// the samples).
+    run: Option<(u64, EmgBlock)>,
+    /// Samples per channel in the run.
+    run_len: usize,
+    /// Blocks that did not continue the run.
+    blocks: Vec<(u64, EmgBlock)>,
+}
+
+impl EmgStream {
+    fn push(&mut self, b: EmgBlock) {
+        let n = b.samples.first().map_or(0, Vec::len);
+        if self.blocks.is_empty() {
+            match &mut self.run {
+                Some((t0, r)) if continues(*t0, self.run_len, r, &b) => {
+                    for (d, s) in r.samples.iter_mut().zip(b.samples) {
+                        d.extend_from_slice(&s);
+                    }
+                    self.run_len += n;
+                    return;
+                }
+                None if b.rate_hz > 0.0 => {
+                    self.run_len = n;
+                    self.run = Some((b.t0_ns, b));
+                    return;
+                }
+                _ => {}
+            }
+        }
+        self.blocks.push((b.t0_ns, b));
+    }
+
+    fn is_empty(&self) -> bool {
+        self.run.is_none() && self.blocks.is_empty()
+    }
+
+    /// Every block, the run as one.
+    fn into_blocks(self) -> Vec<(u64, EmgBlock)> {
+        self.run.into_iter().chain(self.blocks).collect()
+    }
+}
+
+/// Whether `b` continues a run from `t0` of `len` samples with `r`'s header.
+fn continues(t0: u64, len: usize, r: &EmgBlock, b: &EmgBlock) -> bool {
+    let period = 1e9 / r.rate_hz;
+    let expected = t0 as f64 + len as f64 * period;
+    b.rate_hz == r.rate_hz
+        && b.channels == r.channels
+        && b.unit == r.unit
+        && b.per_channel == r.per_channel
+        && (b.t0_ns as f64 - expected).abs() <= 0.5 * period
 }
 
 /// The optional per-channel lists of an EMG block.
@@ -138,38 +148,6 @@ impl PerChannel {
     }
 }
 
-/// A JSON array of numbers, parsed with the CSV readers' exact number scanner
-/// (the same value as `str::parse`, several times faster than a generic JSON
-/// number parser on long arrays).
-fn number_array(raw: &str) -> Result<Vec<f64>, String> {
-    let t = raw.trim();
-    let inner = t
-        .strip_prefix('[')
-        .and_then(|t| t.strip_suffix(']'))
-        .ok_or_else(|| format!("expected an array of numbers, found `{}`", short(t)))?;
-    if inner.trim().is_empty() {
-        return Ok(Vec::new());
-    }
-    let mut out = Vec::with_capacity(inner.bytes().filter(|&b| b == b',').count() + 1);
-    for cell in inner.split(',') {
-        let c = cell.trim().as_bytes();
-        match crate::ingest::number::parse_f64(c, false) {
-            Some(v) => out.push(v),
-            None => {
-                return Err(format!(
-                    "`{}` in a sample array is not a number",
-                    short(cell.trim())
-                ));
-            }
-        }
-    }
-    Ok(out)
-}
-
-fn short(s: &str) -> String {
-    s.chars().take(40).collect()
-}
-
 /// One marker frame before assembly.
 struct Frame {
     time_ns: i128,
@@ -185,11 +163,103 @@ struct MarkerStream {
     names: Vec<String>,
     /// The channel's `descriptions` metadata (marker name to description).
     descriptions: Option<BTreeMap<String, String>>,
+    /// The frames that came in order, already as trajectories.
+    run: Option<MarkerRun>,
+    /// Frames that did not follow the run (held whole, sorted at the end).
     frames: Vec<Frame>,
 }
 
+/// Marker frames that arrived in order (consecutive frame numbers, each one
+/// period after the last within [`JITTER`]), laid out as trajectories as they
+/// come, so that a file written in time order (as spinelab writes) is never
+/// held as frames: the memory is the trajectories themselves.
+struct MarkerRun {
+    first_frame: i64,
+    /// Each frame's time stamp, ns.
+    times: Vec<i128>,
+    /// `positions[k][f]`, NaN where frame `f` lacks marker `k`.
+    positions: Vec<Vec<[f64; 3]>>,
+}
+
+impl MarkerRun {
+    fn start(f: Frame, names: usize) -> MarkerRun {
+        let mut r = MarkerRun {
+            first_frame: f.frame,
+            times: Vec::new(),
+            positions: Vec::new(),
+        };
+        r.append(f, names);
+        r
+    }
+
+    /// Whether `f` is the next frame at `rate`.
+    fn follows(&self, f: &Frame, rate: f64) -> bool {
+        let period = 1e9 / rate;
+        let last = *self.times.last().expect("a run has a frame");
+        let dt = (f.time_ns - last) as f64;
+        f.frame == self.first_frame + self.times.len() as i64
+            && (dt - period).abs() <= JITTER * period
+    }
+
+    fn append(&mut self, f: Frame, names: usize) {
+        let n = self.times.len();
+        // a marker first seen now has been missing from every frame so far
+        self.positions.resize_with(names, || vec![[f64::NAN; 3]; n]);
+        for p in &mut self.positions {
+            p.push([f64::NAN; 3]);
+        }
+        for (k, p) in f.points {
+            self.positions[k][n] = p;
+        }
+        self.times.push(f.time_ns);
+    }
+
+    /// Back to frames (only when frames out of order must be sorted in).
+    fn into_frames(self) -> Vec<Frame> {
+        (0..self.times.len())
+            .map(|i| Frame {
+                time_ns: self.times[i],
+                frame: self.first_frame + i as i64,
+                points: (0..self.positions.len())
+                    .filter(|&k| !self.positions[k][i][0].is_nan())
+                    .map(|k| (k, self.positions[k][i]))
+                    .collect(),
+            })
+            .collect()
+    }
+}
+
 impl MarkerStream {
-    fn marker(&mut self, name: &str) -> usize {
+    /// Add a decoded frame: to the run while frames follow each other
+    /// (streams with a known rate), else to the frames sorted at the end.
+    fn push(&mut self, f: Frame) {
+        if let (Some(rate), true) = (self.rate_hz, self.frames.is_empty()) {
+            match &mut self.run {
+                Some(r) if r.follows(&f, rate) => return r.append(f, self.names.len()),
+                None => return self.run = Some(MarkerRun::start(f, self.names.len())),
+                Some(_) => {}
+            }
+        }
+        self.frames.push(f);
+    }
+
+    /// Whether any frame arrived.
+    fn has_frames(&self) -> bool {
+        self.run.is_some() || !self.frames.is_empty()
+    }
+
+    /// The earliest frame time, ns.
+    fn first_time(&self) -> Option<i128> {
+        let run = self.run.as_ref().map(|r| r.times[0]);
+        self.frames.iter().map(|f| f.time_ns).chain(run).min()
+    }
+
+    /// The index of marker `name`, added if new; `hint` is where it is
+    /// likely to be (its place in the frame: frames list markers alike).
+    fn marker(&mut self, name: &str, hint: usize) -> usize {
+        if self.names.get(hint).is_some_and(|n| n == name) {
+            return hint;
+        }
         match self.names.iter().position(|n| n == name) {
             Some(i) => i,
             None => {
@@ -222,14 +292,67 @@ pub fn read(path: &Path) -> Result<McapTrial, IngestError> {
 }
 
 /// [`read`] from any reader of `size` bytes; `path` names it in messages.
-pub fn read_in<R: std::io::Read>(
+///
+/// Two stages overlap: a scoped thread reads and decompresses the file
+/// (the `mcap` crate's chunk decompression is serial) and hands the records
+/// on in batches of ~[`HANDOFF_BYTES`] through a channel of two, while this
+/// thread takes them in and decodes the messages in parallel batches. At
+/// most a few batches are in flight, so memory stays bounded by them and
+/// the trial being assembled.
+pub fn read_in<R: std::io::Read + Send>(
     file: R,
     size: u64,
     path: &Path,
 ) -> Result<McapTrial, IngestError> {
+    type Batch = Vec<Record<'static>>;
     let mut reading = Reading::default();
-    scan::for_each_record_in(file, size, path, |r| reading.record(path, r))?;
+    std::thread::scope(|scope| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Batch>(2);
+        let producer = scope.spawn(move || {
+            let (mut batch, mut bytes) = (Batch::new(), 0usize);
+            scan::for_each_record_in(file, size, path, |r| {
+                bytes += record_bytes(&r);
+                batch.push(r.into_owned());
+                if bytes >= HANDOFF_BYTES {
+                    bytes = 0;
+                    // a closed channel: the reader stopped at an error of its own
+                    tx.send(std::mem::take(&mut batch))
+                        .map_err(|_| stopped(path))?;
+                }
+                Ok(())
+            })?;
+            tx.send(batch).map_err(|_| stopped(path))?;
+            Ok::<(), IngestError>(())
+        });
+        let taken = rx
+            .iter()
+            .flatten()
+            .try_for_each(|r| reading.record(path, r));
+        drop(rx);
+        let scanned = producer.join().expect("the MCAP scanning thread panicked");
+        // the reader's error is about a record the scanner had passed, so it
+        // comes first in file order (the scanner then only saw the channel
+        // close); else the scanner's own (it names the offset)
+        taken.and(scanned)
+    })?;
     reading.finish(path)
+}
+
+/// Bytes of records handed from the scanning thread at a time.
+const HANDOFF_BYTES: usize = 4 << 20;
+
+/// The payload size of a record, for batching.
+fn record_bytes(r: &Record<'_>) -> usize {
+    match r {
+        Record::Message { data, .. } => data.len(),
+        _ => 64,
+    }
+}
+
+/// The scanning thread's error when the reading side has stopped first (never
+/// returned: the reading side's own error is).
+fn stopped(path: &Path) -> IngestError {
+    IngestError::file(path, ErrorKind::Other("reading stopped".into()))
 }
 
 /// What [`read_in`] gathers from the records, in file order.
@@ -242,7 +365,7 @@ struct Reading {
     /// The marker stream, once its channel is declared.
     markers: Option<MarkerStream>,
     /// Decoded EMG blocks with their start times.
-    emg: Vec<(u64, EmgBlock)>,
+    emg: EmgStream,
     /// The EMG stream's topic (empty until declared).
     emg_topic: String,
     /// The `spinelab.trial` metadata record.
@@ -359,6 +482,7 @@ impl Reading {
             rate_hz,
             names: Vec::new(),
             descriptions,
+            run: None,
             frames: Vec::new(),
         });
         Ok(())
@@ -413,14 +537,15 @@ impl Reading {
                 )),
             ));
         }
-        let origin = time_origin(path, &self.metadata, self.markers.as_ref(), &self.emg)?;
-        let signal = if self.emg.is_empty() {
+        let emg = self.emg.into_blocks();
+        let origin = time_origin(path, &self.metadata, self.markers.as_ref(), &emg)?;
+        let signal = if emg.is_empty() {
             None
         } else {
-            Some(assemble_emg(path, &self.emg_topic, self.emg, origin)?)
+            Some(assemble_emg(path, &self.emg_topic, emg, origin)?)
         };
         let markers = match self.markers {
-            Some(m) if !m.frames.is_empty() => Some(assemble_markers(path, m, origin)?),
+            Some(m) if m.has_frames() => Some(assemble_markers(path, m, origin)?),
             _ => None,
         };
         Ok(McapTrial {
@@ -448,7 +573,7 @@ fn time_origin(
             )
         })?,
         None => {
-            let m = markers.and_then(|m| m.frames.iter().map(|f| f.time_ns).min());
+            let m = markers.and_then(MarkerStream::first_time);
             let e = emg.iter().map(|(t, _)| i128::from(*t)).min();
             m.into_iter().chain(e).min().unwrap_or(0)
         }
@@ -471,8 +596,10 @@ pub fn trial_metadata(path: &Path) -> Result<Option<BTreeMap<String, String>>, I
 }
 
 /// Messages are decoded in parallel batches of about this many bytes (the
-/// memory held besides the decoded arrays and the current chunk).
-const PENDING_BYTES: usize = 16 << 20;
+/// memory held besides the decoded arrays and the current chunk). 4 MB keeps
+/// both cores busy (a batch is ~20 EMG blocks) and the peak of the
+/// benchmark's 10-minute trial at 1.19 times its decoded size (16 MB: 1.46).
+const PENDING_BYTES: usize = 4 << 20;
 
 /// A message waiting to be decoded.
 struct Pending {
@@ -495,7 +622,7 @@ fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
     let bad_msg = |t: u64, e: String| stream_err(path, topic, t as f64 * 1e-9, e);
     match p.role {
         Role::Markers => {
-            let m: MarkersMsg = serde_json::from_slice(&p.data)
+            let m = super::json::marker_frame(&p.data)
                 .map_err(|e| bad_msg(t, format!("not a spinelab.Markers message: {e}")))?;
             let unit = parse_unit(&m.unit)
                 .filter(|u| u.quantity == Quantity::Length)
@@ -507,7 +634,6 @@ fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
                 })?;
             let points = m
                 .markers
-                .0
                 .into_iter()
                 .map(|(name, p)| (name, p.map(|p| p.map(|v| v * unit.to_si))))
                 .collect();
@@ -523,14 +649,9 @@ fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
             ))
         }
         Role::Emg => {
-            let raw: EmgBlockRaw<'_> = serde_json::from_slice(&p.data)
+            let raw = super::json::emg_block(&p.data)
                 .map_err(|e| bad_msg(t, format!("not a spinelab.EmgBlock message: {e}")))?;
-            let samples = raw
-                .samples
-                .iter()
-                .map(|r| number_array(r.get()))
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| bad_msg(raw.t0_ns, e))?;
+            let samples = raw.samples;
             if samples.len() != raw.channels.len() {
                 return Err(bad_msg(
                     raw.t0_ns,
@@ -580,7 +701,7 @@ fn apply(
     path: &Path,
     batch: Vec<Pending>,
     markers: &mut Option<MarkerStream>,
-    emg: &mut Vec<(u64, EmgBlock)>,
+    emg: &mut EmgStream,
 ) -> Result<(), IngestError> {
     use rayon::prelude::*;
     let decoded: Vec<Result<Decoded, IngestError>> =
@@ -592,8 +713,8 @@ fn apply(
                 let s = markers.as_mut().expect("marker stream declared");
                 let mut points = Vec::with_capacity(named.len());
                 let mut seen = vec![false; s.names.len() + named.len()];
-                for (name, p) in named {
-                    let k = s.marker(&name);
+                for (j, (name, p)) in named.into_iter().enumerate() {
+                    let k = s.marker(&name, j);
                     if std::mem::replace(&mut seen[k], true) {
                         // one of the two positions would be dropped
                         return Err(stream_err(
@@ -607,13 +728,13 @@ fn apply(
                         points.push((k, p));
                     }
                 }
-                s.frames.push(Frame {
+                s.push(Frame {
                     time_ns,
                     frame,
                     points,
                 });
             }
-            Decoded::Emg(b) => emg.push((b.t0_ns, b)),
+            Decoded::Emg(b) => emg.push(b),
         }
     }
     Ok(())
@@ -761,6 +882,17 @@ fn emg_data(blocks: &mut [(u64, EmgBlock)], total: usize, to_si: &[f64]) -> Vec<
     // channel by channel, freeing each block's samples as they are copied:
     // the peak stays near one copy of the signal
     let mut data: Vec<Vec<f64>> = Vec::with_capacity(to_si.len());
+    if let [(_, b)] = blocks {
+        // one block (a file in time order, joined as it was read): the
+        // channels move as they are, scaled in place
+        for (mut d, &k) in std::mem::take(&mut b.samples).into_iter().zip(to_si) {
+            if k != 1.0 {
+                d.iter_mut().for_each(|v| *v *= k);
+            }
+            data.push(d);
+        }
+        return data;
+    }
     for (c, &to_si) in to_si.iter().enumerate() {
         let mut d = Vec::with_capacity(total);
         for (_, b) in blocks.iter_mut() {
@@ -776,20 +908,37 @@ fn emg_data(blocks: &mut [(u64, EmgBlock)], total: usize, to_si: &[f64]) -> Vec<
     data
 }
 
-/// The markers of one stream, its frames sorted by time and checked.
+/// The markers of one stream: its run as it is when every frame followed
+/// in order (checked as they came), else all frames sorted by time and
+/// checked.
 fn assemble_markers(
     path: &Path,
     mut s: MarkerStream,
     origin: i128,
 ) -> Result<Markers, IngestError> {
-    s.frames.sort_by_key(|f| (f.time_ns, f.frame));
     let at = |t: i128| (t - origin) as f64 * 1e-9;
-    let rate = match s.rate_hz {
-        Some(r) => r,
-        None => median_rate(path, &s, at)?,
+    let (rate, first_frame, start_ns, positions) = match (s.run.take(), s.rate_hz) {
+        (Some(mut run), Some(rate)) if s.frames.is_empty() => {
+            // (markers first seen late were padded as they came: this only
+            // guards the invariant of one trajectory per name)
+            let n = run.times.len();
+            run.positions
+                .resize_with(s.names.len(), || vec![[f64::NAN; 3]; n]);
+            (rate, run.first_frame, run.times[0], run.positions)
+        }
+        (run, _) => {
+            s.frames
+                .extend(run.into_iter().flat_map(MarkerRun::into_frames));
+            s.frames.sort_by_key(|f| (f.time_ns, f.frame));
+            let rate = match s.rate_hz {
+                Some(r) => r,
+                None => median_rate(path, &s, at)?,
+            };
+            check_marker_frames(path, &s, rate, at)?;
+            let f0 = &s.frames[0];
+            (rate, f0.frame, f0.time_ns, marker_positions(&s))
+        }
     };
-    check_marker_frames(path, &s, rate, at)?;
-    let positions = marker_positions(&s);
     let descriptions = match &s.descriptions {
         Some(d) => s
             .names
@@ -801,8 +950,8 @@ fn assemble_markers(
     Ok(Markers {
         descriptions,
         rate_hz: rate,
-        first_frame: s.frames[0].frame,
-        start_s: at(s.frames[0].time_ns),
+        first_frame,
+        start_s: at(start_ns),
         names: s.names,
         positions,
     })
