@@ -179,6 +179,35 @@ pub fn push_field(out: &mut String, s: &str) {
     }
 }
 
+/// Longest text an error message echoes whole (a cell, a name).
+pub const ECHO_CHARS: usize = 60;
+
+/// Text as an error message echoes it: whole up to [`ECHO_CHARS`]
+/// characters, else its start, `…` and its length (`12345…
+/// (5,000,000 characters)`), so that one malformed 5 MB cell is one
+/// readable line.
+pub fn echo(s: &str) -> String {
+    let n = s.chars().count();
+    if n <= ECHO_CHARS {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(ECHO_CHARS).collect();
+    format!("{head}… ({} characters)", thousands(n))
+}
+
+/// `n` with a comma between groups of three digits: `5,000,000`.
+pub fn thousands(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::with_capacity(digits.len() + digits.len() / 3);
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
 /// `n` and the noun in the number it takes: `1 trial`, `0 trials`, `2 trials`.
 pub fn count(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
@@ -222,6 +251,18 @@ pub fn pvalue(p: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn echoes_are_cut_at_sixty_characters() {
+        assert_eq!(thousands(5_000_000), "5,000,000");
+        assert_eq!(
+            (thousands(999), thousands(1000), thousands(0)),
+            ("999".into(), "1,000".into(), "0".into())
+        );
+        let sixty = "é".repeat(60);
+        assert_eq!(echo(&sixty), sixty);
+        assert_eq!(echo(&"é".repeat(61)), format!("{sixty}… (61 characters)"));
+    }
 
     /// The plain formatter `push_num` replaced: `{:e}`'s shortest digits,
     /// laid out with Strings; the oracle of the fast path.

@@ -187,7 +187,7 @@ pub enum ErrorKind {
     #[error("unknown file type (expected a Vicon Nexus CSV export, a tidy CSV, MCAP or C3D)")]
     UnknownFormat,
     /// A header row is missing or malformed.
-    #[error("expected the {expected}, found `{found}`")]
+    #[error("expected the {expected}, found `{}`", crate::format::echo(found))]
     MissingHeader {
         /// Which row was expected.
         expected: &'static str,
@@ -195,14 +195,19 @@ pub enum ErrorKind {
         found: String,
     },
     /// A rate that is not a positive number.
-    #[error("the rate must be a number > 0 Hz, found `{found}`")]
+    #[error(
+        "the rate must be a number > 0 Hz, found `{}`",
+        crate::format::echo(found)
+    )]
     BadRate {
         /// The cell.
         found: String,
     },
     /// A data cell that is not a number.
     #[error(
-        "`{found}` is not a number in column `{column}` (expected a number, or an empty cell for a gap)"
+        "`{}` is not a number in column `{}` (expected a number, or an empty cell for a gap)",
+        crate::format::echo(found),
+        crate::format::echo(column)
     )]
     NonNumeric {
         /// The cell text.
@@ -211,7 +216,10 @@ pub enum ErrorKind {
         column: String,
     },
     /// A frame or sub-frame cell that is not an integer.
-    #[error("`{found}` is not an integer in column `{column}`")]
+    #[error(
+        "`{}` is not an integer in column `{column}`",
+        crate::format::echo(found)
+    )]
     NotInteger {
         /// The cell text.
         found: String,
@@ -219,7 +227,11 @@ pub enum ErrorKind {
         column: &'static str,
     },
     /// More values than header columns.
-    #[error("the row has a value `{found}` beyond the {expected} columns of the header")]
+    #[error(
+        "the row has a value `{}` beyond the header's {}",
+        crate::format::echo(found),
+        crate::format::count(*expected, "column", "columns")
+    )]
     TooWide {
         /// Number of header columns.
         expected: usize,
@@ -297,7 +309,10 @@ pub enum ErrorKind {
         ratio: f64,
     },
     /// Two columns with one name.
-    #[error("duplicate name `{name}` (first at column {first_column})")]
+    #[error(
+        "duplicate name `{}` (first at column {first_column})",
+        crate::format::echo(name)
+    )]
     DuplicateName {
         /// The name.
         name: String,
@@ -311,7 +326,11 @@ pub enum ErrorKind {
         column: usize,
     },
     /// Trajectories whose components are not X, Y, Z.
-    #[error("marker `{marker}` has components `{found}` (expected X,Y,Z)")]
+    #[error(
+        "marker `{}` has components `{}` (expected X,Y,Z)",
+        crate::format::echo(marker),
+        crate::format::echo(found)
+    )]
     NotXyz {
         /// Marker name.
         marker: String,

@@ -84,6 +84,13 @@ fn detect_in<R: BufRead>(path: &Path, head: &[u8], text: R) -> Result<Format, In
         "c3d" => return Ok(Format::C3d),
         _ => {}
     }
+    if head.starts_with(&[0xFF, 0xFE]) || head.starts_with(&[0xFE, 0xFF]) {
+        // a spreadsheet's "Unicode text": every other byte is 0
+        return Err(IngestError::file(
+            path,
+            ErrorKind::Other("the file is UTF-16 text, which is not read; save it as UTF-8".into()),
+        ));
+    }
     let mut lines = lines::LineReader::new(text);
     let mut first: Option<Vec<String>> = None;
     while let Some(l) = lines

@@ -58,7 +58,7 @@ fn non_numeric_cell() {
 #[test]
 fn wrong_row_width_beyond_padding() {
     let e = vicon(&GOOD.replace("3,0,2,3,4,5,6,7,", "3,0,2,3,4,5,6,7,8"));
-    at(&e, 8, Some(9), "beyond the 8 columns of the header");
+    at(&e, 8, Some(9), "beyond the header's 8 columns");
 }
 
 #[test]
@@ -415,4 +415,31 @@ fn damaged_tidy_files_fail_with_one_line_and_never_panic() {
         copies.len()
     );
     assert!(refused > copies.len() / 5, "damage must be refused");
+}
+
+#[test]
+fn a_huge_cell_is_echoed_cut_with_its_length() {
+    let cell = format!("12{}", "x".repeat(5_000_000));
+    let e = tidy(&format!("t,LES\n0,1\n0.001,{cell}\n"));
+    let msg = e.to_string();
+    at(&e, 3, Some(2), "… (5,000,002 characters)` is not a number");
+    assert!(msg.len() < 300, "{} bytes", msg.len());
+    assert!(msg.contains(&format!("`12{}…", "x".repeat(58))), "{msg}");
+}
+
+#[test]
+fn utf16_text_is_named_not_parsed() {
+    let dir = std::env::temp_dir().join(format!("spinelab-utf16-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("export.csv");
+    // UTF-16 LE with its byte-order mark, as "Unicode text" from a spreadsheet
+    let mut bytes = vec![0xFF, 0xFE];
+    bytes.extend("t,LES\r\n0,1\r\n".encode_utf16().flat_map(u16::to_le_bytes));
+    std::fs::write(&path, &bytes).unwrap();
+    let e = spinelab::ingest::detect(&path).unwrap_err().to_string();
+    assert!(
+        e.ends_with("export.csv: the file is UTF-16 text, which is not read; save it as UTF-8"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -163,7 +163,7 @@ impl<'a> Cursor<'a> {
         let token = &self.b[start..self.i];
         Err(format!(
             "`{}` at byte {start} is not a number",
-            String::from_utf8_lossy(&token[..token.len().min(40)])
+            crate::format::echo(&String::from_utf8_lossy(token))
         ))
     }
 
