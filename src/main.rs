@@ -60,7 +60,7 @@ enum Command {
         #[arg(long)]
         pipeline: Option<PathBuf>,
     },
-    /// The EMG chain on a tidy CSV: band-pass, rectify, moving RMS, %MVC.
+    /// The EMG chain on one file (tidy CSV, Vicon CSV, C3D, MCAP): band-pass, rectify, moving RMS, %MVC.
     Emg(EmgCli),
     /// Show what a file holds: format, sections, rates, frames, channels, gaps.
     ///
@@ -164,13 +164,18 @@ struct ProcessArgs {
 /// `spinelab emg`.
 #[derive(Debug, clap::Args)]
 struct EmgCli {
-    /// Tidy CSV: optional `t` column (s), one column per channel.
+    /// Input: a tidy CSV (optional `t` column in s, one column per channel),
+    /// or the analog channels of a Vicon Nexus CSV, C3D or MCAP file.
     input: PathBuf,
-    /// Sample rate in Hz (required without a time column; with one, it must
-    /// agree with it unless --force-rate).
+    /// The channels to process, by full name or component (e.g. TES,LES);
+    /// all of the file's analog channels when left out.
+    #[arg(long, value_delimiter = ',')]
+    channels: Option<Vec<String>>,
+    /// Sample rate in Hz (required for a tidy CSV without a time column;
+    /// otherwise it must agree with the file's own rate unless --force-rate).
     #[arg(long)]
     fs: Option<f64>,
-    /// Use --fs even where the file's time column gives another rate.
+    /// Use --fs even where the file's time column or rate says otherwise.
     #[arg(long)]
     force_rate: bool,
     /// Band-pass edges in Hz.
@@ -182,8 +187,8 @@ struct EmgCli {
     /// Moving RMS window in ms (centred).
     #[arg(long, default_value_t = 50.0)]
     rms_ms: f64,
-    /// MVC tidy CSV with the same columns: %MVC = 100 x envelope / the MVC
-    /// reference of each channel.
+    /// MVC file (any format) with channels of the same names: %MVC = 100 x
+    /// envelope / the MVC reference of each channel.
     #[arg(long)]
     mvc: Option<PathBuf>,
     /// How the MVC reference is read off the MVC envelope: the largest mean
@@ -393,6 +398,7 @@ fn cmd_stats(out: &Path, pipeline: Option<&Path>, force: bool) -> anyhow::Result
 fn cmd_emg(a: EmgCli) -> anyhow::Result<()> {
     let args = EmgArgs {
         input: a.input,
+        channels: a.channels,
         fs: a.fs,
         force_rate: a.force_rate,
         band: [a.band[0], a.band[1]],

@@ -1,10 +1,16 @@
-//! `spinelab emg`: the EMG chain on a tidy CSV, one stage out.
+//! `spinelab emg`: the EMG chain on one file, one stage out.
 //!
-//! Input: a tidy CSV (optional `t`/`time` column in s, one column per channel,
-//! values in any unit). Output: `t` (when given) and one column per channel at
-//! the chosen stage, in the input's unit (`%MVC` for `pct-mvc`), every value with
-//! its shortest round-trip representation. The MVC reference of `--mvc` is the
-//! peak of the MVC file's envelope per channel (matched by column name).
+//! Input: any format spinelab reads. A tidy CSV (optional `t`/`time` column in
+//! s, one column per channel, values in any unit), or the analog channels of
+//! a Vicon Nexus CSV (Devices), a C3D file or an MCAP `/emg` stream, at the
+//! file's own rate. `--channels` keeps the named ones, by full name or
+//! component. Output: `t` and one column per channel at the chosen stage,
+//! in the input's unit (`%MVC` for `pct-mvc`), every value with its shortest
+//! round-trip representation. `t` is the file's own time in s: the tidy
+//! CSV's column (none without one), else `start + i / rate`. The MVC
+//! reference of `--mvc` (a file in any format) is taken per channel, matched
+//! by name, by the `--mvc-rule` (the best 500 ms window by default, as the
+//! pipelines).
 
 use std::path::{Path, PathBuf};
 
@@ -20,8 +26,10 @@ use crate::outcome::{Cause, TrialError};
 /// What `spinelab emg` was asked.
 #[derive(Debug, Clone)]
 pub struct EmgArgs {
-    /// Input tidy CSV.
+    /// Input: any format spinelab reads.
     pub input: PathBuf,
+    /// The channels to process (names or components); all when `None`.
+    pub channels: Option<Vec<String>>,
     /// Sample rate, Hz (required when the file has no time column).
     pub fs: Option<f64>,
     /// Use `fs` even where the file's time column gives another rate.
@@ -73,35 +81,122 @@ fn column_rate(time: &[f64]) -> Option<f64> {
     (time.len() > 1 && last > first).then(|| (time.len() - 1) as f64 / (last - first))
 }
 
+/// An input's channels and, where it has them, the times of its samples.
+struct Input {
+    signal: Signal,
+    /// Seconds: the tidy CSV's time column, or `start + i / rate` of a
+    /// format with its own time base; `None` for a tidy CSV without one.
+    time: Option<Vec<f64>>,
+}
+
+/// Read `path` in whatever format it is, keep the `channels` named (all
+/// when `None`), and check `--fs` against the file's own rate.
 fn read(
     path: &Path,
     fs: Option<f64>,
     force_rate: bool,
-) -> Result<(tidy_csv::Tidy, Signal), RunError> {
+    channels: Option<&[String]>,
+) -> Result<Input, RunError> {
+    let input = match ingest::detect(path)? {
+        ingest::Format::TidyCsv => read_tidy(path, fs, force_rate)?,
+        _ => read_other(path, fs, force_rate)?,
+    };
+    match channels {
+        Some(names) => pick(path, input, names),
+        None => Ok(input),
+    }
+}
+
+/// `--fs` against the rate the file gives (`what` names where it comes from).
+fn check_rate(path: &Path, fs: f64, file: f64, what: &str, force: bool) -> Result<(), RunError> {
+    if (file - fs).abs() <= 1e-6 * fs || force {
+        return Ok(());
+    }
+    Err(RunError::Config(ConfigError::invalid(
+        path,
+        "--fs",
+        format!(
+            "{fs} Hz, but the file's {what} gives {file} Hz; leave --fs out to use the file's rate, or add --force-rate"
+        ),
+    )))
+}
+
+fn read_tidy(path: &Path, fs: Option<f64>, force_rate: bool) -> Result<Input, RunError> {
     let opts = tidy_csv::TidyOptions {
         rate_hz: fs,
         ..tidy_csv::TidyOptions::default()
     };
     let t = tidy_csv::read(path, &opts)?;
-    if let (Some(fs), Some(file)) = (fs, t.time.as_deref().and_then(column_rate))
-        && (file - fs).abs() > 1e-6 * fs
-        && !force_rate
-    {
-        return Err(RunError::Config(ConfigError::invalid(
-            path,
-            "--fs",
-            format!(
-                "{fs} Hz, but the file's time column gives {file} Hz; leave --fs out to use the file's rate, or add --force-rate"
-            ),
-        )));
+    if let (Some(fs), Some(file)) = (fs, t.time.as_deref().and_then(column_rate)) {
+        check_rate(path, fs, file, "time column", force_rate)?;
     }
-    let s = t.signal.clone().ok_or_else(|| {
+    let signal = t.signal.ok_or_else(|| {
         RunError::Ingest(IngestError::file(
             path,
             ingest::ErrorKind::Other("no channel columns".into()),
         ))
     })?;
-    Ok((t, s))
+    Ok(Input {
+        signal,
+        time: t.time,
+    })
+}
+
+/// Vicon CSV devices, C3D analogs, MCAP `/emg`: the file's analog channels
+/// at its own rate, timed from its own start.
+fn read_other(path: &Path, fs: Option<f64>, force_rate: bool) -> Result<Input, RunError> {
+    let (signal, _) = ingest::read_parts(path, &crate::ingest::IngestCfg::default())?;
+    let mut signal = signal.filter(|s| !s.channels.is_empty()).ok_or_else(|| {
+        RunError::Ingest(IngestError::file(
+            path,
+            ingest::ErrorKind::Other("no analog (EMG) channels in the file".into()),
+        ))
+    })?;
+    if let Some(fs) = fs {
+        check_rate(path, fs, signal.rate_hz, "analog rate", force_rate)?;
+        signal.rate_hz = fs;
+    }
+    let time = (0..signal.len()).map(|i| signal.time_of(i)).collect();
+    Ok(Input {
+        signal,
+        time: Some(time),
+    })
+}
+
+/// The channels `names` (full names or components, as a pipeline's EMG
+/// labels), in that order; a name that is missing or ambiguous is an error
+/// listing what the file has.
+fn pick(path: &Path, mut input: Input, names: &[String]) -> Result<Input, RunError> {
+    let s = &input.signal;
+    let mut kept = Vec::with_capacity(names.len());
+    for name in names {
+        let why = match s.resolve(name) {
+            Ok(i) => {
+                kept.push(s.channels[i].clone());
+                continue;
+            }
+            Err(crate::model::Resolve::Missing) => {
+                let all: Vec<&str> = s.channels.iter().map(|c| c.name.as_str()).collect();
+                format!(
+                    "`{name}` is not a channel of the file (it has {})",
+                    all.join(", ")
+                )
+            }
+            Err(crate::model::Resolve::Ambiguous(all)) => {
+                format!(
+                    "`{name}` names several channels ({}): give the full name",
+                    all.join(", ")
+                )
+            }
+        };
+        return Err(RunError::Config(ConfigError::invalid(
+            path,
+            "--channels",
+            why,
+        )));
+    }
+    input.signal.channels = kept;
+    Ok(input)
 }
 
 fn emg_error(path: &Path, source: EmgError) -> RunError {
@@ -151,7 +246,7 @@ fn references(
     fs: Option<f64>,
     cfg: &EmgCfg,
 ) -> Result<Vec<f64>, RunError> {
-    let (_, ms) = read(mvc_path, fs, true)?;
+    let ms = read(mvc_path, fs, true, None)?.signal;
     let (menv, served, d) = envelope_of(mvc_path, &ms, cfg, Stage::Envelope)?;
     let wanted: Vec<String> = out.channels.iter().map(|c| c.name.clone()).collect();
     let mut best = MvcBest::new(&wanted);
@@ -243,7 +338,7 @@ fn stage_of(a: &EmgArgs) -> Result<OutStage, RunError> {
 pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
     let cfg = settings(a)?;
     let stage = stage_of(a)?;
-    let (tidy, s) = read(&a.input, a.fs, a.force_rate)?;
+    let Input { signal: s, time } = read(&a.input, a.fs, a.force_rate, a.channels.as_deref())?;
     let inner = match stage {
         OutStage::Bandpass => Stage::Bandpass,
         OutStage::Rectified => Stage::Rectified,
@@ -263,7 +358,7 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
             }
         }
     }
-    write_atomic(&a.out, render(&out, tidy.time.as_deref()).as_bytes())?;
+    write_atomic(&a.out, render(&out, time.as_deref()).as_bytes())?;
     Ok(out.len())
 }
 

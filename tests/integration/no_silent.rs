@@ -286,3 +286,101 @@ fn built_in_pipelines_by_name_and_plural_words() {
     std::fs::remove_dir_all(&study).unwrap();
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// `(header, rows of cells)` of a CSV text.
+fn csv_cells(text: &str) -> (String, Vec<Vec<String>>) {
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().to_string();
+    let rows = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn the_emg_command_reads_every_format_and_picks_channels() {
+    let dir = temp("emg-formats");
+    std::fs::create_dir_all(&dir).unwrap();
+    let vicon = crate::common::root().join("fixtures/study-small/S01/exo_8kg_1.csv");
+    let run = |input: &Path, name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec!["emg"];
+        args.extend_from_slice(extra);
+        args.push("--out");
+        let o = spinelab(&args, &[&out, input]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        csv_cells(&std::fs::read_to_string(out).unwrap())
+    };
+    let pick = ["--channels", "LES,TES"];
+    let (h, from_vicon) = run(&vicon, "vicon.csv", &pick);
+    assert_eq!(h, "t,Noraxon Ultium EMG - LES,Noraxon Ultium EMG - TES");
+    // the same samples, taken from the export's text by this test, as a tidy
+    // CSV without a time column: the same envelope, number for number
+    let text = std::fs::read_to_string(&vicon).unwrap();
+    let mut tidy = String::from("LES,TES\n");
+    for line in text.lines().skip(5).take_while(|l| !l.trim().is_empty()) {
+        let c: Vec<&str> = line.split(',').collect();
+        tidy.push_str(&format!("{},{}\n", c[3], c[2]));
+    }
+    let tidy_path = dir.join("tidy_in.csv");
+    std::fs::write(&tidy_path, tidy).unwrap();
+    let (_, from_tidy) = run(&tidy_path, "tidy.csv", &["--fs", "2000"]);
+    assert_eq!(from_tidy.len(), from_vicon.len());
+    assert!(
+        from_tidy
+            .iter()
+            .zip(&from_vicon)
+            .all(|(a, b)| a[..] == b[1..])
+    );
+    // t is the export's own time: first frame 101 at 100 Hz is 1.0 s
+    assert_eq!(
+        (from_vicon[0][0].as_str(), from_vicon[1][0].as_str()),
+        ("1.0", "1.0005")
+    );
+    // as MCAP: the same values; as C3D (32-bit floats): to float precision
+    for ext in ["mcap", "c3d"] {
+        let conv = dir.join(format!("trial.{ext}"));
+        let o = spinelab(&["convert"], &[&vicon, &conv]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (h, rows) = run(&conv, &format!("{ext}.csv"), &pick);
+        assert_eq!(h.split(',').count(), 3, "{h}");
+        assert_eq!(rows.len(), from_vicon.len());
+        let num = |s: &str| s.parse::<f64>().unwrap();
+        let top = from_vicon
+            .iter()
+            .map(|r| num(&r[1]).abs())
+            .fold(0.0, f64::max);
+        for (a, b) in rows.iter().zip(&from_vicon) {
+            assert!(
+                (num(&a[0]) - num(&b[0])).abs() < 1e-9,
+                "{ext}: t {} vs {}",
+                a[0],
+                b[0]
+            );
+            for k in 1..3 {
+                let d = (num(&a[k]) - num(&b[k])).abs();
+                let bound = if ext == "mcap" { 0.0 } else { 1e-6 * top };
+                assert!(d <= bound, "{ext}: {} vs {}", a[k], b[k]);
+            }
+        }
+    }
+    // a name the file lacks, and a rate it contradicts, are errors
+    let out = dir.join("x.csv");
+    let o = spinelab(&["emg", "--channels", "LES,EO", "--out"], &[&out, &vicon]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains(
+            "`--channels`: `EO` is not a channel of the file (it has Noraxon Ultium EMG - TES, "
+        ),
+        "{}",
+        stderr(&o)
+    );
+    let o = spinelab(&["emg", "--fs", "1000", "--out"], &[&out, &vicon]);
+    assert!(
+        stderr(&o).contains("1000 Hz, but the file's analog rate gives 2000 Hz"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
