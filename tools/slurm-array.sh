@@ -77,6 +77,21 @@ final() {
 
 # --- submission ---------------------------------------------------------------
 
+# Print an sbatch line (to stderr) and run it unless `dry` is 1; the job id
+# ("jobid;cluster" on federated clusters: the id alone), JOBID when dry.
+submit_line() {
+    local dry=$1
+    shift
+    echo "$*" >&2
+    if ((dry == 1)); then
+        echo JOBID
+        return
+    fi
+    local id
+    id=$("$@")
+    echo "${id%%;*}"
+}
+
 submit() {
     local bin="" logs="" dry=0
     while [[ $# -gt 0 ]]; do
@@ -115,20 +130,12 @@ submit() {
     self=$(realpath -e -- "$0")
     local array=(sbatch --parsable --job-name=spinelab-process "--array=0-$((n - 1))"
         "--output=$logs/task-%a.log" "$@" "$self" --task "$logs")
-    echo "${array[*]}" >&2
-    local id=JOBID
-    if ((dry == 0)); then
-        id=$("${array[@]}")
-        id=${id%%;*} # "jobid;cluster" on federated clusters
-    fi
+    local id
+    id=$(submit_line "$dry" "${array[@]}")
     local stats=(sbatch --parsable --job-name=spinelab-stats "--dependency=afterany:$id"
         "--output=$logs/stats.log" "$@" "$self" --final "$logs")
-    echo "${stats[*]}" >&2
-    local sid=JOBID
-    if ((dry == 0)); then
-        sid=$("${stats[@]}")
-        sid=${sid%%;*}
-    fi
+    local sid
+    sid=$(submit_line "$dry" "${stats[@]}")
     echo "array $id"
     echo "stats $sid"
 }

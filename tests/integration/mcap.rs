@@ -394,43 +394,52 @@ fn emg_blocks_that_overlap_or_leave_a_hole_name_the_topic_and_time() {
     }
 }
 
-#[test]
-fn jittering_frames_and_foreign_schemas_are_errors() {
-    let path =
-        std::env::temp_dir().join(format!("spinelab-mcap-{}-jitter.mcap", std::process::id()));
+/// An MCAP file of hand-written `/markers` messages, `(log time ns, body)`,
+/// on a channel whose metadata gives `rate_hz`.
+fn write_marker_messages(
+    path: &Path,
+    rate_hz: &str,
+    messages: impl IntoIterator<Item = (u64, Vec<u8>)>,
+) {
     let mut w = ::mcap::WriteOptions::new()
         .create(std::io::BufWriter::new(
-            std::fs::File::create(&path).unwrap(),
+            std::fs::File::create(path).unwrap(),
         ))
         .unwrap();
     let schema = w
         .add_schema(profile::MARKERS_SCHEMA, "jsonschema", b"{}")
         .unwrap();
-    let ch = w
-        .add_channel(
-            schema,
-            "/markers",
-            "json",
-            &BTreeMap::from([("rate_hz".into(), "100".into())]),
-        )
-        .unwrap();
-    for f in 0..10u64 {
-        // frame 6 comes 4 ms late
-        let t = 1_000_000_000 + f * 10_000_000 + if f == 6 { 4_000_000 } else { 0 };
-        let body = format!(
-            "{{\"frame\": {}, \"unit\": \"mm\", \"markers\": {{\"T12\": [1, 2, 3]}}}}",
-            f + 1
-        );
+    let md = BTreeMap::from([("rate_hz".into(), rate_hz.into())]);
+    let ch = w.add_channel(schema, "/markers", "json", &md).unwrap();
+    for (seq, (t, body)) in messages.into_iter().enumerate() {
         let h = ::mcap::records::MessageHeader {
             channel_id: ch,
-            sequence: f as u32,
+            sequence: seq as u32,
             log_time: t,
             publish_time: t,
         };
-        w.write_to_known_channel(&h, body.as_bytes()).unwrap();
+        w.write_to_known_channel(&h, &body).unwrap();
     }
     w.finish().unwrap();
-    drop(w);
+}
+
+#[test]
+fn jittering_frames_and_foreign_schemas_are_errors() {
+    let path =
+        std::env::temp_dir().join(format!("spinelab-mcap-{}-jitter.mcap", std::process::id()));
+    // frame 6 comes 4 ms late
+    write_marker_messages(
+        &path,
+        "100",
+        (0..10u64).map(|f| {
+            let t = 1_000_000_000 + f * 10_000_000 + if f == 6 { 4_000_000 } else { 0 };
+            let body = format!(
+                "{{\"frame\": {}, \"unit\": \"mm\", \"markers\": {{\"T12\": [1, 2, 3]}}}}",
+                f + 1
+            );
+            (t, body.into_bytes())
+        }),
+    );
     let msg = profile::read(&path).unwrap_err().to_string();
     assert!(msg.contains("topic `/markers` at t = 0.064000 s"), "{msg}");
     assert!(
@@ -697,32 +706,13 @@ fn a_marker_named_twice_is_refused_both_ways() {
     // key) would keep one of the two positions
     let path =
         std::env::temp_dir().join(format!("spinelab-mcap-{}-twice.mcap", std::process::id()));
-    let mut w = ::mcap::WriteOptions::new()
-        .create(std::io::BufWriter::new(
-            std::fs::File::create(&path).unwrap(),
-        ))
-        .unwrap();
-    let schema = w
-        .add_schema(profile::MARKERS_SCHEMA, "jsonschema", b"{}")
-        .unwrap();
-    let md = BTreeMap::from([("rate_hz".into(), "100".into())]);
-    let ch = w.add_channel(schema, "/markers", "json", &md).unwrap();
-    for f in 0..3u64 {
-        let t = 1_000_000_000 + f * 10_000_000;
+    write_marker_messages(&path, "100", (0..3u64).map(|f| {
         let body = format!(
             "{{\"frame\": {}, \"unit\": \"mm\", \"markers\": {{\"T12\": [1, 2, 3], \"T12\": [4, 5, 6]}}}}",
             f + 1
         );
-        let h = ::mcap::records::MessageHeader {
-            channel_id: ch,
-            sequence: f as u32,
-            log_time: t,
-            publish_time: t,
-        };
-        w.write_to_known_channel(&h, body.as_bytes()).unwrap();
-    }
-    w.finish().unwrap();
-    drop(w);
+        (1_000_000_000 + f * 10_000_000, body.into_bytes())
+    }));
     let msg = profile::read(&path).unwrap_err().to_string();
     assert!(
         msg.contains("marker `T12` appears twice in frame 1"),
@@ -784,42 +774,29 @@ fn blocks_and_frames_out_of_time_order_read_as_in_order() {
         assert!(same_bits(&a.data, &b.data), "{}", a.name);
     }
     // marker frames: the first 100 in order, then the rest from the last back
-    let mut w = ::mcap::WriteOptions::new()
-        .create(std::io::BufWriter::new(
-            std::fs::File::create(&path).unwrap(),
-        ))
-        .unwrap();
-    let schema = w
-        .add_schema(profile::MARKERS_SCHEMA, "jsonschema", b"{}")
-        .unwrap();
-    let md = BTreeMap::from([("rate_hz".into(), "200.0".into())]);
-    let ch = w.add_channel(schema, "/markers", "json", &md).unwrap();
     let n = markers.frames();
     let order: Vec<usize> = (0..100).chain((100..n).rev()).collect();
-    for (seq, &f) in order.iter().enumerate() {
-        let mut m = serde_json::Map::new();
-        for (k, name) in markers.names.iter().enumerate() {
-            let p = markers.positions[k][f];
-            let v = if p[0].is_nan() {
-                serde_json::Value::Null
-            } else {
-                serde_json::json!(p)
-            };
-            m.insert(name.clone(), v);
-        }
-        let body = serde_json::json!({"frame": f + 1, "unit": "m", "markers": m});
-        let t = 7_000_000_000 + f as u64 * 5_000_000;
-        let h = ::mcap::records::MessageHeader {
-            channel_id: ch,
-            sequence: seq as u32,
-            log_time: t,
-            publish_time: t,
-        };
-        w.write_to_known_channel(&h, &serde_json::to_vec(&body).unwrap())
-            .unwrap();
-    }
-    w.finish().unwrap();
-    drop(w);
+    write_marker_messages(
+        &path,
+        "200.0",
+        order.iter().map(|&f| {
+            let mut m = serde_json::Map::new();
+            for (k, name) in markers.names.iter().enumerate() {
+                let p = markers.positions[k][f];
+                let v = if p[0].is_nan() {
+                    serde_json::Value::Null
+                } else {
+                    serde_json::json!(p)
+                };
+                m.insert(name.clone(), v);
+            }
+            let body = serde_json::json!({"frame": f + 1, "unit": "m", "markers": m});
+            (
+                7_000_000_000 + f as u64 * 5_000_000,
+                serde_json::to_vec(&body).unwrap(),
+            )
+        }),
+    );
     let m = profile::read(&path).unwrap().markers.unwrap();
     assert_eq!((m.first_frame, m.start_s, m.frames()), (1, 0.0, n));
     // (the test's JSON objects list markers by name order)
