@@ -29,6 +29,24 @@ import numpy as np
 ROOT = os.path.join("..", "shared", "data", "real")
 
 
+def events(r):
+    """EVENT:USED events as (context, label, time in s = 60 * minutes + seconds
+    of EVENT:TIMES), in file order; without an EVENT group, py-c3d's header
+    events (event_count timings and 4-character labels, no context)."""
+    g = r.get("EVENT")
+    if g is None or g.get("USED") is None:
+        h = r.header
+        return [{"context": "", "label": str(h.event_labels[i]).strip(),
+                 "time_s": float(h.event_timings[i])} for i in range(int(h.event_count))]
+    n = int(g.get("USED").int16_value)
+    strings = lambda name: [str(x).strip() for x in np.asarray(g.get(name).string_array).flatten()] if g.get(name) is not None else []
+    labels, contexts = strings("LABELS"), strings("CONTEXTS")
+    times = np.asarray(g.get("TIMES").float_array, dtype=np.float64).reshape(-1, 2) if g.get("TIMES") is not None else np.zeros((0, 2))
+    return [{"context": contexts[i] if i < len(contexts) else "",
+             "label": labels[i] if i < len(labels) else "",
+             "time_s": float(60.0 * times[i, 0] + times[i, 1])} for i in range(min(n, len(times)))]
+
+
 def one(path):
     with open(path, "rb") as h, warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
@@ -63,6 +81,7 @@ def one(path):
         "analog_channels": int(r.analog_used),
         "analog_per_frame": int(r.header.analog_per_frame),
         "analogs": [],
+        "events": events(r),
     }
     if frames and r.point_used:
         P = np.stack(pts)  # frames x points x 5

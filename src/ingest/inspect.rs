@@ -60,6 +60,9 @@ pub struct FileInfo {
     pub format: &'static str,
     /// Sections in file order.
     pub sections: Vec<SectionInfo>,
+    /// A C3D file's events (left out of the JSON when there are none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<crate::model::Event>,
 }
 
 /// What `inspect` reports: the sections of a CSV file, or the records of an
@@ -94,6 +97,7 @@ pub fn inspect(path: &Path, cfg: &IngestCfg) -> Result<Inspection, IngestError> 
 
 /// Inspect a CSV file.
 fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
+    let mut events = Vec::new();
     let sections = match format {
         Format::ViconCsv => {
             let v = super::vicon_csv::read(
@@ -151,6 +155,7 @@ fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<File
         }
         Format::C3d => {
             let c = super::c3d::read(path, cfg.keep_subject_prefix)?;
+            events = c.events.clone();
             let first = Some(c.first_frame);
             parts_sections(c.markers.as_ref(), c.analog.as_ref(), &c.point_unit, first)
         }
@@ -164,6 +169,7 @@ fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<File
     Ok(FileInfo {
         format: format.name(),
         sections,
+        events,
     })
 }
 
@@ -275,6 +281,13 @@ impl FileInfo {
                     "  {:<w$}  {:>6}  {:>9}  {:>5}",
                     c.name, c.unit, c.file_unit, c.gap_frames
                 );
+            }
+        }
+        if !self.events.is_empty() {
+            let _ = writeln!(out, "\n[events] {}", self.events.len());
+            for e in &self.events {
+                let what = format!("{} {}", e.context, e.label);
+                let _ = writeln!(out, "  {:>9.4} s  {}", e.time_s, what.trim());
             }
         }
         out

@@ -150,6 +150,18 @@ impl Markers {
     }
 }
 
+/// A moment a lab marked in a recording (C3D `EVENT` parameters or the
+/// header's event block: foot strike, movement start...).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Event {
+    /// Where it applies (`Left`, `Right`, `General`; empty when not given).
+    pub context: String,
+    /// What happened (`Foot Strike`, `Start`...).
+    pub label: String,
+    /// Seconds from the start of the capture (the file's own clock).
+    pub time_s: f64,
+}
+
 /// What a recording is for.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum TrialKind {

@@ -64,6 +64,7 @@ fn every_file_py_c3d_reads_gives_its_numbers() {
     let files = r["files"].as_object().unwrap();
     let (mut compared, mut worst_pt, mut worst_an) =
         (0, (0.0f64, String::new()), (0.0f64, String::new()));
+    let mut with_events = 0;
     for (rel_path, want) in files {
         if want.get("skipped").is_some() {
             continue;
@@ -177,9 +178,28 @@ fn every_file_py_c3d_reads_gives_its_numbers() {
             }
             None => assert!(analogs.is_empty(), "{rel_path}: analogs not read"),
         }
+        // EVENT:CONTEXTS, LABELS and TIMES (60 min + s) as py-c3d reads them
+        let events = want["events"].as_array().unwrap();
+        assert_eq!(c.events.len(), events.len(), "{rel_path}: events");
+        for (e, w) in c.events.iter().zip(events) {
+            let key = (e.context.as_str(), e.label.as_str());
+            assert_eq!(
+                key,
+                (w["context"].as_str().unwrap(), w["label"].as_str().unwrap())
+            );
+            assert_eq!(
+                e.time_s,
+                num(&w["time_s"]),
+                "{rel_path}: {} {}",
+                e.context,
+                e.label
+            );
+        }
+        with_events += usize::from(!events.is_empty());
     }
+    assert!(with_events >= 6, "{with_events} files with events");
     println!(
-        "C3D vs py-c3d: {compared} files; largest relative deviation of a point sum {:e} ({}), of an analog sum {:e} ({})",
+        "C3D vs py-c3d: {compared} files ({with_events} with events); largest relative deviation of a point sum {:e} ({}), of an analog sum {:e} ({})",
         worst_pt.0, worst_pt.1, worst_an.0, worst_an.1
     );
     assert!(compared >= 30, "{compared}");

@@ -32,6 +32,7 @@
 //! Events, force-platform geometry and camera masks are not read. [`write`]
 //! writes a trial as C3D (`spinelab convert IN OUT.c3d`).
 
+mod events;
 pub mod params;
 pub mod write;
 
@@ -65,6 +66,8 @@ pub struct C3d {
     pub analog: Option<Signal>,
     /// The declared unit of the points.
     pub point_unit: String,
+    /// The events the file lists (EVENT group, else the header's block).
+    pub events: Vec<crate::model::Event>,
 }
 
 /// Read a C3D file.
@@ -141,6 +144,7 @@ pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
         marker_points,
         analog,
         point_unit,
+        events: events::events(&b, &params),
     })
 }
 

@@ -440,6 +440,24 @@ mod tests {
     use crate::units::Unit;
 
     #[test]
+    fn the_header_event_block_is_read_without_an_event_group() {
+        let (m, sig) = trial(2, 1, 10, 1);
+        let mut bytes = to_c3d(Some(&sig), Some(&m)).unwrap();
+        assert!(parse(&bytes, false).unwrap().events.is_empty());
+        // words 150 (key 12345), 151 (2 events), 153.. (times), 199.. (labels)
+        bytes[298..300].copy_from_slice(&12345u16.to_le_bytes());
+        bytes[300..302].copy_from_slice(&2u16.to_le_bytes());
+        bytes[304..308].copy_from_slice(&0.75f32.to_le_bytes());
+        bytes[308..312].copy_from_slice(&1.5f32.to_le_bytes());
+        bytes[396..400].copy_from_slice(b"RHS ");
+        bytes[400..404].copy_from_slice(b"LTO ");
+        let e = parse(&bytes, false).unwrap().events;
+        let got: Vec<(&str, f64)> = e.iter().map(|e| (e.label.as_str(), e.time_s)).collect();
+        assert_eq!(got, [("RHS", 0.75), ("LTO", 1.5)]);
+        assert!(e.iter().all(|e| e.context.is_empty()));
+    }
+
+    #[test]
     fn labels_read_from_c3d_keep_their_one_dot() {
         let ch = |name: &str, component: &str| Channel {
             description: String::new(),
