@@ -393,6 +393,7 @@ fn assemble(
     });
     let markers = (!l.marker_names.is_empty()).then(|| Markers {
         descriptions: Vec::new(),
+        events: Vec::new(),
         rate_hz,
         first_frame: 1 + (start_s * rate_hz).round() as i64,
         start_s,

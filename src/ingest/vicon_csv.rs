@@ -819,6 +819,7 @@ impl ViconCsv {
         }
         Ok(Some(Markers {
             descriptions: Vec::new(),
+            events: Vec::new(),
             rate_hz: s.rate_hz,
             first_frame: s.first_frame,
             start_s: (s.first_frame - 1) as f64 / s.rate_hz,

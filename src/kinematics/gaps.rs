@@ -162,6 +162,7 @@ mod tests {
     fn markers(n: usize) -> Markers {
         Markers {
             descriptions: Vec::new(),
+            events: Vec::new(),
             rate_hz: 100.0,
             first_frame: 11,
             start_s: 0.1,

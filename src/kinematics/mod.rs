@@ -208,6 +208,7 @@ fn resolve_markers(
 ) -> Result<Markers, KinError> {
     let mut sub = Markers {
         descriptions: Vec::new(),
+        events: Vec::new(),
         rate_hz: markers.rate_hz,
         first_frame: markers.first_frame,
         start_s: markers.start_s,

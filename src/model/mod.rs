@@ -121,6 +121,9 @@ pub struct Markers {
     /// One description per marker (C3D `POINT:DESCRIPTIONS`), or empty when
     /// the format has none.
     pub descriptions: Vec<String>,
+    /// The events the lab marked on the capture's clock (C3D), in the
+    /// file's order; empty when the file has none.
+    pub events: Vec<Event>,
     /// `positions[m][f]` = marker `m` at frame `f`, metres; NaN = gap.
     pub positions: Vec<Vec<[f64; 3]>>,
 }
@@ -152,7 +155,7 @@ impl Markers {
 
 /// A moment a lab marked in a recording (C3D `EVENT` parameters or the
 /// header's event block: foot strike, movement start...).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Event {
     /// Where it applies (`Left`, `Right`, `General`; empty when not given).
     pub context: String,

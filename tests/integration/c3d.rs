@@ -538,7 +538,7 @@ fn real_c3d_files_survive_mcap_and_c3d_round_trips() {
     let mut files = Vec::new();
     c3d_files(&real, &mut files);
     let (mut through_mcap, mut through_c3d, mut refused) = (0, 0, Vec::<String>::new());
-    let (mut described_channels, mut not_volts, mut described_markers) = (0, 0, 0);
+    let (mut described_channels, mut not_volts, mut described_markers, mut events) = (0, 0, 0, 0);
     for path in &files {
         let Ok(c) = c3d::read(path, false) else {
             continue; // the files spinelab refuses are checked elsewhere
@@ -551,6 +551,7 @@ fn real_c3d_files_survive_mcap_and_c3d_round_trips() {
         described_markers += mk.map_or(0, |m| {
             m.descriptions.iter().filter(|d| !d.is_empty()).count()
         });
+        events += mk.map_or(0, |m| m.events.len());
         let back = match spinelab::run::convert::to_mcap(sig, mk, Default::default()) {
             Ok(bytes) => {
                 let len = bytes.len() as u64;
@@ -596,9 +597,10 @@ fn real_c3d_files_survive_mcap_and_c3d_round_trips() {
     assert!(through_c3d >= 30, "{through_c3d}: {refused:#?}");
     // the round trips carried what they must keep, not only blanks and volts
     println!(
-        "{described_channels} described channels, {not_volts} not in V, {described_markers} described markers"
+        "{described_channels} described channels, {not_volts} not in V, {described_markers} described markers, {events} events"
     );
     assert!(described_channels > 100 && not_volts > 100 && described_markers > 100);
+    assert!(events > 100, "{events} events");
 }
 
 fn same_trial_through_mcap(
@@ -629,6 +631,7 @@ fn same_trial_through_mcap(
             a.descriptions, b.descriptions,
             "{name}: marker descriptions"
         );
+        assert_eq!(a.events, b.events, "{name}: events");
         assert_eq!(a.positions.len(), b.positions.len());
         for (k, (p, q)) in a.positions.iter().zip(&b.positions).enumerate() {
             let same = p.len() == q.len()
@@ -677,6 +680,12 @@ fn same_trial_to_f32(
     assert_eq!(mk.is_some(), mk2.is_some(), "{name}: markers");
     if let (Some(a), Some(b)) = (mk, mk2) {
         assert_eq!(a.names, b.names, "{name}: marker names");
+        assert_eq!(a.events.len(), b.events.len(), "{name}: events");
+        for (x, y) in a.events.iter().zip(&b.events) {
+            assert_eq!((&x.context, &x.label), (&y.context, &y.label), "{name}");
+            let tol = 1e-6 * x.time_s.abs().max(1.0);
+            assert!((x.time_s - y.time_s).abs() <= tol, "{name}: {x:?} {y:?}");
+        }
         for k in 0..a.names.len() {
             assert_eq!(described(a, k), described(b, k), "{name}: {}", a.names[k]);
             let top = a.positions[k].iter().flatten().filter(|v| !v.is_nan());

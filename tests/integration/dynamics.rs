@@ -443,6 +443,7 @@ fn chain_markers(
     }
     let markers = Markers {
         descriptions: Vec::new(),
+        events: Vec::new(),
         rate_hz: rate,
         first_frame: 1,
         start_s: 0.0,

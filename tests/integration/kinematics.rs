@@ -100,6 +100,7 @@ fn lab(frames: usize, heading: f64) -> (Markers, Vec<[f64; 5]>) {
     (
         Markers {
             descriptions: Vec::new(),
+            events: Vec::new(),
             rate_hz: RATE,
             first_frame: 1,
             start_s: 0.0,
@@ -254,6 +255,7 @@ fn a_static_trial_gives_the_zero() {
         let (pts, _) = planar(pelvis, lumbar, 0.0);
         Markers {
             descriptions: Vec::new(),
+            events: Vec::new(),
             rate_hz: RATE,
             first_frame: 1,
             start_s: 0.0,
@@ -325,6 +327,7 @@ fn a_thigh_across_the_180_deg_cut_between_static_and_task_trial() {
         }
         Markers {
             descriptions: Vec::new(),
+            events: Vec::new(),
             rate_hz: RATE,
             first_frame: 1,
             start_s: 0.0,

@@ -270,6 +270,7 @@ fn demo_trial() -> (Signal, Markers) {
     positions[1][17] = [f64::NAN; 3];
     let markers = Markers {
         descriptions: Vec::new(),
+        events: Vec::new(),
         rate_hz: 200.0,
         first_frame: 1,
         start_s: 0.0,

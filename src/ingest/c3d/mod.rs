@@ -134,6 +134,11 @@ pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
             h.spf,
         )?)
     };
+    let events = events::events(&b, &params);
+    let markers = markers.map(|m| Markers {
+        events: events.clone(),
+        ..m
+    });
     Ok(C3d {
         encoding: enc,
         float,
@@ -144,7 +149,7 @@ pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
         marker_points,
         analog,
         point_unit,
-        events: events::events(&b, &params),
+        events,
     })
 }
 
@@ -391,6 +396,7 @@ fn read_points(
     let positions = decode_points(b, lay, &keep, to_m, int_scale);
     let markers = Markers {
         descriptions,
+        events: Vec::new(),
         rate_hz: lay.rate_hz,
         first_frame: lay.first,
         start_s: (lay.first - 1) as f64 / lay.rate_hz,

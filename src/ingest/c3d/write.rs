@@ -67,6 +67,8 @@ fn limit(what: &'static str, value: impl ToString, limit: &'static str) -> Write
 enum Data {
     Int(Vec<i16>),
     Float(Vec<f32>),
+    /// Floats as a `[2, n]` array (pairs: EVENT:TIMES as minutes, seconds).
+    Pairs(Vec<f32>),
     Text(Vec<String>),
 }
 
@@ -117,6 +119,12 @@ impl Section {
                     body.extend_from_slice(&x.to_le_bytes());
                 }
             }
+            Data::Pairs(v) => {
+                body.extend_from_slice(&[4, 2, 2, (v.len() / 2) as u8]);
+                for x in v {
+                    body.extend_from_slice(&x.to_le_bytes());
+                }
+            }
             Data::Text(v) => {
                 body.push(0xff);
                 let width = v.iter().map(|s| s.len()).max().unwrap_or(0).max(1);
@@ -136,6 +144,7 @@ impl Section {
         let chunks: Vec<Data> = match data {
             Data::Int(v) => v.chunks(255).map(|c| Data::Int(c.to_vec())).collect(),
             Data::Float(v) => v.chunks(255).map(|c| Data::Float(c.to_vec())).collect(),
+            Data::Pairs(v) => v.chunks(510).map(|c| Data::Pairs(c.to_vec())).collect(),
             Data::Text(v) => v.chunks(255).map(|c| Data::Text(c.to_vec())).collect(),
         };
         for (k, c) in chunks.iter().enumerate() {
@@ -262,6 +271,10 @@ fn check_limits(
     if sh.n_points > 65535 / 4 {
         return Err(limit("the marker count", sh.n_points, "16383"));
     }
+    let events = markers.map_or(0, |m| m.events.len());
+    if events > 255 {
+        return Err(limit("the event count", events, "255"));
+    }
     if sh.channels * sh.spf > 65535 || sh.spf > 65535 {
         let what = "the analog samples per frame";
         return Err(limit(what, sh.channels * sh.spf, "65535"));
@@ -323,6 +336,9 @@ fn parameters(
     sec.group(1, "POINT");
     sec.group(2, "ANALOG");
     sec.group(3, "TRIAL");
+    if let Some(m) = markers.filter(|m| !m.events.is_empty()) {
+        event_parameters(&mut sec, &m.events);
+    }
     sec.param(1, "USED", &Data::Int(vec![sh.n_points as u16 as i16]));
     sec.param(1, "SCALE", &Data::Float(vec![-1.0]));
     sec.param(1, "RATE", &Data::Float(vec![sh.rate as f32]));
@@ -369,6 +385,25 @@ fn analog_parameters(sec: &mut Section, sh: &Shape, signal: Option<&Signal>, lab
         sec.list(2, "SCALE", Data::Float(vec![1.0; channels]));
         sec.list(2, "OFFSET", Data::Int(vec![0; channels]));
     }
+}
+
+/// The `EVENT` group: USED, CONTEXTS, LABELS, and TIMES as (minutes,
+/// seconds) with the whole minutes split off, as Nexus writes them.
+fn event_parameters(sec: &mut Section, events: &[crate::model::Event]) {
+    sec.group(4, "EVENT");
+    sec.param(4, "USED", &Data::Int(vec![events.len() as i16]));
+    let text =
+        |f: fn(&crate::model::Event) -> &str| events.iter().map(|e| f(e).to_string()).collect();
+    sec.list(4, "CONTEXTS", Data::Text(text(|e| &e.context)));
+    sec.list(4, "LABELS", Data::Text(text(|e| &e.label)));
+    let times = events
+        .iter()
+        .flat_map(|e| {
+            let minutes = (e.time_s / 60.0).floor();
+            [minutes as f32, (e.time_s - 60.0 * minutes) as f32]
+        })
+        .collect();
+    sec.list(4, "TIMES", Data::Pairs(times));
 }
 
 /// POINT:DESCRIPTIONS: the markers' own, or empty strings when the trial
@@ -481,6 +516,7 @@ mod tests {
     fn trial(points: usize, channels: usize, frames: usize, spf: usize) -> (Markers, Signal) {
         let markers = Markers {
             descriptions: Vec::new(),
+            events: Vec::new(),
             rate_hz: 200.0,
             first_frame: 101,
             start_s: 100.0 / 200.0,
@@ -578,6 +614,7 @@ mod tests {
             let rate = 100.0;
             let m = Markers {
                 descriptions: Vec::new(),
+                events: Vec::new(),
                 rate_hz: rate,
                 first_frame: first,
                 start_s: (first - 1) as f64 / rate,

@@ -15,7 +15,8 @@
 //!   block's `unit` is then the first channel's, for readers of the plain
 //!   profile;
 //! - the `/markers` channel's metadata may hold `descriptions`, a JSON
-//!   object of marker name to description.
+//!   object of marker name to description, and `events`, a JSON list of
+//!   `{"context", "label", "time_s"}` on the trial's clock (C3D events).
 
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
@@ -163,6 +164,8 @@ struct MarkerStream {
     names: Vec<String>,
     /// The channel's `descriptions` metadata (marker name to description).
     descriptions: Option<BTreeMap<String, String>>,
+    /// The channel's `events` metadata.
+    events: Vec<crate::model::Event>,
     /// The frames that came in order, already as trajectories.
     run: Option<MarkerRun>,
     /// Frames that did not follow the run (held whole, sorted at the end).
@@ -477,11 +480,24 @@ impl Reading {
             })?),
             None => None,
         };
+        let events = match c.metadata.get("events") {
+            Some(e) => serde_json::from_str(e).map_err(|e| {
+                IngestError::file(
+                    path,
+                    ErrorKind::Other(format!(
+                        "channel `{}`: `events` metadata is not a JSON list of {{context, label, time_s}}: {e}",
+                        c.topic
+                    )),
+                )
+            })?,
+            None => Vec::new(),
+        };
         self.markers = Some(MarkerStream {
             topic: c.topic.clone(),
             rate_hz,
             names: Vec::new(),
             descriptions,
+            events,
             run: None,
             frames: Vec::new(),
         });
@@ -949,6 +965,7 @@ fn assemble_markers(
     };
     Ok(Markers {
         descriptions,
+        events: s.events,
         rate_hz: rate,
         first_frame,
         start_s: at(start_ns),
@@ -1165,6 +1182,12 @@ fn write_markers<W: Write + Seek>(
         md.insert(
             "descriptions".to_string(),
             serde_json::to_string(&d).map_err(json_err)?,
+        );
+    }
+    if !m.events.is_empty() {
+        md.insert(
+            "events".to_string(),
+            serde_json::to_string(&m.events).map_err(json_err)?,
         );
     }
     let ch = out.add_channel(schema, "/markers", "json", &md)?;
