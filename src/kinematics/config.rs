@@ -100,11 +100,33 @@ pub struct AngleDef {
     pub flip: bool,
 }
 
+/// What marks the cycles of a trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CycleSource {
+    /// The `signal` angle rising above `onset_deg` and falling back.
+    Angle,
+    /// The file's own events (C3D): `start_event` to the next `end_event`.
+    Events,
+}
+
 /// `[cycles]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CyclesCfg {
-    /// The angle that defines the cycles.
+    /// `angle` (the default) or `events`.
+    pub source: CycleSource,
+    /// With `source = "events"`: the event that starts a cycle, by label
+    /// (`Start`) or context and label (`General Start`).
+    pub start_event: String,
+    /// With `source = "events"`: the event that ends it (the first after
+    /// its start).
+    pub end_event: String,
+    /// With `source = "events"`: the event of maximum flexion, if the lab
+    /// marks one; else the maximum of the `signal` angle between start and
+    /// end.
+    pub max_event: Option<String>,
+    /// The angle that defines the cycles (and their maximum).
     pub signal: String,
     /// Onset when the angle rises above this, degrees; the end when it falls back.
     pub onset_deg: f64,
@@ -119,6 +141,10 @@ pub struct CyclesCfg {
 impl Default for CyclesCfg {
     fn default() -> Self {
         CyclesCfg {
+            source: CycleSource::Angle,
+            start_event: String::new(),
+            end_event: String::new(),
+            max_event: None,
             signal: "trunk".into(),
             onset_deg: 5.0,
             min_duration_s: 1.0,
@@ -267,6 +293,15 @@ impl CyclesCfg {
         p.require(self.points >= 3, "cycles.points", || {
             format!("must be >= 3, got {}", self.points)
         });
+        let events = self.source == CycleSource::Events;
+        for (key, name) in [
+            ("cycles.start_event", &self.start_event),
+            ("cycles.end_event", &self.end_event),
+        ] {
+            p.require(!events || !name.trim().is_empty(), key, || {
+                "must name an event when source = \"events\"".to_string()
+            });
+        }
     }
 }
 

@@ -91,6 +91,69 @@ pub fn find_cycles(
     cycles
 }
 
+/// Whether `e` is the event `name`: its label, or its context and label
+/// (`Left Foot Strike`).
+pub fn event_is(e: &crate::model::Event, name: &str) -> bool {
+    let name = name.trim();
+    e.label == name || format!("{} {}", e.context, e.label).trim() == name
+}
+
+/// The cycles the events mark: each `start` event to the first `end` event
+/// after it (the next cycle may start only after that end); the time of
+/// maximum flexion is the `max` event between them when one is named and
+/// present, else the maximum of `angle_deg` (sampled at `rate_hz` from
+/// `start_s`) between them. A cycle without an end, or shorter than
+/// `min_duration_s`, is not one.
+pub fn from_events(
+    events: &[crate::model::Event],
+    names: (&str, &str, Option<&str>),
+    angle_deg: &[f64],
+    rate_hz: f64,
+    start_s: f64,
+    min_duration_s: f64,
+) -> Vec<Cycle> {
+    let (start, end, max) = names;
+    let mut ev: Vec<&crate::model::Event> = events.iter().collect();
+    ev.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    let mut cycles = Vec::new();
+    let mut after = f64::NEG_INFINITY;
+    for (i, s) in ev.iter().enumerate() {
+        if !event_is(s, start) || s.time_s < after {
+            continue;
+        }
+        let Some(e) = ev[i + 1..].iter().find(|e| event_is(e, end)) else {
+            break;
+        };
+        let (t0, t1) = (s.time_s, e.time_s);
+        after = t1;
+        // the angle's maximum over the frames between the two events
+        let frame = |t: f64| ((t - start_s) * rate_hz).clamp(0.0, angle_deg.len() as f64);
+        let (from, to) = (frame(t0).ceil() as usize, frame(t1).floor() as usize);
+        let window = &angle_deg[from.min(to)..(to + 1).min(angle_deg.len())];
+        let (k, max_deg) = window
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |b, (k, &v)| if v > b.1 { (k, v) } else { b },
+            );
+        let marked = max.and_then(|m| {
+            ev.iter()
+                .find(|x| event_is(x, m) && x.time_s > t0 && x.time_s < t1)
+        });
+        let t_max = marked.map_or(start_s + (from + k) as f64 / rate_hz, |x| x.time_s);
+        if t1 - t0 >= min_duration_s && max_deg.is_finite() {
+            cycles.push(Cycle {
+                t_onset: t0,
+                t_max,
+                t_end: t1,
+                max_deg,
+            });
+        }
+    }
+    cycles
+}
+
 /// The time of normalised point k of `points` in a cycle.
 pub fn warp_time(c: &Cycle, k: usize, points: usize, warp: Warp) -> f64 {
     let p = k as f64 / (points - 1) as f64;
@@ -144,6 +207,54 @@ pub fn window(c: &Cycle, rate_hz: f64, start_s: f64, len: usize) -> (usize, usiz
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn ev(context: &str, label: &str, time_s: f64) -> crate::model::Event {
+        crate::model::Event {
+            context: context.into(),
+            label: label.into(),
+            time_s,
+        }
+    }
+
+    #[test]
+    fn events_mark_cycles_from_start_to_the_next_end() {
+        // two stoops at 100 Hz from t = 0.5 s: peaks of 60 deg at 2.0 s and 6.0 s
+        let angle: Vec<f64> = (0..900)
+            .map(|i| {
+                let t = 0.5 + i as f64 / 100.0;
+                60.0 * ((-(t - 2.0f64).powi(2)).exp() + (-(t - 6.0f64).powi(2)).exp())
+            })
+            .collect();
+        let events = [
+            ev("General", "Start", 5.0),
+            ev("General", "End", 7.2),
+            ev("General", "Start", 1.0),
+            ev("General", "Start", 1.1), // inside a cycle: not a second one
+            ev("General", "End", 3.0),
+            ev("General", "Bottom", 5.9),
+            ev("General", "Start", 8.0), // no end after it
+        ];
+        let c = from_events(&events, ("Start", "End", None), &angle, 100.0, 0.5, 1.0);
+        let got: Vec<(f64, f64, f64)> = c.iter().map(|c| (c.t_onset, c.t_max, c.t_end)).collect();
+        assert_eq!(got, [(1.0, 2.0, 3.0), (5.0, 6.0, 7.2)]);
+        assert!((c[0].max_deg - 60.0).abs() < 1e-3);
+        // a marked maximum, context and label, and the minimum duration
+        let names = ("General Start", "General End", Some("Bottom"));
+        let c = from_events(&events, names, &angle, 100.0, 0.5, 2.1);
+        assert_eq!(c.len(), 1);
+        assert_eq!((c[0].t_onset, c[0].t_max, c[0].t_end), (5.0, 5.9, 7.2));
+        assert!(
+            from_events(
+                &events,
+                ("Left Start", "End", None),
+                &angle,
+                100.0,
+                0.5,
+                1.0
+            )
+            .is_empty()
+        );
+    }
 
     fn bump(n: usize, rate: f64) -> Vec<f64> {
         // 0 until 1 s, then a half sine of 4 s peaking at 3 s with 80 deg

@@ -81,6 +81,18 @@ pub enum KinError {
         /// The angle's maximum.
         max_deg: f64,
     },
+    /// `[cycles] source = "events"` and the file's events mark no cycle.
+    #[error(
+        "no cycle from event `{start}` to event `{end}` (of at least the minimum duration); the file's events: {have}"
+    )]
+    NoEventCycle {
+        /// The start event named.
+        start: String,
+        /// The end event named.
+        end: String,
+        /// The distinct events of the file (`none` without any).
+        have: String,
+    },
     /// The cycle angle is unusable (its markers have unfillable gaps).
     #[error("the cycle angle `{0}` cannot be computed (markers with unfillable gaps)")]
     CycleAngleExcluded(String),
@@ -413,6 +425,26 @@ fn raw_angle(planar: &Planar, def: &AngleDef, bad: &BTreeSet<String>) -> Option<
     Some(a)
 }
 
+/// The error of a trial whose events mark no cycle, listing the events it has.
+fn no_event_cycle(markers: &Markers, cy: &config::CyclesCfg) -> KinError {
+    let mut have: Vec<String> = markers
+        .events
+        .iter()
+        .map(|e| format!("{} {}", e.context, e.label).trim().to_string())
+        .collect();
+    have.sort();
+    have.dedup();
+    KinError::NoEventCycle {
+        start: cy.start_event.clone(),
+        end: cy.end_event.clone(),
+        have: if have.is_empty() {
+            "none".into()
+        } else {
+            have.join(", ")
+        },
+    }
+}
+
 /// Run the kinematics of one trial. `lowpass` is the marker low-pass designed at
 /// the marker rate. Angles are zeroed on the first `plane.standing_s` seconds.
 pub fn process(markers: &Markers, p: KinCfg<'_>, lowpass: &Sos) -> Result<KinematicsOut, KinError> {
@@ -472,13 +504,36 @@ pub fn process_with(
     let Some(c) = out_angles.iter().find(|c| &c.name == signal) else {
         return Err(KinError::CycleAngleExcluded(signal.clone()));
     };
-    let cycles = cycles::find_cycles(
-        &c.values,
-        planar.rate_hz,
-        planar.start_s,
-        p.cycles.onset_deg,
-        p.cycles.min_duration_s,
-    );
+    let cycles = match p.cycles.source {
+        config::CycleSource::Angle => cycles::find_cycles(
+            &c.values,
+            planar.rate_hz,
+            planar.start_s,
+            p.cycles.onset_deg,
+            p.cycles.min_duration_s,
+        ),
+        config::CycleSource::Events => {
+            let cy = &p.cycles;
+            let names = (
+                cy.start_event.as_str(),
+                cy.end_event.as_str(),
+                cy.max_event.as_deref(),
+            );
+            let (rate, start) = (planar.rate_hz, planar.start_s);
+            let found = cycles::from_events(
+                &markers.events,
+                names,
+                &c.values,
+                rate,
+                start,
+                cy.min_duration_s,
+            );
+            if found.is_empty() {
+                return Err(no_event_cycle(markers, cy));
+            }
+            found
+        }
+    };
     if cycles.is_empty() {
         return Err(KinError::NoCycle {
             angle: signal.clone(),

@@ -177,6 +177,24 @@ mod tests {
     }
 
     #[test]
+    fn cycles_from_events_need_their_event_names() {
+        let text = "[cycles]\nsource = \"events\"\nend_event = \"End\"\n";
+        let e = Pipeline::from_toml(text, Path::new("p.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("cycles.start_event") && e.contains("must name an event"),
+            "{e}"
+        );
+        assert!(!e.contains("cycles.end_event"), "{e}");
+        let ok = "[cycles]\nsource = \"events\"\nstart_event = \"Start\"\nend_event = \"End\"\n";
+        assert!(Pipeline::from_toml(ok, Path::new("p.toml")).is_ok());
+        let e = Pipeline::from_toml("[cycles]\nsource = \"frames\"\n", Path::new("p.toml"))
+            .unwrap_err();
+        assert!(e.to_string().contains("p.toml:2"), "{e}");
+    }
+
+    #[test]
     fn invalid_values_name_the_key() {
         let e = Pipeline::from_toml("[emg]\nbandpass_hz = [450.0, 20.0]\n", Path::new("p.toml"))
             .unwrap_err();

@@ -4,6 +4,7 @@
 
 use crate::emg::SpectrumWindow;
 use crate::format::{count, fixed};
+use crate::kinematics::config::CycleSource;
 use crate::kinematics::cycles::Warp;
 use crate::outcome::{Failure, SessionResult};
 use crate::pipeline::{
@@ -266,10 +267,25 @@ fn kinematics_section(t: &mut String, p: &Pipeline) {
     if p.angles.contains_key("lumbar") {
         t.push_str("The lumbar angle is the chord between two skin markers relative to the pelvis, not a sum of intervertebral rotations: it reads less than radiographic or multi-marker lumbar flexion (about 40–60° at full stoop in healthy adults). ");
     }
+    let cy = &p.cycles;
+    let cycle = match cy.source {
+        CycleSource::Angle => format!(
+            "A flexion–extension cycle began when the {} angle rose above {} deg and ended when it fell back below",
+            cy.signal,
+            g(cy.onset_deg)
+        ),
+        CycleSource::Events => format!(
+            "A flexion–extension cycle ran from each `{}` event marked in the recording to the next `{}` event, with maximum flexion at {}",
+            cy.start_event,
+            cy.end_event,
+            match &cy.max_event {
+                Some(m) => format!("the `{m}` event between them"),
+                None => format!("the maximum of the {} angle between them", cy.signal),
+            }
+        ),
+    };
     t.push_str(&format!(
-        "A flexion–extension cycle began when the {} angle rose above {} deg and ended when it fell back below (cycles shorter than {} s ignored). Curves were time-normalised to {} points per cycle{}.\n\n",
-        p.cycles.signal,
-        g(p.cycles.onset_deg),
+        "{cycle} (cycles shorter than {} s ignored). Curves were time-normalised to {} points per cycle{}.\n\n",
         g(p.cycles.min_duration_s),
         p.cycles.points,
         match p.cycles.warp {

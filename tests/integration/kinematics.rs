@@ -358,3 +358,44 @@ fn a_thigh_across_the_180_deg_cut_between_static_and_task_trial() {
         }
     }
 }
+
+#[test]
+fn events_at_the_angle_cycle_give_the_same_cycle() {
+    // the known motion's angle cycle, then the same trial with a Start and an
+    // End event at its crossings and `[cycles] source = "events"`: the same
+    // onset, end, maximum and its time (the same frames between them)
+    let mut p = pipeline();
+    let lowpass = butter(2, Band::Lowpass(6.0), RATE).unwrap();
+    let (mut m, _) = lab(1200, 0.7);
+    let by_angle = kinematics::process(&m, p.kinematics(), &lowpass)
+        .unwrap()
+        .cycles;
+    assert_eq!(by_angle.len(), 1);
+    let c = by_angle[0];
+    let ev = |label: &str, time_s: f64| spinelab::model::Event {
+        context: "General".into(),
+        label: label.into(),
+        time_s,
+    };
+    m.events = vec![ev("Start", c.t_onset), ev("End", c.t_end)];
+    p.cycles.source = spinelab::kinematics::config::CycleSource::Events;
+    p.cycles.start_event = "General Start".into();
+    p.cycles.end_event = "End".into();
+    let by_events = kinematics::process(&m, p.kinematics(), &lowpass)
+        .unwrap()
+        .cycles;
+    assert_eq!(by_events, by_angle);
+    // events that mark nothing: the error lists the events the trial has
+    m.events = vec![ev("End", 0.5), ev("Foot Off", 1.0)];
+    let e = kinematics::process(&m, p.kinematics(), &lowpass)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no cycle from event `General Start` to event `End`"),
+        "{e}"
+    );
+    assert!(
+        e.ends_with("the file's events: General End, General Foot Off"),
+        "{e}"
+    );
+}
