@@ -425,6 +425,52 @@ fn raw_angle(planar: &Planar, def: &AngleDef, bad: &BTreeSet<String>) -> Option<
     Some(a)
 }
 
+/// The cycles of a trial by the `[cycles]` rule: the cycle angle's crossings
+/// of `onset_deg`, or the trial's events; none is an error saying why.
+fn trial_cycles(
+    markers: &Markers,
+    cy: &config::CyclesCfg,
+    angles: &[Curve],
+    rate_hz: f64,
+    start_s: f64,
+) -> Result<Vec<Cycle>, KinError> {
+    let Some(c) = angles.iter().find(|c| c.name == cy.signal) else {
+        return Err(KinError::CycleAngleExcluded(cy.signal.clone()));
+    };
+    let found = match cy.source {
+        config::CycleSource::Angle => {
+            cycles::find_cycles(&c.values, rate_hz, start_s, cy.onset_deg, cy.min_duration_s)
+        }
+        config::CycleSource::Events => {
+            let names = (
+                cy.start_event.as_str(),
+                cy.end_event.as_str(),
+                cy.max_event.as_deref(),
+            );
+            let found = cycles::from_events(
+                &markers.events,
+                names,
+                &c.values,
+                rate_hz,
+                start_s,
+                cy.min_duration_s,
+            );
+            if found.is_empty() {
+                return Err(no_event_cycle(markers, cy));
+            }
+            found
+        }
+    };
+    if found.is_empty() {
+        return Err(KinError::NoCycle {
+            angle: cy.signal.clone(),
+            onset_deg: cy.onset_deg,
+            max_deg: c.values.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)),
+        });
+    }
+    Ok(found)
+}
+
 /// The error of a trial whose events mark no cycle, listing the events it has.
 fn no_event_cycle(markers: &Markers, cy: &config::CyclesCfg) -> KinError {
     let mut have: Vec<String> = markers
@@ -499,48 +545,13 @@ pub fn process_with(
         });
     }
 
-    // cycles
-    let signal = &p.cycles.signal;
-    let Some(c) = out_angles.iter().find(|c| &c.name == signal) else {
-        return Err(KinError::CycleAngleExcluded(signal.clone()));
-    };
-    let cycles = match p.cycles.source {
-        config::CycleSource::Angle => cycles::find_cycles(
-            &c.values,
-            planar.rate_hz,
-            planar.start_s,
-            p.cycles.onset_deg,
-            p.cycles.min_duration_s,
-        ),
-        config::CycleSource::Events => {
-            let cy = &p.cycles;
-            let names = (
-                cy.start_event.as_str(),
-                cy.end_event.as_str(),
-                cy.max_event.as_deref(),
-            );
-            let (rate, start) = (planar.rate_hz, planar.start_s);
-            let found = cycles::from_events(
-                &markers.events,
-                names,
-                &c.values,
-                rate,
-                start,
-                cy.min_duration_s,
-            );
-            if found.is_empty() {
-                return Err(no_event_cycle(markers, cy));
-            }
-            found
-        }
-    };
-    if cycles.is_empty() {
-        return Err(KinError::NoCycle {
-            angle: signal.clone(),
-            onset_deg: p.cycles.onset_deg,
-            max_deg: c.values.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)),
-        });
-    }
+    let cycles = trial_cycles(
+        markers,
+        p.cycles,
+        &out_angles,
+        planar.rate_hz,
+        planar.start_s,
+    )?;
     Ok(KinematicsOut {
         planar,
         frame,

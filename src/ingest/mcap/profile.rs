@@ -41,6 +41,28 @@ pub const WRITER_ORIGIN_NS: u64 = 1_700_000_000_000_000_000;
 const MARKERS_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.Markers","type":"object","required":["frame","unit","markers"],"properties":{"frame":{"type":"integer"},"unit":{"type":"string"},"markers":{"type":"object","additionalProperties":{"oneOf":[{"type":"null"},{"type":"array","items":{"type":"number"},"minItems":3,"maxItems":3}]}}}}"#;
 const EMG_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.EmgBlock","type":"object","required":["t0_ns","rate_hz","unit","channels","samples"],"properties":{"t0_ns":{"type":"integer"},"rate_hz":{"type":"number"},"unit":{"type":"string"},"channels":{"type":"array","items":{"type":"string"}},"units":{"type":"array","items":{"type":"string"}},"file_units":{"type":"array","items":{"type":"string"}},"descriptions":{"type":"array","items":{"type":"string"}},"samples":{"type":"array","items":{"type":"array","items":{"type":"number"}}}}}"#;
 
+/// A channel's metadata entry `key` read as JSON (`None` when absent); an
+/// entry that is not `what` is an error naming the channel.
+fn json_metadata<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    c: &::mcap::records::Channel,
+    key: &str,
+    what: &str,
+) -> Result<Option<T>, IngestError> {
+    let Some(text) = c.metadata.get(key) else {
+        return Ok(None);
+    };
+    serde_json::from_str(text).map(Some).map_err(|e| {
+        IngestError::file(
+            path,
+            ErrorKind::Other(format!(
+                "channel `{}`: `{key}` metadata is not {what}: {e}",
+                c.topic
+            )),
+        )
+    })
+}
+
 /// Marker frame interval jitter allowed, as a fraction of the frame period.
 pub const JITTER: f64 = 0.25;
 
@@ -468,30 +490,9 @@ impl Reading {
             }
             None => None,
         };
-        let descriptions = match c.metadata.get("descriptions") {
-            Some(d) => Some(serde_json::from_str(d).map_err(|e| {
-                IngestError::file(
-                    path,
-                    ErrorKind::Other(format!(
-                        "channel `{}`: `descriptions` metadata is not a JSON object of strings: {e}",
-                        c.topic
-                    )),
-                )
-            })?),
-            None => None,
-        };
-        let events = match c.metadata.get("events") {
-            Some(e) => serde_json::from_str(e).map_err(|e| {
-                IngestError::file(
-                    path,
-                    ErrorKind::Other(format!(
-                        "channel `{}`: `events` metadata is not a JSON list of {{context, label, time_s}}: {e}",
-                        c.topic
-                    )),
-                )
-            })?,
-            None => Vec::new(),
-        };
+        let descriptions = json_metadata(path, c, "descriptions", "a JSON object of strings")?;
+        let events = json_metadata(path, c, "events", "a JSON list of {context, label, time_s}")?
+            .unwrap_or_default();
         self.markers = Some(MarkerStream {
             topic: c.topic.clone(),
             rate_hz,
