@@ -104,6 +104,15 @@ fn detect_in<R: BufRead>(path: &Path, head: &[u8], text: R) -> Result<Format, In
         let d = lines::sniff_delimiter(line);
         let cells = lines::header_cells(line, d);
         let Some(f) = &first else {
+            if let Some(which) = delsys_layout(&cells) {
+                // said plainly, rather than a tidy-CSV error on its first line
+                return Err(IngestError::file(
+                    path,
+                    ErrorKind::Other(format!(
+                        "a Delsys {which} export, which spinelab does not read yet; export the trial as C3D, or as a tidy CSV with a time column"
+                    )),
+                ));
+            }
             first = Some(cells);
             continue;
         };
@@ -123,6 +132,18 @@ fn detect_in<R: BufRead>(path: &Path, head: &[u8], text: R) -> Result<Format, In
         Some(_) if ext == "csv" => Ok(Format::TidyCsv),
         Some(_) => Err(IngestError::file(path, ErrorKind::UnknownFormat)),
     }
+}
+
+/// The Delsys export a first line announces: Trigno Discover starts with
+/// `Application:, Trigno Discover (...)`, EMGworks with a time column `X[s]`
+/// before each signal.
+fn delsys_layout(first: &[String]) -> Option<&'static str> {
+    let cell = |i: usize| first.get(i).map_or("", |c| c.trim());
+    if cell(0) == "Application:" && cell(1).starts_with("Trigno") {
+        return Some("Trigno Discover");
+    }
+    (cell(0) == "X[s]" && first.iter().filter(|c| c.trim() == "X[s]").count() > 1)
+        .then_some("EMGworks")
 }
 
 /// The EMG/analog signal and the markers of a file already read into memory

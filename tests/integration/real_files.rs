@@ -241,13 +241,33 @@ fn every_real_file_reads_or_fails_cleanly() {
 }
 
 #[test]
-fn delsys_exports_fail_with_a_located_message() {
+fn delsys_exports_are_refused_naming_their_layout() {
+    // not read yet (issue 18): each of the folder's exports is refused with
+    // the layout it has, not a tidy-CSV error on its first line
     let Some(real) = real_data() else { return };
-    // EMGworks repeats its `X[s]` time column per signal: not a tidy CSV
-    let e = ingest::read_parts(
-        &real.join("delsys-namburi/emgworks.csv"),
-        &IngestCfg::default(),
-    )
-    .unwrap_err();
-    assert!(e.line.is_some() && e.column.is_some(), "{e}");
+    let dir = real.join("delsys-namburi");
+    let mut seen = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "csv") {
+            continue;
+        }
+        let e = ingest::read_parts(&p, &IngestCfg::default())
+            .unwrap_err()
+            .to_string();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        let which = if name.starts_with("emgworks") {
+            "EMGworks"
+        } else {
+            "Trigno Discover"
+        };
+        assert!(
+            e.contains(&format!(
+                "a Delsys {which} export, which spinelab does not read yet"
+            )),
+            "{e}"
+        );
+        seen += 1;
+    }
+    assert_eq!(seen, 7);
 }
