@@ -443,3 +443,40 @@ fn utf16_text_is_named_not_parsed() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn line_ends_in_any_mix_read_as_uniform() {
+    // LF, CRLF, and both alternating line by line: the same trial
+    let mixed = |text: &str| -> String {
+        text.lines()
+            .enumerate()
+            .map(|(i, l)| format!("{l}{}", if i % 2 == 0 { "\r\n" } else { "\n" }))
+            .collect()
+    };
+    let lf = vicon_csv::read_from(
+        GOOD.as_bytes(),
+        Path::new("a.csv"),
+        &ViconOptions::default(),
+    )
+    .unwrap();
+    let crlf = GOOD.replace('\n', "\r\n");
+    for text in [crlf, mixed(GOOD)] {
+        let v = vicon_csv::read_from(
+            text.as_bytes(),
+            Path::new("b.csv"),
+            &ViconOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(format!("{v:?}"), format!("{lf:?}"));
+    }
+    let tidy_text: String = (0..50)
+        .map(|i| format!("{},{}\n", i as f64 / 100.0, i as f64 * 1e-4))
+        .collect();
+    let tidy_text = format!("t,LES\n{tidy_text}");
+    let read = |t: &str| {
+        tidy_csv::read_from(t.as_bytes(), Path::new("t.csv"), &TidyOptions::default()).unwrap()
+    };
+    let (a, b) = (read(&tidy_text), read(&mixed(&tidy_text)));
+    assert_eq!(format!("{:?}", a.signal), format!("{:?}", b.signal));
+    assert_eq!(a.signal.unwrap().len(), 50);
+}
