@@ -116,7 +116,15 @@ fn one_trial(
 ) -> Result<TrialResult, Cause> {
     let file = session.dir.join(&meta.file);
     let stage = |e: TrialError| Cause::stage(&file, e);
-    let (emg, markers) = source.read(&meta.file)?;
+    let (mut emg, markers) = source.read(&meta.file)?;
+    if let Some((emg_file, offset)) = &meta.emg {
+        // the paired export's channels, on the markers' clock (whatever the
+        // marker file itself holds of analog channels is left aside)
+        emg = source.read(emg_file)?.0.map(|mut s| {
+            s.start_s += offset;
+            s
+        });
+    }
     let trial = crate::model::Trial {
         meta: meta.clone(),
         emg,

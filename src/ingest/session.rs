@@ -6,6 +6,9 @@
 //! height_m = 1.76
 //! [[trial]]
 //! file = "noexo_0kg_1.csv"   # relative to the session folder; must stay inside it
+//!                            # (or: markers = "...", emg = "...", emg_offset_s = 0.0:
+//!                            # an EMG export beside the marker file, its time 0
+//!                            # at emg_offset_s on the markers' clock)
 //! exo = false
 //! load_kg = 0.0
 //! repetition = 1
@@ -61,7 +64,15 @@ struct SessionFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TrialEntry {
-    file: String,
+    /// The trial's file (markers and EMG in one); or `markers` with `emg`.
+    file: Option<String>,
+    /// The marker file of a trial whose EMG is a file of its own.
+    markers: Option<String>,
+    /// That EMG file (any format spinelab reads).
+    emg: Option<String>,
+    /// Where the EMG file's time 0 falls on the marker file's clock, s.
+    #[serde(default)]
+    emg_offset_s: Option<f64>,
     exo: bool,
     load_kg: f64,
     repetition: u32,
@@ -171,7 +182,7 @@ fn listed_trials(f: &SessionFile, dir: &Path, path: &Path) -> Result<Vec<TrialMe
     let mut trials = Vec::new();
     for (i, t) in f.trial.iter().enumerate() {
         let key = format!("trial[{i}]");
-        let file = checked_path(dir, path, &format!("{key}.file"), &t.file)?;
+        let (file, emg) = trial_files(t, dir, path, &key)?;
         if !(t.load_kg >= 0.0 && t.load_kg.is_finite()) {
             return Err(invalid(
                 format!("{key}.load_kg"),
@@ -184,9 +195,62 @@ fn listed_trials(f: &SessionFile, dir: &Path, path: &Path) -> Result<Vec<TrialMe
                 "repetitions count from 1".into(),
             ));
         }
-        trials.push(task_trial(&f.subject, file, t.exo, t.load_kg, t.repetition));
+        let mut trial = task_trial(&f.subject, file, t.exo, t.load_kg, t.repetition);
+        trial.emg = emg;
+        trials.push(trial);
     }
     Ok(trials)
+}
+
+/// A `[[trial]]`'s files: `file` alone, or `markers` with `emg` (and its
+/// optional `emg_offset_s`, 0 by default).
+fn trial_files(
+    t: &TrialEntry,
+    dir: &Path,
+    path: &Path,
+    key: &str,
+) -> Result<(PathBuf, Option<(PathBuf, f64)>), ConfigError> {
+    let invalid =
+        |k: &str, msg: &str| ConfigError::invalid(path, format!("{key}.{k}"), msg.to_string());
+    match (&t.file, &t.markers, &t.emg) {
+        (Some(f), None, None) => {
+            if t.emg_offset_s.is_some() {
+                return Err(invalid(
+                    "emg_offset_s",
+                    "needs `emg` (and `markers` instead of `file`)",
+                ));
+            }
+            Ok((checked_path(dir, path, &format!("{key}.file"), f)?, None))
+        }
+        (None, Some(m), Some(e)) => {
+            let offset = t.emg_offset_s.unwrap_or(0.0);
+            if !offset.is_finite() {
+                return Err(invalid(
+                    "emg_offset_s",
+                    "must be a finite number of seconds",
+                ));
+            }
+            let markers = checked_path(dir, path, &format!("{key}.markers"), m)?;
+            let emg = checked_path(dir, path, &format!("{key}.emg"), e)?;
+            Ok((markers, Some((emg, offset))))
+        }
+        (Some(_), _, _) => Err(invalid(
+            "file",
+            "give either `file`, or `markers` and `emg`, not both",
+        )),
+        (None, Some(_), None) => Err(invalid(
+            "emg",
+            "missing: `markers` needs `emg` (else use `file`)",
+        )),
+        (None, None, Some(_)) => Err(invalid(
+            "markers",
+            "missing: `emg` needs `markers` (else use `file`)",
+        )),
+        (None, None, None) => Err(invalid(
+            "file",
+            "missing: give `file`, or `markers` and `emg`",
+        )),
+    }
 }
 
 /// The MVC trials listed as `[[mvc]]` (no `muscles` = all of `muscles`).
@@ -321,6 +385,7 @@ fn task_trial(subject: &str, file: PathBuf, exo: bool, load_kg: f64, repetition:
         exo,
         load_kg,
         repetition,
+        emg: None,
     }
 }
 
@@ -345,6 +410,7 @@ fn mvc_trial(
         exo: false,
         load_kg: 0.0,
         repetition: 1,
+        emg: None,
     })
 }
 
@@ -628,6 +694,46 @@ mod tests {
         );
         std::fs::remove_dir_all(dir).unwrap();
         std::fs::remove_file(outside).unwrap();
+    }
+
+    #[test]
+    fn a_trial_is_a_file_or_markers_with_emg() {
+        let (cfg, muscles) = defaults();
+        let p = Rules {
+            session: &cfg,
+            muscles: &muscles,
+        };
+        let dir = folder("pairs", &["m.csv", "e.csv"]);
+        let head = "subject = \"S01\"\nmass_kg = 70.0\nheight_m = 1.7\n[[trial]]\nexo = true\nload_kg = 0.0\nrepetition = 1\n";
+        let session = |files: &str| {
+            parse_session(
+                &format!("{head}{files}"),
+                &dir,
+                &dir.join("session.toml"),
+                &p,
+            )
+        };
+        let s = session("markers = \"m.csv\"\nemg = \"e.csv\"\nemg_offset_s = -0.25\n").unwrap();
+        assert_eq!(s.trials[0].file, PathBuf::from("m.csv"));
+        assert_eq!(s.trials[0].emg, Some((PathBuf::from("e.csv"), -0.25)));
+        assert_eq!(s.trials[0].id, "m");
+        for (files, words) in [
+            (
+                "file = \"m.csv\"\nemg = \"e.csv\"\n",
+                "trial[0].file`: give either `file`, or `markers` and `emg`",
+            ),
+            ("markers = \"m.csv\"\n", "trial[0].emg`: missing"),
+            ("emg = \"e.csv\"\n", "trial[0].markers`: missing"),
+            (
+                "file = \"m.csv\"\nemg_offset_s = 1.0\n",
+                "trial[0].emg_offset_s`: needs `emg`",
+            ),
+            ("", "trial[0].file`: missing"),
+        ] {
+            let e = session(files).unwrap_err().to_string();
+            assert!(e.contains(words), "{files}: {e}");
+        }
+        std::fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]

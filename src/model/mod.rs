@@ -194,6 +194,16 @@ pub struct TrialMeta {
     pub load_kg: f64,
     /// Repetition number, from 1.
     pub repetition: u32,
+    /// An EMG export recorded beside `file` (which then gives the markers),
+    /// and the time of the EMG's own zero on the markers' clock, s.
+    pub emg: Option<(PathBuf, f64)>,
+}
+
+impl TrialMeta {
+    /// The files the trial reads: `file`, and its paired EMG export.
+    pub fn files(&self) -> impl Iterator<Item = &std::path::Path> {
+        std::iter::once(self.file.as_path()).chain(self.emg.as_ref().map(|(e, _)| e.as_path()))
+    }
 }
 
 /// The data of one trial: EMG and markers as the file holds them.

@@ -158,7 +158,7 @@ fn analyse(
         .mvc
         .iter()
         .chain(&session.trials)
-        .map(|t| t.file.as_path())
+        .flat_map(crate::model::TrialMeta::files)
         .chain(session.static_trial.as_deref());
     result.inputs.extend(files.inputs(read_order));
     result.warnings.splice(0..0, planned.unused);

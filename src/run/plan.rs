@@ -154,7 +154,7 @@ pub fn unused_files(s: &Session) -> Vec<Warning> {
         .trials
         .iter()
         .chain(&s.mvc)
-        .map(|t| t.file.as_path())
+        .flat_map(crate::model::TrialMeta::files)
         .chain(s.static_trial.as_deref())
         .chain([Path::new("session.toml")])
         .collect();

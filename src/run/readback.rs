@@ -207,6 +207,7 @@ fn trials_of(
                     exo: r.exo,
                     load_kg: r.load_kg,
                     repetition: r.repetition,
+                    emg: None,
                 },
                 metrics: Vec::new(),
                 qc: qc.iter().filter(|q| q.trial == r.trial).cloned().collect(),

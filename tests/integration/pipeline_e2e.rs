@@ -807,3 +807,83 @@ fn one_fixture_trial_matches_a_numpy_pass_over_its_file() {
     }
     w.report("one trial against numpy/scipy (relative)");
 }
+
+#[test]
+fn an_emg_export_paired_with_its_marker_file_gives_the_same_metrics() {
+    // S01's exo_8kg_1 with its EMG moved to a tidy CSV of its own (time from
+    // 0, written by this test from the export's text) and paired in
+    // session.toml with `emg_offset_s = 1.0` (the export's first frame, 101
+    // at 100 Hz, is at 1.0 s): every metric of the session as without the
+    // pairing (the tidy file's rate comes from its time column: to 1e-9)
+    let study = temp("paired-study");
+    let mut files = BTreeMap::new();
+    files_under(&fixture(), &fixture(), &mut files);
+    for (k, v) in &files {
+        let p = study.join(k);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, v).unwrap();
+    }
+    let s01 = study.join("S01");
+    let text = std::fs::read_to_string(s01.join("exo_8kg_1.csv")).unwrap();
+    let mut tidy = String::from("t,TES,LES,RA\n");
+    let rows = text.lines().skip(5).take_while(|l| !l.trim().is_empty());
+    for (i, line) in rows.enumerate() {
+        let c: Vec<&str> = line.split(',').collect();
+        tidy.push_str(&format!(
+            "{},{},{},{}\n",
+            i as f64 / 2000.0,
+            c[2],
+            c[3],
+            c[4]
+        ));
+    }
+    std::fs::write(s01.join("emg_exo_8kg_1.csv"), tidy).unwrap();
+    let mut toml = std::fs::read_to_string(s01.join("session.toml")).unwrap();
+    toml.push_str("[[trial]]\nmarkers = \"exo_8kg_1.csv\"\nemg = \"emg_exo_8kg_1.csv\"\nemg_offset_s = 1.0\nexo = true\nload_kg = 8.0\nrepetition = 1\n");
+    for (f, exo, rep) in [
+        ("exo_8kg_2", true, 2),
+        ("noexo_8kg_1", false, 1),
+        ("noexo_8kg_2", false, 2),
+    ] {
+        toml.push_str(&format!(
+            "[[trial]]\nfile = \"{f}.csv\"\nexo = {exo}\nload_kg = 8.0\nrepetition = {rep}\n"
+        ));
+    }
+    std::fs::write(s01.join("session.toml"), toml).unwrap();
+    let (a, b) = (temp("paired-a"), temp("paired-b"));
+    let opts = |out: &Path| RunOptions {
+        out: out.to_path_buf(),
+        signals: false,
+        base: None,
+        strict: true,
+    };
+    let p = Pipeline::default();
+    let q = spinelab::run::Quiet;
+    let plain = run_study(&fixture(), &p, &opts(&a), &q).unwrap();
+    let paired = run_study(&study, &p, &opts(&b), &q).unwrap();
+    let rows = |r: &spinelab::outcome::StudyResult| -> BTreeMap<String, f64> {
+        r.sessions[0]
+            .metrics()
+            .map(|m| (format!("{} {:?} {}", m.trial, m.cycle, m.variable), m.value))
+            .collect()
+    };
+    let (x, y) = (rows(&plain), rows(&paired));
+    assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>());
+    let mut emg_rows = 0;
+    for (k, v) in &x {
+        let w = y[k];
+        let same = (v.is_nan() && w.is_nan()) || (v - w).abs() <= 1e-9 * v.abs().max(1.0);
+        assert!(same, "{k}: {v} vs {w}");
+        emg_rows += usize::from(k.starts_with("exo_8kg_1 ") && k.contains("pct_mvc"));
+    }
+    assert!(emg_rows > 5, "{emg_rows}");
+    // the EMG export is an input of the session, hashed in its provenance
+    let prov = std::fs::read_to_string(b.join("sessions/S01/provenance.json")).unwrap();
+    assert!(
+        prov.contains("emg_exo_8kg_1.csv"),
+        "the paired file is not in the provenance"
+    );
+    for d in [&study, &a, &b] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
