@@ -87,6 +87,17 @@ fn temp(tag: &str) -> PathBuf {
     d
 }
 
+/// A copy of the fixture study at `study`.
+fn copy_fixture(study: &Path) {
+    let mut files = BTreeMap::new();
+    files_under(&fixture(), &fixture(), &mut files);
+    for (k, v) in &files {
+        let p = study.join(k);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, v).unwrap();
+    }
+}
+
 fn files_under(dir: &Path, base: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
     for e in std::fs::read_dir(dir).unwrap().flatten() {
         let p = e.path();
@@ -365,13 +376,7 @@ fn stats_regenerates_the_tables_from_trials_csv_alone() {
 fn a_failing_session_does_not_stop_the_others() {
     // copy the fixture, break one trial and one session
     let study = temp("broken-study");
-    let mut files = BTreeMap::new();
-    files_under(&fixture(), &fixture(), &mut files);
-    for (k, v) in &files {
-        let p = study.join(k);
-        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-        std::fs::write(p, v).unwrap();
-    }
+    copy_fixture(&study);
     let bad = study.join("S02/exo_8kg_1.csv");
     let text = std::fs::read_to_string(&bad)
         .unwrap()
@@ -816,13 +821,7 @@ fn an_emg_export_paired_with_its_marker_file_gives_the_same_metrics() {
     // at 100 Hz, is at 1.0 s): every metric of the session as without the
     // pairing (the tidy file's rate comes from its time column: to 1e-9)
     let study = temp("paired-study");
-    let mut files = BTreeMap::new();
-    files_under(&fixture(), &fixture(), &mut files);
-    for (k, v) in &files {
-        let p = study.join(k);
-        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-        std::fs::write(p, v).unwrap();
-    }
+    copy_fixture(&study);
     let s01 = study.join("S01");
     let text = std::fs::read_to_string(s01.join("exo_8kg_1.csv")).unwrap();
     let mut tidy = String::from("t,TES,LES,RA\n");
