@@ -13,6 +13,11 @@
 
 use std::ops::Range;
 
+/// Whether `c` ends a scalar token: a delimiter or white space.
+fn ends_token(c: u8) -> bool {
+    matches!(c, b',' | b']' | b'}' | b' ' | b'\n' | b'\r' | b'\t')
+}
+
 /// A position in one message.
 struct Cursor<'a> {
     b: &'a [u8],
@@ -127,10 +132,7 @@ impl<'a> Cursor<'a> {
 
     /// Move past a scalar token (up to a delimiter or white space).
     fn token(&mut self) {
-        while let Some(&c) = self.b.get(self.i) {
-            if matches!(c, b',' | b']' | b'}' | b' ' | b'\n' | b'\r' | b'\t') {
-                break;
-            }
+        while self.b.get(self.i).is_some_and(|&c| !ends_token(c)) {
             self.i += 1;
         }
     }
@@ -149,11 +151,7 @@ impl<'a> Cursor<'a> {
         let start = self.i;
         let rest = &self.b[start..];
         if let Ok((v, n)) = fast_float2::parse_partial::<f64, _>(rest) {
-            let next = rest.get(n).copied();
-            let delimited = matches!(
-                next,
-                None | Some(b',' | b']' | b'}' | b' ' | b'\n' | b'\r' | b'\t')
-            );
+            let delimited = rest.get(n).is_none_or(|&c| ends_token(c));
             if v.is_finite() && rest[0] != b'+' && delimited {
                 self.i += n;
                 return Ok(v);
@@ -167,69 +165,63 @@ impl<'a> Cursor<'a> {
         ))
     }
 
-    /// `[n, n, ...]` into `out`.
-    fn numbers(&mut self, out: &mut Vec<f64>) -> Parsed<()> {
-        self.expect(b'[')?;
-        if self.peek() == Some(b']') {
+    /// `open item, item, ... close` (or `open close`), `item` reading each.
+    fn sequence(
+        &mut self,
+        open: u8,
+        close: u8,
+        mut item: impl FnMut(&mut Self) -> Parsed<()>,
+    ) -> Parsed<()> {
+        self.expect(open)?;
+        if self.peek() == Some(close) {
             self.i += 1;
             return Ok(());
         }
         loop {
-            out.push(self.number()?);
+            item(self)?;
             match self.peek() {
                 Some(b',') => self.i += 1,
-                Some(b']') => {
+                Some(c) if c == close => {
                     self.i += 1;
                     return Ok(());
                 }
-                _ => return Err(format!("expected `,` or `]` at byte {}", self.i)),
+                _ => {
+                    return Err(format!(
+                        "expected `,` or `{}` at byte {}",
+                        close as char, self.i
+                    ));
+                }
             }
         }
+    }
+
+    /// `[n, n, ...]` into `out`.
+    fn numbers(&mut self, out: &mut Vec<f64>) -> Parsed<()> {
+        self.sequence(b'[', b']', |c| {
+            out.push(c.number()?);
+            Ok(())
+        })
     }
 
     /// `[[...], [...]]`: one vector per inner array.
     fn arrays(&mut self) -> Parsed<Vec<Vec<f64>>> {
-        self.expect(b'[')?;
-        let mut out = Vec::new();
-        if self.peek() == Some(b']') {
-            self.i += 1;
-            return Ok(out);
-        }
-        loop {
+        let mut out: Vec<Vec<f64>> = Vec::new();
+        self.sequence(b'[', b']', |c| {
             let mut v = Vec::with_capacity(out.first().map_or(0, Vec::len));
-            self.numbers(&mut v)?;
+            c.numbers(&mut v)?;
             out.push(v);
-            match self.peek() {
-                Some(b',') => self.i += 1,
-                Some(b']') => {
-                    self.i += 1;
-                    return Ok(out);
-                }
-                _ => return Err(format!("expected `,` or `]` at byte {}", self.i)),
-            }
-        }
+            Ok(())
+        })?;
+        Ok(out)
     }
 
     /// Each `"key": value` of an object, `f` reading the value.
     fn object(&mut self, mut f: impl FnMut(&mut Self, &str) -> Parsed<()>) -> Parsed<()> {
-        self.expect(b'{')?;
-        if self.peek() == Some(b'}') {
-            self.i += 1;
-            return Ok(());
-        }
-        loop {
-            let key = self.key()?;
-            self.expect(b':')?;
-            f(self, &key)?;
-            match self.peek() {
-                Some(b',') => self.i += 1,
-                Some(b'}') => {
-                    self.i += 1;
-                    return Ok(());
-                }
-                _ => return Err(format!("expected `,` or `}}` at byte {}", self.i)),
-            }
-        }
+        self.sequence(b'{', b'}', |c| {
+            let key = c.key()?;
+            c.expect(b':')?;
+            f(c, &key)
+        })
     }
 
     /// Nothing but white space may follow the message.
