@@ -60,16 +60,19 @@ enum Command {
         #[arg(long)]
         pipeline: Option<PathBuf>,
     },
-    /// The EMG chain on one file (tidy CSV, Vicon CSV, C3D, MCAP): band-pass, rectify, moving RMS, %MVC.
+    /// The EMG chain on one file (tidy CSV, Vicon CSV, C3D, MCAP, Delsys CSV): band-pass, rectify, moving RMS, %MVC.
     Emg(EmgCli),
     /// Show what a file holds: format, sections, rates, frames, channels, gaps.
     ///
-    /// Vicon Nexus CSV, tidy CSV, C3D (points and analogs, any encoding) and
-    /// MCAP. For MCAP: profile, schemas, channels with their message counts,
-    /// time range, rates and time gaps; topics spinelab does not read are
-    /// listed.
+    /// Vicon Nexus CSV, tidy CSV, C3D (points and analogs, any encoding),
+    /// Delsys Trigno Discover and EMGworks CSV (one section per rate; units
+    /// assumed where the file gives none and channels not read are listed)
+    /// and MCAP. For MCAP: profile, schemas, channels with their message
+    /// counts, time range, rates and time gaps; topics spinelab does not read
+    /// are listed.
     Inspect {
-        /// A Vicon Nexus CSV export, a tidy CSV, a C3D or an MCAP file.
+        /// A Vicon Nexus CSV export, a tidy CSV, a Delsys CSV export, a C3D or
+        /// an MCAP file.
         file: PathBuf,
         /// Print one JSON object (see the README for its shape).
         #[arg(long)]
@@ -82,7 +85,8 @@ enum Command {
     /// summary and message indexes) or as C3D (Intel, float samples, points in
     /// mm), from any file spinelab reads.
     Convert {
-        /// A Vicon Nexus CSV export, a tidy CSV, a C3D or an MCAP file.
+        /// A Vicon Nexus CSV export, a tidy CSV, a Delsys CSV export, a C3D or
+        /// an MCAP file.
         input: PathBuf,
         /// The file to write: `.mcap` (the spinelab JSON profile) or `.c3d`;
         /// any other extension is refused, and so is the input itself.
@@ -165,10 +169,13 @@ struct ProcessArgs {
 #[derive(Debug, clap::Args)]
 struct EmgCli {
     /// Input: a tidy CSV (optional `t` column in s, one column per channel),
-    /// or the analog channels of a Vicon Nexus CSV, C3D or MCAP file.
+    /// or the analog channels of a Vicon Nexus CSV, C3D or MCAP file, or a
+    /// Delsys Trigno Discover / EMGworks CSV export.
     input: PathBuf,
     /// The channels to process, by full name or component (e.g. TES,LES);
-    /// all of the file's analog channels when left out.
+    /// all of the file's analog channels when left out (for a Delsys export:
+    /// the channels of the rate with the most EMG channels; named channels
+    /// must share one rate).
     #[arg(long, value_delimiter = ',')]
     channels: Option<Vec<String>>,
     /// Sample rate in Hz (required for a tidy CSV without a time column;

@@ -184,7 +184,9 @@ pub enum ErrorKind {
     #[error("the file is empty (expected a section name such as `Trajectories` or `Devices`)")]
     Empty,
     /// The file type could not be told from its name or content.
-    #[error("unknown file type (expected a Vicon Nexus CSV export, a tidy CSV, MCAP or C3D)")]
+    #[error(
+        "unknown file type (expected a Vicon Nexus CSV export, a tidy CSV, a Delsys CSV export, MCAP or C3D)"
+    )]
     UnknownFormat,
     /// A header row is missing or malformed.
     #[error("expected the {expected}, found `{}`", crate::format::echo(found))]

@@ -63,6 +63,25 @@ pub struct FileInfo {
     /// A C3D file's events (left out of the JSON when there are none).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<crate::model::Event>,
+    /// Channels the file has and spinelab does not read, and why (a Delsys
+    /// export's link devices; left out of the JSON when there are none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unread: Vec<UnreadInfo>,
+    /// What the reader assumed or left unused, in words (a Delsys export's
+    /// assumed units and `Collection Length`; left out when there is none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+/// A channel not read.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct UnreadInfo {
+    /// As the file names it.
+    pub name: String,
+    /// Its filled cells.
+    pub samples: usize,
+    /// Why it was not read.
+    pub why: String,
 }
 
 /// What `inspect` reports: the sections of a CSV file, or the records of an
@@ -98,6 +117,8 @@ pub fn inspect(path: &Path, cfg: &IngestCfg) -> Result<Inspection, IngestError> 
 /// Inspect a CSV file.
 fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
     let mut events = Vec::new();
+    let mut unread = Vec::new();
+    let mut notes = Vec::new();
     let sections = match format {
         Format::ViconCsv => {
             let v = super::vicon_csv::read(
@@ -159,6 +180,20 @@ fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<File
             let first = Some(c.first_frame);
             parts_sections(c.markers.as_ref(), c.analog.as_ref(), &c.point_unit, first)
         }
+        Format::DelsysDiscover | Format::DelsysEmgWorks => {
+            let e = super::delsys::read(path)?;
+            unread = e
+                .unread
+                .iter()
+                .map(|(name, samples, why)| UnreadInfo {
+                    name: name.clone(),
+                    samples: *samples,
+                    why: why.to_string(),
+                })
+                .collect();
+            notes = delsys_notes(&e);
+            delsys_sections(&e)
+        }
         Format::Mcap => {
             return Err(IngestError::file(
                 path,
@@ -170,7 +205,52 @@ fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<File
         format: format.name(),
         sections,
         events,
+        unread,
+        notes,
     })
+}
+
+/// The application, the header's collection length, and each unit assumed
+/// with the number of channels it was assumed for.
+fn delsys_notes(e: &super::delsys::Export) -> Vec<String> {
+    let mut notes = vec![format!("written by {}", e.application)];
+    if let Some(l) = e.collection_length_s {
+        notes.push(format!(
+            "Collection Length {l} s in the header; not used to cut channels"
+        ));
+    }
+    let mut assumed: Vec<(String, usize)> = Vec::new();
+    for c in e.signals.iter().flat_map(|s| &s.channels) {
+        if c.description.is_empty() {
+            continue;
+        }
+        match assumed.iter_mut().find(|(d, _)| *d == c.description) {
+            Some((_, n)) => *n += 1,
+            None => assumed.push((c.description.clone(), 1)),
+        }
+    }
+    notes.extend(assumed.into_iter().map(|(d, n)| {
+        let s = if n == 1 { "" } else { "s" };
+        format!("{d} ({n} channel{s})")
+    }));
+    notes
+}
+
+/// One section per signal of a Delsys export; the trial's EMG is named so.
+fn delsys_sections(e: &super::delsys::Export) -> Vec<SectionInfo> {
+    let emg = e.emg_index();
+    e.signals
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let name = if Some(i) == emg {
+                format!("signal {} (the trial's EMG)", i + 1)
+            } else {
+                format!("signal {}", i + 1)
+            };
+            analog_section(name, s, None)
+        })
+        .collect()
 }
 
 /// The sections of a file read straight into the trial model: its markers
@@ -202,26 +282,35 @@ fn parts_sections(
         });
     }
     if let Some(s) = signal {
-        out.push(SectionInfo {
-            name: "channels".into(),
-            kind: "analog",
-            rate_hz: s.rate_hz,
-            frames: s.len(),
-            first_frame: analog_first.unwrap_or(1 + (s.start_s * s.rate_hz).round() as i64),
-            duration_s: s.duration_s(),
-            channels: s
-                .channels
-                .iter()
-                .map(|c| ChannelInfo {
-                    name: c.name.clone(),
-                    unit: c.unit.si_name().to_string(),
-                    file_unit: c.unit.declared.clone(),
-                    gap_frames: c.data.iter().filter(|v| v.is_nan()).count(),
-                })
-                .collect(),
-        });
+        out.push(analog_section("channels".into(), s, analog_first));
     }
     out
+}
+
+/// The section of one analog signal.
+fn analog_section(
+    name: String,
+    s: &crate::model::Signal,
+    analog_first: Option<i64>,
+) -> SectionInfo {
+    SectionInfo {
+        name,
+        kind: "analog",
+        rate_hz: s.rate_hz,
+        frames: s.len(),
+        first_frame: analog_first.unwrap_or(1 + (s.start_s * s.rate_hz).round() as i64),
+        duration_s: s.duration_s(),
+        channels: s
+            .channels
+            .iter()
+            .map(|c| ChannelInfo {
+                name: c.name.clone(),
+                unit: c.unit.si_name().to_string(),
+                file_unit: c.unit.declared.clone(),
+                gap_frames: c.data.iter().filter(|v| v.is_nan()).count(),
+            })
+            .collect(),
+    }
 }
 
 impl FileInfo {
@@ -281,6 +370,15 @@ impl FileInfo {
                     "  {:<w$}  {:>6}  {:>9}  {:>5}",
                     c.name, c.unit, c.file_unit, c.gap_frames
                 );
+            }
+        }
+        for n in &self.notes {
+            let _ = writeln!(out, "note: {n}");
+        }
+        if !self.unread.is_empty() {
+            let _ = writeln!(out, "\n[not read] {} channels", self.unread.len());
+            for u in &self.unread {
+                let _ = writeln!(out, "  {} ({} samples): {}", u.name, u.samples, u.why);
             }
         }
         if !self.events.is_empty() {

@@ -4,10 +4,12 @@
 //! row), and [`session`] (`session.toml`). The format of a file is told from its
 //! extension and first bytes by [`detect`]. [`mcap`] reads MCAP trials (the
 //! spinelab JSON profile, ROS 2 Markers). [`c3d`] reads C3D files (points and
-//! analogs; Intel, DEC and MIPS encodings).
+//! analogs; Intel, DEC and MIPS encodings). [`delsys`] reads the CSV exports
+//! of Delsys Trigno Discover and EMGworks.
 
 pub mod c3d;
 pub mod config;
+pub mod delsys;
 pub mod error;
 pub mod inspect;
 pub mod lines;
@@ -38,6 +40,10 @@ pub enum Format {
     Mcap,
     /// C3D file.
     C3d,
+    /// Delsys Trigno Discover CSV export.
+    DelsysDiscover,
+    /// Delsys EMGworks CSV export.
+    DelsysEmgWorks,
 }
 
 impl Format {
@@ -48,6 +54,8 @@ impl Format {
             Format::TidyCsv => "tidy-csv",
             Format::Mcap => "mcap",
             Format::C3d => "c3d",
+            Format::DelsysDiscover => "delsys-discover",
+            Format::DelsysEmgWorks => "delsys-emgworks",
         }
     }
 }
@@ -104,14 +112,10 @@ fn detect_in<R: BufRead>(path: &Path, head: &[u8], text: R) -> Result<Format, In
         let d = lines::sniff_delimiter(line);
         let cells = lines::header_cells(line, d);
         let Some(f) = &first else {
-            if let Some(which) = delsys_layout(&cells) {
-                // said plainly, rather than a tidy-CSV error on its first line
-                return Err(IngestError::file(
-                    path,
-                    ErrorKind::Other(format!(
-                        "a Delsys {which} export, which spinelab does not read yet; export the trial as C3D, or as a tidy CSV with a time column"
-                    )),
-                ));
+            match delsys::Layout::of(&cells) {
+                Some(delsys::Layout::Discover) => return Ok(Format::DelsysDiscover),
+                Some(delsys::Layout::EmgWorks) => return Ok(Format::DelsysEmgWorks),
+                None => {}
             }
             first = Some(cells);
             continue;
@@ -134,18 +138,6 @@ fn detect_in<R: BufRead>(path: &Path, head: &[u8], text: R) -> Result<Format, In
     }
 }
 
-/// The Delsys export a first line announces: Trigno Discover starts with
-/// `Application:, Trigno Discover (...)`, EMGworks with a time column `X[s]`
-/// before each signal.
-fn delsys_layout(first: &[String]) -> Option<&'static str> {
-    let cell = |i: usize| first.get(i).map_or("", |c| c.trim());
-    if cell(0) == "Application:" && cell(1).starts_with("Trigno") {
-        return Some("Trigno Discover");
-    }
-    (cell(0) == "X[s]" && first.iter().filter(|c| c.trim() == "X[s]").count() > 1)
-        .then_some("EMGworks")
-}
-
 /// The EMG/analog signal and the markers of a file already read into memory
 /// (`path` names it in messages and gives its extension).
 pub fn parse_parts(
@@ -166,6 +158,9 @@ pub fn parse_parts(
         Format::C3d => {
             let c = c3d::from_bytes(path, bytes, cfg.keep_subject_prefix)?;
             Ok((c.analog, c.markers))
+        }
+        Format::DelsysDiscover | Format::DelsysEmgWorks => {
+            Ok(delsys::read_from(bytes, path)?.into_parts())
         }
     }
 }
@@ -198,6 +193,7 @@ pub fn read_parts(
             let c = c3d::read(path, cfg.keep_subject_prefix)?;
             Ok((c.analog, c.markers))
         }
+        Format::DelsysDiscover | Format::DelsysEmgWorks => Ok(delsys::read(path)?.into_parts()),
     }
 }
 

@@ -71,6 +71,31 @@ impl Target {
     }
 }
 
+/// A Delsys export whose channels come at several rates: the C3D and MCAP
+/// trials spinelab writes hold one analog rate, so converting would drop
+/// all but the EMG signal; refused, naming the rates.
+fn refuse_several_rates(input: &Path) -> Result<(), RunError> {
+    if !matches!(
+        ingest::detect(input)?,
+        ingest::Format::DelsysDiscover | ingest::Format::DelsysEmgWorks
+    ) {
+        return Ok(());
+    }
+    let e = ingest::delsys::read(input)?;
+    if e.signals.len() <= 1 {
+        return Ok(());
+    }
+    Err(RunError::Refused {
+        path: input.to_path_buf(),
+        why: format!(
+            "holds channels at {} rates ({}), and a converted trial holds one; \
+             `spinelab emg --channels` reads the channels of one rate",
+            e.signals.len(),
+            e.rates_text()
+        ),
+    })
+}
+
 /// Convert one file to the format its output name asks for ([`Target::of`]);
 /// the output is written atomically. An existing output is refused unless
 /// `force`, and the output may never be the input itself.
@@ -82,6 +107,7 @@ pub fn convert(
 ) -> Result<Converted, RunError> {
     let target = Target::of(output)?;
     super::files::check_output_file(output, Some(input), force)?;
+    refuse_several_rates(input)?;
     let (signal, markers) = ingest::read_parts(input, cfg)?;
     let source = input
         .file_name()

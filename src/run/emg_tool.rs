@@ -4,7 +4,8 @@
 //! s, one column per channel, values in any unit), or the analog channels of
 //! a Vicon Nexus CSV (Devices), a C3D file or an MCAP `/emg` stream, at the
 //! file's own rate. `--channels` keeps the named ones, by full name or
-//! component. Output: `t` and one column per channel at the chosen stage,
+//! component. A Delsys export gives the trial's EMG signal, or with
+//! `--channels` the signal of the rate those channels share. Output: `t` and one column per channel at the chosen stage,
 //! in the input's unit (`%MVC` for `pct-mvc`), every value with its shortest
 //! round-trip representation. `t` is the file's own time in s: the tidy
 //! CSV's column (none without one), else `start + i / rate`. The MVC
@@ -99,6 +100,10 @@ fn read(
 ) -> Result<Input, RunError> {
     let input = match ingest::detect(path)? {
         ingest::Format::TidyCsv => read_tidy(path, fs, force_rate)?,
+        ingest::Format::DelsysDiscover | ingest::Format::DelsysEmgWorks => {
+            let signal = delsys_signal(path, channels)?;
+            timed(path, signal, fs, force_rate)?
+        }
         _ => read_other(path, fs, force_rate)?,
     };
     match channels {
@@ -146,6 +151,44 @@ fn read_tidy(path: &Path, fs: Option<f64>, force_rate: bool) -> Result<Input, Ru
 /// at its own rate, timed from its own start.
 fn read_other(path: &Path, fs: Option<f64>, force_rate: bool) -> Result<Input, RunError> {
     let (signal, _) = ingest::read_parts(path, &crate::ingest::IngestCfg::default())?;
+    timed(path, signal, fs, force_rate)
+}
+
+/// A Delsys export's signal that holds the `channels` named (which must
+/// share a rate), or without names the trial's EMG signal.
+fn delsys_signal(path: &Path, channels: Option<&[String]>) -> Result<Option<Signal>, RunError> {
+    let mut e = ingest::delsys::read(path)?;
+    let Some(names) = channels.filter(|n| !n.is_empty()) else {
+        return Ok(e.into_parts().0);
+    };
+    let home = |n: &String| e.signals.iter().position(|s| s.resolve(n).is_ok());
+    let Some(i) = home(&names[0]) else {
+        return Ok(e.into_parts().0); // `pick` says what the file has
+    };
+    if let Some(other) = names.iter().find(|n| home(n).is_some_and(|j| j != i)) {
+        let rate = |n: &String| e.signals[home(n).unwrap_or(i)].rate_hz;
+        return Err(RunError::Config(ConfigError::invalid(
+            path,
+            "--channels",
+            format!(
+                "`{}` is sampled at {:.4} Hz and `{other}` at {:.4} Hz; one run takes channels of one rate",
+                names[0],
+                rate(&names[0]),
+                rate(other)
+            ),
+        )));
+    }
+    Ok(Some(e.signals.swap_remove(i)))
+}
+
+/// A signal of a format with its own time base: `start + i / rate`, the
+/// rate checked against `--fs`.
+fn timed(
+    path: &Path,
+    signal: Option<Signal>,
+    fs: Option<f64>,
+    force_rate: bool,
+) -> Result<Input, RunError> {
     let mut signal = signal.filter(|s| !s.channels.is_empty()).ok_or_else(|| {
         RunError::Ingest(IngestError::file(
             path,

@@ -241,33 +241,143 @@ fn every_real_file_reads_or_fails_cleanly() {
 }
 
 #[test]
-fn delsys_exports_are_refused_naming_their_layout() {
-    // not read yet (issue 18): each of the folder's exports is refused with
-    // the layout it has, not a tidy-CSV error on its first line
+fn delsys_exports_match_the_reference_script() {
+    // fixtures/ref/delsys.json comes from tools/delsys_ref.py (the csv
+    // module, cross-checked with the `delsys` package): per file the format,
+    // the signals read and not read, and two channels' rate, start, samples
+    // and first and last values in SI
+    let Some(real) = real_data() else { return };
+    let text =
+        std::fs::read_to_string(crate::common::root().join("fixtures/ref/delsys.json")).unwrap();
+    let reference: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let files = reference.as_object().unwrap();
+    assert_eq!(files.len(), 7);
+    for (name, want) in files {
+        let path = real.join("delsys-namburi").join(name);
+        let format = ingest::detect(&path).unwrap().name();
+        assert_eq!(format, want["format"], "{name}");
+        let e = ingest::delsys::read(&path).unwrap();
+        assert_eq!(e.signals.len() as u64, want["signals"], "{name}");
+        let n: usize = e.signals.iter().map(|s| s.channels.len()).sum();
+        assert_eq!(n as u64, want["channels"], "{name}");
+        assert_eq!(e.unread.len() as u64, want["unread"], "{name}");
+        for c in want["channels_checked"].as_array().unwrap() {
+            let cname = c["name"].as_str().unwrap();
+            let (s, ch) = e
+                .signals
+                .iter()
+                .find_map(|s| {
+                    s.channels
+                        .iter()
+                        .find(|ch| ch.name == cname)
+                        .map(|ch| (s, ch))
+                })
+                .unwrap_or_else(|| panic!("{name}: no channel `{cname}`"));
+            let close = |a: f64, b: &serde_json::Value| {
+                let b = b.as_f64().unwrap();
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1e-300),
+                    "{name} {cname}: {a} vs {b}"
+                );
+            };
+            close(s.rate_hz, &c["rate_hz"]);
+            close(s.start_s, &c["start_s"]);
+            assert_eq!(ch.data.len() as u64, c["samples"], "{name} {cname}");
+            close(ch.data[0], &c["first"]);
+            close(*ch.data.last().unwrap(), &c["last"]);
+        }
+    }
+}
+
+#[test]
+fn delsys_exports_give_the_trial_their_emg() {
+    // the trial model gets the signal with the most EMG channels, in volts;
+    // link devices are listed as not read
     let Some(real) = real_data() else { return };
     let dir = real.join("delsys-namburi");
-    let mut seen = 0;
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.extension().is_none_or(|x| x != "csv") {
-            continue;
-        }
-        let e = ingest::read_parts(&p, &IngestCfg::default())
-            .unwrap_err()
-            .to_string();
-        let name = p.file_name().unwrap().to_string_lossy().into_owned();
-        let which = if name.starts_with("emgworks") {
-            "EMGworks"
-        } else {
-            "Trigno Discover"
-        };
-        assert!(
-            e.contains(&format!(
-                "a Delsys {which} export, which spinelab does not read yet"
-            )),
-            "{e}"
-        );
-        seen += 1;
-    }
-    assert_eq!(seen, 7);
+    let (s, m) = ingest::read_parts(&dir.join("discover170.csv"), &IngestCfg::default()).unwrap();
+    assert!(m.is_none());
+    let s = s.unwrap();
+    assert_eq!(s.rate_hz, 17.0 / 0.0135);
+    let emg = s.channels.iter().filter(|c| c.component == "EMG 1").count();
+    assert_eq!(emg, 12);
+    let es = s
+        .resolve("Snaplead 36 01392 (62174): EMG 1")
+        .expect("the lower erector spinae of the channel map");
+    assert_eq!(s.channels[es].unit.si_name(), "V");
+    let link = ingest::delsys::read(&dir.join("discover164_link.csv")).unwrap();
+    assert!(
+        link.unread
+            .iter()
+            .all(|(n, _, _)| n.starts_with("VO2 Master") || n.starts_with("HR Strap"))
+    );
+    assert_eq!(link.unread.len(), 11);
+}
+
+#[test]
+fn delsys_on_the_command_line() {
+    // inspect names the format, the notes and what was not read; emg runs on
+    // the channels of one rate and refuses a mix; convert refuses to drop
+    // the other rates
+    let Some(real) = real_data() else { return };
+    let dir = real.join("delsys-namburi");
+    let bin = env!("CARGO_BIN_EXE_spinelab");
+    let out = Command::new(bin)
+        .args(["inspect", "--json"])
+        .arg(dir.join("discover164_link.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["format"], "delsys-discover");
+    assert_eq!(j["sections"].as_array().unwrap().len(), 4);
+    assert_eq!(j["unread"].as_array().unwrap().len(), 11);
+    assert!(
+        j["notes"][1]
+            .as_str()
+            .unwrap()
+            .contains("Collection Length 0.1125 s")
+    );
+    let tmp = std::env::temp_dir().join(format!("spinelab-delsys-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let csv = tmp.join("emg.csv");
+    let run = |channels: &str| {
+        Command::new(bin)
+            .arg("emg")
+            .arg(dir.join("emgworks.csv"))
+            .args(["--channels", channels, "--stage", "rectified", "--out"])
+            .arg(&csv)
+            .output()
+            .unwrap()
+    };
+    let ok = run("EMG 2,EMG 5");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 201);
+    assert!(text.starts_with("t,Avanti sensor 2: EMG 2,Snap-Lead sensor 5: EMG 5\n"));
+    let mixed = run("EMG 1,EMG 2");
+    assert_eq!(mixed.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&mixed.stderr);
+    assert!(
+        e.contains("`EMG 1` is sampled at 1925.9259 Hz and `EMG 2` at 1259.2593 Hz"),
+        "{e}"
+    );
+    let conv = Command::new(bin)
+        .arg("convert")
+        .arg(dir.join("discover164_mvc.csv"))
+        .arg(tmp.join("x.c3d"))
+        .output()
+        .unwrap();
+    assert_eq!(conv.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&conv.stderr);
+    assert!(
+        e.contains("holds channels at 2 rates (2148.148 Hz: 8 channels; 2222.222 Hz: 1 channel)"),
+        "{e}"
+    );
+    assert!(!tmp.join("x.c3d").exists());
+    std::fs::remove_dir_all(&tmp).unwrap();
 }
