@@ -114,100 +114,110 @@ pub fn inspect(path: &Path, cfg: &IngestCfg) -> Result<Inspection, IngestError> 
     inspect_sections(path, format, cfg).map(Inspection::Sections)
 }
 
-/// Inspect a CSV file.
+/// Inspect a CSV or C3D file.
 fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<FileInfo, IngestError> {
-    let mut events = Vec::new();
-    let mut unread = Vec::new();
-    let mut notes = Vec::new();
-    let sections = match format {
-        Format::ViconCsv => {
-            let v = super::vicon_csv::read(
-                path,
-                &ViconOptions {
-                    keep_subject_prefix: cfg.keep_subject_prefix,
-                },
-            )?;
-            v.sections
-                .iter()
-                .map(|s| {
-                    let channels = match s.kind {
-                        SectionKind::Markers => s
-                            .columns
-                            .chunks(3)
-                            .map(|c| ChannelInfo {
-                                name: c[0].group.clone(),
-                                unit: c[0].unit.si_name().to_string(),
-                                file_unit: c[0].unit.declared.clone(),
-                                gap_frames: (0..c[0].data.len())
-                                    .filter(|&f| c.iter().any(|a| a.data[f].is_nan()))
-                                    .count(),
-                            })
-                            .collect(),
-                        SectionKind::Analog => s
-                            .columns
-                            .iter()
-                            .map(|c| ChannelInfo {
-                                name: format!("{} - {}", c.group, c.component),
-                                unit: c.unit.si_name().to_string(),
-                                file_unit: c.unit.declared.clone(),
-                                gap_frames: c.data.iter().filter(|v| v.is_nan()).count(),
-                            })
-                            .collect(),
-                    };
-                    let samples = s.samples();
-                    SectionInfo {
-                        name: s.name.clone(),
-                        kind: match s.kind {
-                            SectionKind::Markers => "markers",
-                            SectionKind::Analog => "analog",
-                        },
-                        rate_hz: s.rate_hz,
-                        frames: samples,
-                        first_frame: s.first_frame,
-                        duration_s: samples as f64 / s.rate_hz,
-                        channels,
-                    }
-                })
-                .collect()
-        }
+    let info = |sections| FileInfo {
+        format: format.name(),
+        sections,
+        events: Vec::new(),
+        unread: Vec::new(),
+        notes: Vec::new(),
+    };
+    match format {
+        Format::ViconCsv => Ok(info(vicon_sections(path, cfg)?)),
         Format::TidyCsv => {
             let t = tidy_csv::read(path, &super::tidy_options(cfg, None))?;
-            parts_sections(t.markers.as_ref(), t.signal.as_ref(), "", None)
+            Ok(info(parts_sections(
+                t.markers.as_ref(),
+                t.signal.as_ref(),
+                "",
+                None,
+            )))
         }
         Format::C3d => {
             let c = super::c3d::read(path, cfg.keep_subject_prefix)?;
-            events = c.events.clone();
             let first = Some(c.first_frame);
-            parts_sections(c.markers.as_ref(), c.analog.as_ref(), &c.point_unit, first)
+            Ok(FileInfo {
+                events: c.events.clone(),
+                ..info(parts_sections(
+                    c.markers.as_ref(),
+                    c.analog.as_ref(),
+                    &c.point_unit,
+                    first,
+                ))
+            })
         }
         Format::DelsysDiscover | Format::DelsysEmgWorks => {
             let e = super::delsys::read(path)?;
-            unread = e
-                .unread
-                .iter()
-                .map(|(name, samples, why)| UnreadInfo {
-                    name: name.clone(),
-                    samples: *samples,
-                    why: why.to_string(),
-                })
-                .collect();
-            notes = delsys_notes(&e);
-            delsys_sections(&e)
+            Ok(FileInfo {
+                unread: e
+                    .unread
+                    .iter()
+                    .map(|(name, samples, why)| UnreadInfo {
+                        name: name.clone(),
+                        samples: *samples,
+                        why: why.to_string(),
+                    })
+                    .collect(),
+                notes: delsys_notes(&e),
+                ..info(delsys_sections(&e))
+            })
         }
-        Format::Mcap => {
-            return Err(IngestError::file(
-                path,
-                ErrorKind::Other("an MCAP file, not a CSV file".into()),
-            ));
-        }
+        Format::Mcap => Err(IngestError::file(
+            path,
+            ErrorKind::Other("an MCAP file, not a CSV file".into()),
+        )),
+    }
+}
+
+/// The sections of a Vicon Nexus CSV export.
+fn vicon_sections(path: &Path, cfg: &IngestCfg) -> Result<Vec<SectionInfo>, IngestError> {
+    let opts = ViconOptions {
+        keep_subject_prefix: cfg.keep_subject_prefix,
     };
-    Ok(FileInfo {
-        format: format.name(),
-        sections,
-        events,
-        unread,
-        notes,
-    })
+    let v = super::vicon_csv::read(path, &opts)?;
+    Ok(v.sections.iter().map(vicon_section).collect())
+}
+
+/// One section of a Vicon export: markers as X/Y/Z triples, or channels.
+fn vicon_section(s: &super::vicon_csv::Section) -> SectionInfo {
+    let channels = match s.kind {
+        SectionKind::Markers => s
+            .columns
+            .chunks(3)
+            .map(|c| ChannelInfo {
+                name: c[0].group.clone(),
+                unit: c[0].unit.si_name().to_string(),
+                file_unit: c[0].unit.declared.clone(),
+                gap_frames: (0..c[0].data.len())
+                    .filter(|&f| c.iter().any(|a| a.data[f].is_nan()))
+                    .count(),
+            })
+            .collect(),
+        SectionKind::Analog => s
+            .columns
+            .iter()
+            .map(|c| ChannelInfo {
+                name: format!("{} - {}", c.group, c.component),
+                unit: c.unit.si_name().to_string(),
+                file_unit: c.unit.declared.clone(),
+                gap_frames: c.data.iter().filter(|v| v.is_nan()).count(),
+            })
+            .collect(),
+    };
+    let samples = s.samples();
+    SectionInfo {
+        name: s.name.clone(),
+        kind: match s.kind {
+            SectionKind::Markers => "markers",
+            SectionKind::Analog => "analog",
+        },
+        rate_hz: s.rate_hz,
+        frames: samples,
+        first_frame: s.first_frame,
+        duration_s: samples as f64 / s.rate_hz,
+        channels,
+    }
 }
 
 /// The application, the header's collection length, and each unit assumed
