@@ -21,6 +21,7 @@ pub mod lilliefors;
 pub mod metrics;
 pub mod normal;
 pub mod shapiro;
+pub mod spm;
 pub mod table;
 pub mod ttest;
 pub mod wilcoxon;

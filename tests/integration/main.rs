@@ -22,4 +22,5 @@ mod pipeline_e2e;
 mod properties;
 mod real_files;
 mod reference_signal;
+mod reference_spm;
 mod reference_stats;
