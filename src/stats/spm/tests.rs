@@ -96,7 +96,7 @@ fn effect_curves_by_hand() {
     let e = effect(&d, 0.95);
     assert_eq!(e.mean, vec![2.0]);
     assert_eq!(e.dz, vec![2.0]);
-    // t(0.975, 2) = 4.302652729911275
-    let half = 4.302652729911275 / 3f64.sqrt();
+    // scipy.stats.t.ppf(0.975, 2) = 4.302652729749462
+    let half = 4.302652729749462 / 3f64.sqrt();
     assert!((e.ci_high[0] - (2.0 + half)).abs() < 1e-14);
 }
