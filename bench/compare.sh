@@ -23,6 +23,7 @@ print("\nratio (peer time / spinelab time), one run:")
 for k, label in (("csv", "Vicon CSV reader vs pandas.read_csv"),
                  ("emg", "EMG chain vs scipy/numpy (1 thread)"),
                  ("study", "demo study, CSV to tables, vs pandas+scipy"),
+                 ("study_spm", "curve tests of the demo study vs spm1d"),
                  ("emg_job", "spinelab emg CSV -> %MVC CSV, 16 ch x 120 s")):
     if k not in r or k not in p:
         continue

@@ -5,6 +5,9 @@ the Rust benchmark, which writes them). Prints `name seconds` lines.
 1. csv:   pandas.read_csv of the 16-channel, 600 s Devices section.
 2. emg:   scipy.signal.sosfiltfilt (butter 4, 20-450 Hz) -> abs -> centred 50 ms
           RMS (cumulative sums) -> %MVC, on the same 16 x 1.2 M samples.
+(the curve tests: spm1d on the difference curves the Rust benchmark writes
+to DIR/spm_pairs.json, RFT and the exact permutation test per variable and
+load: `study_spm`.)
 3. study: the 8-subject demo study from its Vicon CSV files: the same EMG chain
           per trial and MVC trial, peak %MVC, subject means, and per muscle and
           load the paired t-test, Shapiro-Wilk and Wilcoxon (scipy.stats).
@@ -101,6 +104,20 @@ def main():
     print(f"emg_msamples_per_s {x.size / t / 1e6:.1f}")
     t = best(2, lambda: study(os.path.join(d, "study")))
     print(f"study {t:.4f}")
+    pairs = os.path.join(d, "spm_pairs.json")
+    if os.path.exists(pairs):
+        t = best(2, lambda: spm_step(pairs))
+        print(f"study_spm {t:.4f}")
+
+
+def spm_step(path):
+    """spm1d on the demo study's difference curves: both methods per test."""
+    import json
+    import spm1d
+    for test in json.load(open(path)):
+        d = np.asarray(test["d"])
+        spm1d.stats.ttest(d).inference(0.05, two_tailed=True, interp=True)
+        spm1d.stats.nonparam.ttest(d, 0).inference(0.05, two_tailed=True, iterations=-1)
 
 
 if __name__ == "__main__":

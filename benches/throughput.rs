@@ -148,6 +148,42 @@ fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The curve tests of the demo study alone (issue 16: under 50 ms), and
+/// their difference curves written to `DIR/spm_pairs.json` for the spm1d
+/// peer of `bench/peers.py`.
+fn spm_step(study: &Path, p: &Pipeline, dir: &Path) {
+    use spinelab::analysis::spm::{curve_tests, pairs};
+    let opts = RunOptions {
+        out: dir.join("out-spm"),
+        signals: false,
+        base: None,
+        strict: false,
+    };
+    let r = runner::run_study(study, p, &opts, &Quiet).unwrap();
+    let t = best(5, || {
+        std::hint::black_box(curve_tests(&r.sessions, &p.spm, p.stats.ci_level));
+    });
+    println!("study_spm {t:.4}");
+    let per: Vec<_> = r
+        .sessions
+        .iter()
+        .map(|s| (s.subject.id.clone(), s.condition_curves()))
+        .collect();
+    let tests: Vec<serde_json::Value> = r
+        .curve_tests
+        .iter()
+        .map(|t| {
+            let d = pairs(&per, &t.variable, t.load_kg.to_bits()).d;
+            serde_json::json!({"variable": t.variable.to_string(), "load_kg": t.load_kg, "d": d})
+        })
+        .collect();
+    std::fs::write(
+        dir.join("spm_pairs.json"),
+        serde_json::to_string(&tests).unwrap(),
+    )
+    .unwrap();
+}
+
 fn main() {
     // child mode of the `mcap` benchmark: read one file, report the peak memory
     if let Ok(path) = std::env::var("SPINELAB_BENCH_READ") {
@@ -295,6 +331,7 @@ fn main() {
             assert!(r.failures.is_empty());
         });
         println!("study {t_study:.4}");
+        spm_step(&study, &p, &dir);
         // reading the study's CSV files alone (both threads, one file each at
         // a time, as the runner does): the part of the study time that is the
         // reader's, whatever the later stages cost

@@ -387,7 +387,9 @@ fn cmd_stats(out: &Path, pipeline: Option<&Path>, force: bool) -> anyhow::Result
         None => run::readback::recorded_pipeline(out)?,
     };
     let r = run::stats_from_out(out, &p, force)?;
-    let what = if r.tables_only {
+    let what = if r.tables_only && p.spm.enabled {
+        "tables only: the session folders have no provenance.json (nor the curves the curve tests read: tables/spm* left out, figures/ left as they were)"
+    } else if r.tables_only {
         "tables only: the session folders have no provenance.json"
     } else {
         "tables, figures, METHODS.md and provenance.json"

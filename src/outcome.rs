@@ -18,6 +18,7 @@ use crate::model::{Subject, TrialMeta, Variable};
 use crate::signal::butterworth::DesignError;
 use crate::stats::metrics::MetricRow;
 use crate::stats::table::StatsTable;
+use crate::stats::{curves, spm};
 use crate::{dynamics, emg, ingest, kinematics};
 
 /// Why one trial (or the MVC or static trial of a session) could not be
@@ -525,6 +526,64 @@ impl SessionResult {
     pub fn table_metrics(&self) -> Vec<MetricRow> {
         table_rows(self.metrics(), self.qc())
     }
+
+    /// The session's curve per (variable, load, exo), as its scalar
+    /// statistics take a value: each trial no QC row excludes averaged over
+    /// its cycles, then those trials (the repetitions) averaged, point by
+    /// point. The figures and the curve tests read these.
+    pub fn condition_curves(&self) -> BTreeMap<CurveKey, Vec<f64>> {
+        let excluded = excluded_trials(self.qc());
+        let mut per: BTreeMap<CurveKey, Vec<Vec<f64>>> = BTreeMap::new();
+        for t in &self.trials {
+            if excluded.contains(&t.meta.id.as_str()) {
+                continue;
+            }
+            let (load, exo) = (t.meta.load_kg.to_bits(), t.meta.exo);
+            for (v, cycles) in t.curves.variables.iter().zip(&t.curves.values) {
+                if cycles.is_empty() {
+                    continue;
+                }
+                let key = CurveKey {
+                    variable: v.clone(),
+                    load_bits: load,
+                    exo,
+                };
+                per.entry(key).or_default().push(curves::ensemble(cycles).0);
+            }
+        }
+        per.into_iter()
+            .map(|(k, trials)| (k, curves::ensemble(&trials).0))
+            .collect()
+    }
+}
+
+/// A condition's curve: which variable, at which load, with or without the
+/// exoskeleton.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct CurveKey {
+    /// The curve's variable.
+    pub variable: Variable,
+    /// The load in kg, as `f64::to_bits` (an exact key).
+    pub load_bits: u64,
+    /// With the exoskeleton.
+    pub exo: bool,
+}
+
+/// The paired curve test of one variable at one load: exo − no exo.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveTest {
+    /// The variable.
+    pub variable: Variable,
+    /// The load, kg.
+    pub load_kg: f64,
+    /// Subjects with both conditions, in session order.
+    pub subjects: Vec<String>,
+    /// Subjects left out, and why.
+    pub left_out: Vec<(String, String)>,
+    /// Mean difference, its CI and d_z per point (none below 2 subjects).
+    pub effect: Option<spm::Effect>,
+    /// Per method of `[spm] methods`, the inference or why there is none.
+    pub results: Vec<(spm::Method, Result<spm::Inference, spm::Degenerate>)>,
 }
 
 /// A processed study.
@@ -540,6 +599,8 @@ pub struct StudyResult {
     pub warnings: Vec<Warning>,
     /// QC flags counted per condition.
     pub qc: Vec<QcCount>,
+    /// The curve tests (`[spm]`), per variable and load.
+    pub curve_tests: Vec<CurveTest>,
 }
 
 impl StudyResult {

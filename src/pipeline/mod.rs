@@ -2,7 +2,7 @@
 //!
 //! [`Pipeline`] only composes the sections; each section is a type owned by
 //! the stage that uses it ([`EmgCfg`] by `emg`, [`PlaneCfg`] by `kinematics`,
-//! [`ChainCfg`] by `dynamics`, [`StatsCfg`] by `stats`, [`IngestCfg`] and
+//! [`ChainCfg`] by `dynamics`, [`StatsCfg`] and [`SpmCfg`] by `stats`, [`IngestCfg`] and
 //! [`SessionCfg`] by `ingest`) and checks itself. Values with a fixed set of
 //! spellings (axes, units, padding, warp, `compare`, the mass and inertia
 //! alternatives, the trial pattern) are parsed into enums or compiled when the
@@ -30,6 +30,7 @@ pub use crate::kinematics::config::{
     AngleDef, Anterior, Axis, CyclesCfg, LongGap, MarkersCfg, PlaneCfg, QcCfg,
 };
 pub use crate::stats::config::{Compare, StatsCfg, TableCfg};
+pub use crate::stats::spm::SpmCfg;
 
 /// A whole pipeline.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,6 +58,8 @@ pub struct Pipeline {
     pub chain: ChainCfg,
     /// Statistics.
     pub stats: StatsCfg,
+    /// Curve tests (statistical parametric mapping).
+    pub spm: SpmCfg,
 }
 
 impl Default for Pipeline {
@@ -96,6 +99,7 @@ impl Default for Pipeline {
             qc: QcCfg::default(),
             chain: ChainCfg::default(),
             stats: StatsCfg::default(),
+            spm: SpmCfg::default(),
         }
     }
 }
@@ -132,6 +136,7 @@ impl Pipeline {
         self.qc.validate(&self.angles, &mut problems);
         self.chain.validate(&mut problems);
         self.stats.validate(&mut problems);
+        self.spm.validate(&mut problems);
         problems.finish()
     }
 

@@ -2,16 +2,20 @@
 //! no exo, as self-contained SVG (no fonts to embed, no system libraries;
 //! deterministic text).
 //!
-//! A subject's curve per condition is the mean over its trials and cycles; the
-//! ensemble is the mean and SD (ddof = 1) of the subject curves, point by point.
+//! A subject's curve per condition is the mean over its trials (each first
+//! averaged over its cycles), QC-excluded trials left out, as the tables and
+//! the curve tests take it; the ensemble is the mean and SD (ddof = 1) of the
+//! subject curves, point by point. The phases the first `[spm]` method that
+//! ran finds are shaded (the caption names it), and each figure has an `spm_` twin with the SPM{t} curve and
+//! ± z*.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
 use crate::model::Variable;
-use crate::outcome::SessionResult;
+use crate::outcome::{CurveKey, CurveTest, SessionResult};
 use crate::pipeline::Pipeline;
-use crate::stats::curves::{self, ensemble};
+use crate::stats::curves::ensemble;
 
 /// One line with its band.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,6 +41,23 @@ pub struct Figure {
     pub y_label: String,
     /// Series.
     pub series: Vec<Series>,
+    /// Phases shaded behind the series (the clusters of a curve test).
+    pub shaded: Vec<Shade>,
+    /// Dashed horizontal lines (a critical threshold).
+    pub hlines: Vec<f64>,
+    /// A line under the plot saying what the shading is (empty: none).
+    pub caption: String,
+}
+
+/// A shaded phase, % of the cycle, with a label printed at its top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shade {
+    /// Start, %.
+    pub start_pct: f64,
+    /// End, %.
+    pub end_pct: f64,
+    /// Label (`p = 0.008`).
+    pub label: String,
 }
 
 fn nice_step(span: f64) -> f64 {
@@ -146,6 +167,10 @@ fn y_range(f: &Figure) -> (f64, f64) {
                 hi = hi.max(m + d);
             }
         }
+    }
+    for &v in &f.hlines {
+        lo = lo.min(v);
+        hi = hi.max(v);
     }
     if !lo.is_finite() || !hi.is_finite() {
         lo = 0.0;
@@ -291,6 +316,45 @@ fn write_series(out: &mut String, s: &Series, c: Canvas) {
     );
 }
 
+/// Writes the shaded phases with their labels, the dashed thresholds and
+/// the caption.
+fn write_shades(out: &mut String, f: &Figure, c: Canvas) {
+    let Canvas {
+        mt, ph, h, ml, pw, ..
+    } = c;
+    for s in &f.shaded {
+        let (x0, x1) = (c.x(s.start_pct), c.x(s.end_pct));
+        let _ = writeln!(
+            out,
+            r##"<rect x="{x0:.2}" y="{mt}" width="{:.2}" height="{ph}" fill="#888888" fill-opacity="0.15" stroke="none"/>"##,
+            (x1 - x0).max(0.5)
+        );
+        let _ = writeln!(
+            out,
+            r##"<text x="{:.2}" y="{:.2}" text-anchor="middle" font-size="10" fill="#444444">{}</text>"##,
+            (x0 + x1) / 2.0,
+            mt + 12.0,
+            esc(&s.label)
+        );
+    }
+    for &v in &f.hlines {
+        let yy = c.y(v);
+        let _ = writeln!(
+            out,
+            r##"<line x1="{ml}" y1="{yy:.2}" x2="{:.2}" y2="{yy:.2}" stroke="#333333" stroke-dasharray="5,4"/>"##,
+            ml + pw
+        );
+    }
+    if !f.caption.is_empty() {
+        let _ = writeln!(
+            out,
+            r##"<text x="{ml}" y="{:.2}" font-size="10" fill="#444444">{}</text>"##,
+            h - 2.0,
+            esc(&f.caption)
+        );
+    }
+}
+
 /// Writes the legend: a swatch and a label per series.
 fn write_legend(out: &mut String, f: &Figure, c: Canvas) {
     let Canvas { ml, mt, pw, .. } = c;
@@ -304,9 +368,14 @@ fn write_legend(out: &mut String, f: &Figure, c: Canvas) {
             s.colour,
             s.colour
         );
+        let what = if s.sd.iter().all(|d| d.is_nan()) {
+            ""
+        } else {
+            "mean ± SD, "
+        };
         let _ = writeln!(
             out,
-            r#"<text x="{:.2}" y="{ly:.2}">{} (mean ± SD, n = {})</text>"#,
+            r#"<text x="{:.2}" y="{ly:.2}">{} ({what}n = {})</text>"#,
             lx + 28.0,
             esc(&s.label),
             s.n
@@ -324,6 +393,7 @@ pub fn svg(f: &Figure) -> String {
     write_y_grid(&mut out, c);
     write_x_ticks(&mut out, c);
     write_axes(&mut out, f, c);
+    write_shades(&mut out, f, c);
     for s in &f.series {
         write_series(&mut out, s, c);
     }
@@ -333,30 +403,21 @@ pub fn svg(f: &Figure) -> String {
     out
 }
 
-type Key = (Variable, u64, bool); // variable, load bits, exo
-
-/// Subject curves per (variable, load, exo) ([`curves::subject_curves`]).
-fn subject_curves(sessions: &[SessionResult]) -> BTreeMap<Key, Vec<Vec<f64>>> {
-    curves::subject_curves(sessions.iter().map(|s| {
-        s.trials.iter().flat_map(|t| {
-            let (load, exo) = (t.meta.load_kg.to_bits(), t.meta.exo);
-            let c = &t.curves;
-            c.variables
-                .iter()
-                .zip(&c.values)
-                .flat_map(move |(v, cycles)| {
-                    cycles
-                        .iter()
-                        .map(move |cyc| ((v.clone(), load, exo), cyc.as_slice()))
-                })
-        })
-    }))
+/// The subjects' curves per condition, in session order
+/// ([`SessionResult::condition_curves`], as the curve tests read them).
+fn subject_curves(sessions: &[SessionResult]) -> BTreeMap<CurveKey, Vec<Vec<f64>>> {
+    let mut out: BTreeMap<CurveKey, Vec<Vec<f64>>> = BTreeMap::new();
+    for s in sessions {
+        for (k, c) in s.condition_curves() {
+            out.entry(k).or_default().push(c);
+        }
+    }
+    out
 }
 
-/// The study's figures: %MVC per muscle × load, the lumbar angle and the base
-/// joint torque per load. Returns (file name, SVG).
-pub fn study_figures(sessions: &[SessionResult], p: &Pipeline) -> Vec<(String, String)> {
-    let curves = subject_curves(sessions);
+/// The variables the figures show: %MVC per muscle, the lumbar angle and
+/// the chain's base joint torque, with title and y label.
+fn figure_variables(p: &Pipeline) -> Vec<(Variable, String, String)> {
     let mut vars: Vec<(Variable, String, String)> = p
         .emg
         .muscles
@@ -383,19 +444,71 @@ pub fn study_figures(sessions: &[SessionResult], p: &Pipeline) -> Vec<(String, S
             format!("Torque at {j} (N m, extensor +)"),
         ));
     }
-    let mut loads: Vec<u64> = curves.keys().map(|k| k.1).collect();
+    vars
+}
+
+/// The inference of `var` at `load` the figures show: the first `[spm]`
+/// method that ran (the caption names it).
+fn shown_test<'a>(
+    tests: &'a [CurveTest],
+    var: &Variable,
+    load: u64,
+) -> Option<&'a crate::stats::spm::Inference> {
+    let t = tests
+        .iter()
+        .find(|t| t.variable == *var && t.load_kg.to_bits() == load)?;
+    t.results.iter().find_map(|(_, r)| r.as_ref().ok())
+}
+
+/// The clusters of an inference as shaded phases, and the caption naming it.
+fn shades(inf: &crate::stats::spm::Inference) -> (Vec<Shade>, String) {
+    let q = inf.t.len().max(2) as f64;
+    let pct = |x: f64| x * 100.0 / (q - 1.0);
+    let shaded = inf
+        .clusters
+        .iter()
+        .map(|c| Shade {
+            start_pct: pct(c.cluster.start),
+            end_pct: pct(c.cluster.end),
+            label: format!("p = {}", crate::format::pvalue(c.p)),
+        })
+        .collect();
+    let caption = format!(
+        "Shaded: phases where the paired SPM{{t}} ({}, α = {}) crosses z* = {}",
+        inf.method.name(),
+        inf.alpha,
+        crate::format::fixed(inf.zstar, 2)
+    );
+    (shaded, caption)
+}
+
+/// The study's figures: %MVC per muscle × load, the lumbar angle and the base
+/// joint torque per load, with the phases the first curve test finds shaded,
+/// and beside each its SPM{t} with ± z*. Returns (file name, SVG).
+pub fn study_figures(
+    sessions: &[SessionResult],
+    tests: &[CurveTest],
+    p: &Pipeline,
+) -> Vec<(String, String)> {
+    let curves = subject_curves(sessions);
+    let mut loads: Vec<u64> = curves.keys().map(|k| k.load_bits).collect();
     loads.sort_by(|a, b| f64::from_bits(*a).total_cmp(&f64::from_bits(*b)));
     loads.dedup();
     let mut out = Vec::new();
-    for (var, title, ylab) in &vars {
+    for (var, title, ylab) in &figure_variables(p) {
         for &load in &loads {
-            let kg = f64::from_bits(load);
+            let kg = crate::format::fixed(f64::from_bits(load), 0);
             let mut series = Vec::new();
             for (exo, label, colour) in [
                 (false, "No exoskeleton", "#1f77b4"),
                 (true, "Exoskeleton", "#d62728"),
             ] {
-                if let Some(c) = curves.get(&(var.clone(), load, exo)) {
+                let key = CurveKey {
+                    variable: var.clone(),
+                    load_bits: load,
+                    exo,
+                };
+                if let Some(c) = curves.get(&key) {
                     let (mean, sd) = ensemble(c);
                     series.push(Series {
                         label: label.into(),
@@ -409,18 +522,55 @@ pub fn study_figures(sessions: &[SessionResult], p: &Pipeline) -> Vec<(String, S
             if series.is_empty() {
                 continue;
             }
+            let test = shown_test(tests, var, load);
+            let (shaded, caption) = test.map(shades).unwrap_or_default();
             let fig = Figure {
-                title: format!("{title}, {} kg", crate::format::fixed(kg, 0)),
+                title: format!("{title}, {kg} kg"),
                 y_label: ylab.clone(),
                 series,
+                shaded: shaded.clone(),
+                hlines: Vec::new(),
+                caption: caption.clone(),
             };
-            out.push((
-                format!("{var}_{}kg.svg", crate::format::fixed(kg, 0)),
-                svg(&fig),
-            ));
+            out.push((format!("{var}_{kg}kg.svg"), svg(&fig)));
+            if let Some(inf) = test {
+                out.push((
+                    format!("spm_{var}_{kg}kg.svg"),
+                    spm_figure(title, &kg, inf, shaded, caption),
+                ));
+            }
         }
     }
     out
+}
+
+/// The SPM{t} curve of a test with its ± z* thresholds and clusters.
+fn spm_figure(
+    title: &str,
+    kg: &str,
+    inf: &crate::stats::spm::Inference,
+    shaded: Vec<Shade>,
+    caption: String,
+) -> String {
+    let hlines = if inf.two_tailed {
+        vec![inf.zstar, -inf.zstar]
+    } else {
+        vec![inf.zstar]
+    };
+    svg(&Figure {
+        title: format!("{title}, {kg} kg: SPM{{t}}, exoskeleton − none"),
+        y_label: "SPM{t} (dashed: ± z*)".into(),
+        series: vec![Series {
+            label: format!("t ({})", inf.method.name()),
+            colour: "#333333".into(),
+            mean: inf.t.clone(),
+            sd: vec![f64::NAN; inf.t.len()],
+            n: inf.n,
+        }],
+        shaded,
+        hlines,
+        caption,
+    })
 }
 
 #[cfg(test)]
@@ -441,12 +591,20 @@ mod tests {
                 sd: vec![3.0; 101],
                 n: 8,
             }],
+            shaded: vec![Shade {
+                start_pct: 40.0,
+                end_pct: 60.0,
+                label: "p = 0.008".into(),
+            }],
+            hlines: vec![3.1],
+            caption: "Shaded: phases".into(),
         };
         let s = svg(&f);
         assert!(s.starts_with("<svg"));
         assert!(s.contains("EMG (%MVC)") && s.contains("Cycle (%"));
         assert!(s.contains("fill-opacity=\"0.18\""));
         assert!(s.contains("n = 8"));
+        assert!(s.contains("p = 0.008") && s.contains("stroke-dasharray"));
         assert_eq!(nice_step(47.0), 10.0);
         assert_eq!(fmt_tick(-0.0, 0.5), "0");
     }

@@ -32,6 +32,7 @@ pub fn methods(p: &Pipeline, sessions: &[SessionResult], failures: &[Failure]) -
     kinematics_section(&mut t, p);
     torques_section(&mut t, p);
     statistics_section(&mut t, p);
+    curves_section(&mut t, p);
     let trials: usize = sessions.iter().map(|s| s.trials.len()).sum();
     t.push_str(&format!(
         "\n## Data\n\n{}, {} processed; {} (see provenance.json).\n",
@@ -360,6 +361,40 @@ fn statistics_section(t: &mut String, p: &Pipeline) {
         "{} QC flags (flat channel, clipping, mains interference, samples above 100 %MVC) were counted per condition (provenance.json); a table row carries a note where the two compared conditions differ in a flag's count and one of them reaches {} % of its trials. A muscle without an MVC trial in a session has no %MVC values for that session; its other metrics are kept.\n",
         posture_text(&p.qc),
         g(100.0 * crate::outcome::QC_NOTE_SHARE)
+    ));
+}
+
+/// `## Curve statistics`: the `[spm]` tests, when enabled.
+fn curves_section(t: &mut String, p: &Pipeline) {
+    let c = &p.spm;
+    if !c.enabled {
+        return;
+    }
+    t.push_str("\n## Curve statistics\n\n");
+    let vars = c.variables.join("`, `");
+    t.push_str(&format!(
+        "The normalised curves (`{vars}`) were compared between conditions point by point with paired statistical parametric mapping (SPM{{t}} of exo − no exo; Pataky 2012; Pataky et al. 2015), {}, α = {} per variable and load. A subject's curve per condition was the mean of its repetitions, each first averaged over its cycles, trials excluded by the posture rule left out (the figures show the same curves); subjects missing a condition were left out of that test and listed in tables/spm_clusters.md. ",
+        if c.two_tailed { "two-tailed" } else { "one-tailed (exo > no exo)" },
+        g(c.alpha)
+    ));
+    for m in &c.methods {
+        t.push_str(match m {
+            crate::stats::spm::Method::Rft => "Random field theory: the smoothness (FWHM) was estimated from the residuals' gradients, z* is the height whose expected Euler characteristic gives α (halved for two tails) over the resel count, and a cluster's p is the probability of an upcrossing of its extent at z* (equivalent to spm1d 0.4 `ttest_paired(...).inference(alpha, two_tailed, interp=True)`). ",
+            crate::stats::spm::Method::Permutation => "Sign-flip permutation: every sign assignment of the subjects' differences (2^(n−1) distinct fields; a fixed-seed sample of 10,000 above 16 subjects), z* the (1 − α) quantile of the maximum |t|, and a cluster's p the share of permutations whose largest cluster integral above z* reaches the cluster's, doubled for two tails and at most α, as spm1d 0.4 `nonparam.ttest_paired(...).inference(alpha, two_tailed, iterations=-1)`; it needs no smoothness assumption and is the one to read for small n, but with 2^n sign flips it cannot reach α below 1/2^n and is not run there (n ≥ 5 at α = 0.05), as spm1d refuses it. ",
+        });
+    }
+    t.push_str(&format!(
+        "Cluster ends were interpolated to z*. tables/spm.csv lists every cluster; tables/spm_curves.csv holds the mean difference with its pointwise {} % CI and the d_z curve; the figures shade the clusters of the {} test (of the next method where it could not run, named in the figure).{}\n",
+        fixed(p.stats.ci_level * 100.0, 0),
+        c.methods.first().map_or("first", |m| m.name()),
+        if c.min_extent_pct > 0.0 {
+            format!(
+                " Clusters shorter than {} % of the cycle are marked in tables/spm_clusters.md and kept in the CSV.",
+                g(c.min_extent_pct)
+            )
+        } else {
+            String::new()
+        }
     ));
 }
 

@@ -8,6 +8,7 @@ pub mod figures;
 pub mod methods;
 pub mod provenance;
 pub mod session;
+pub mod spm;
 pub mod tables;
 
 use std::path::{Path, PathBuf};
@@ -72,7 +73,23 @@ pub fn render_summary(
     base: &Path,
 ) -> Result<Vec<OutputFile>, ReportError> {
     let mut files = render_tables(&r.tables, rows, p)?;
-    for (name, svg) in figures::study_figures(&r.sessions, p) {
+    if p.spm.enabled {
+        let dir = Path::new("tables");
+        let t = &r.curve_tests;
+        files.push(OutputFile::new(
+            dir.join("spm.csv"),
+            spm::spm_csv(t, &p.spm),
+        ));
+        files.push(OutputFile::new(
+            dir.join("spm_curves.csv"),
+            spm::curves_csv(t),
+        ));
+        files.push(OutputFile::new(
+            dir.join("spm_clusters.md"),
+            spm::clusters_md(t, &p.spm, p.stats.ci_level),
+        ));
+    }
+    for (name, svg) in figures::study_figures(&r.sessions, &r.curve_tests, p) {
         files.push(OutputFile::new(Path::new("figures").join(name), svg));
     }
     files.push(OutputFile::new(

@@ -263,12 +263,14 @@ pub fn run_study(
     warnings.extend(sessions.iter().flat_map(|s| s.warnings.iter().cloned()));
     warnings.extend(unmatched);
     strict(&warnings, opts)?;
+    let curve_tests = analysis::spm::curve_tests(&sessions, &p.spm, p.stats.ci_level);
     let result = StudyResult {
         sessions,
         failures,
         tables,
         warnings,
         qc,
+        curve_tests,
     };
     let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
     let files = report::render_study(&result, &rows, p, &base)?;
@@ -326,12 +328,14 @@ pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated,
         .collect();
     warnings.extend(unmatched);
     let n = sessions.len();
+    let curve_tests = analysis::spm::curve_tests(&sessions, &p.spm, p.stats.ci_level);
     let r = StudyResult {
         sessions,
         failures,
         tables,
         warnings,
         qc,
+        curve_tests,
     };
     let files = report::render_summary(&r, &rows, p, Path::new(""))?;
     publish_summary(out, files, &["tables", "figures"])?;
@@ -367,8 +371,9 @@ fn publish_summary(
     Ok(())
 }
 
-/// Refuse a pipeline whose processing sections (everything but `name` and
-/// `[stats]`) differ from those a session was processed with.
+/// Refuse a pipeline whose processing sections (everything but `name`,
+/// `[stats]` and `[spm]`, which only read the results) differ from those a
+/// session was processed with.
 fn same_processing(
     prov: &Path,
     recorded: &serde_json::Value,
@@ -379,7 +384,7 @@ fn same_processing(
         .as_object()
         .into_iter()
         .flatten()
-        .filter(|(k, _)| !["name", "stats"].contains(&k.as_str()))
+        .filter(|(k, _)| !["name", "stats", "spm"].contains(&k.as_str()))
         .filter(|(k, v)| recorded.get(k.as_str()) != Some(*v))
         .map(|(k, _)| format!("[{k}]"))
         .collect();

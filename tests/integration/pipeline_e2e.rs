@@ -886,3 +886,48 @@ fn an_emg_export_paired_with_its_marker_file_gives_the_same_metrics() {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
+
+#[test]
+fn curve_tests_are_written_with_their_figures_and_can_be_turned_off() {
+    let out = temp("spm-on");
+    let r = run_into(&out, 2);
+    let csv = std::fs::read_to_string(out.join("tables/spm.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("variable,load_kg,n,method,alpha,fwhm,zstar,cluster,start_pct,end_pct,p")
+    );
+    // every test has a row per method, whatever it found
+    let tests = &r.curve_tests;
+    assert!(!tests.is_empty());
+    for t in tests {
+        for m in ["permutation", "rft"] {
+            let head = format!("{},{},", t.variable, spinelab::format::num(t.load_kg));
+            assert!(
+                csv.lines()
+                    .any(|l| l.starts_with(&head) && l.split(',').nth(3) == Some(m)),
+                "{head} {m}"
+            );
+        }
+        assert_eq!(t.subjects.len() + t.left_out.len(), r.sessions.len());
+    }
+    let curves = std::fs::read_to_string(out.join("tables/spm_curves.csv")).unwrap();
+    let with_effect = tests.iter().filter(|t| t.effect.is_some()).count();
+    assert_eq!(curves.lines().count(), 1 + 101 * with_effect);
+    let md = std::fs::read_to_string(out.join("tables/spm_clusters.md")).unwrap();
+    assert!(md.contains("## lumbar_deg, 8 kg (n = 3)"), "{md}");
+    assert!(out.join("figures/spm_lumbar_deg_8kg.svg").is_file());
+    let methods = std::fs::read_to_string(out.join("METHODS.md")).unwrap();
+    assert!(methods.contains("## Curve statistics"));
+    std::fs::remove_dir_all(&out).unwrap();
+    let mut p = Pipeline::default();
+    p.spm.enabled = false;
+    let out = temp("spm-off");
+    let r = run_with(&out, 2, &p);
+    assert!(r.curve_tests.is_empty());
+    assert!(!out.join("tables/spm.csv").exists());
+    assert!(!out.join("figures/spm_lumbar_deg_8kg.svg").exists());
+    let methods = std::fs::read_to_string(out.join("METHODS.md")).unwrap();
+    assert!(!methods.contains("## Curve statistics"));
+    std::fs::remove_dir_all(&out).unwrap();
+}

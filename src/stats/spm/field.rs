@@ -58,6 +58,11 @@ fn mean_and_ss(d: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
     (m, ss)
 }
 
+/// Per node, the sum of squared residuals of the rows of `d`.
+pub fn residual_ss(d: &[Vec<f64>]) -> Vec<f64> {
+    mean_and_ss(d).1
+}
+
 /// The t field of the rows of `d` (J ≥ 2 rows of Q ≥ 2 nodes), with
 /// spm1d's `+ eps` under the root when `with_eps`.
 pub fn t_field(d: &[Vec<f64>], with_eps: bool) -> Vec<f64> {

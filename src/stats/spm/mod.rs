@@ -14,12 +14,14 @@
 //! ([`Inference::flat_nodes`]): there spm1d's t is 0 (all equal to 0) or
 //! huge (`mean / sqrt(eps)`), and the caller says so.
 
+pub mod config;
 pub mod field;
 pub mod perm;
 pub mod rft;
 
 use serde::{Deserialize, Serialize};
 
+pub use config::SpmCfg;
 pub use field::Cluster;
 
 /// How an SPM{t} is thresholded.
@@ -59,6 +61,18 @@ pub enum Degenerate {
     /// A curve with NaN or infinity.
     #[error("a difference curve holds a value that is not finite")]
     NonFinite,
+    /// Too few sign flips for α: spm1d refuses α < 1/2^n.
+    #[error(
+        "the {flips} sign flips of {n} subjects cannot reach α = {alpha} (the permutation test needs α ≥ 1/2^n: n ≥ 5 at α = 0.05)"
+    )]
+    TooFewFlips {
+        /// Subjects.
+        n: usize,
+        /// 2^n.
+        flips: u64,
+        /// The α asked for.
+        alpha: f64,
+    },
 }
 
 /// A cluster with its p.
@@ -95,10 +109,16 @@ pub struct Inference {
     pub p_set: Option<f64>,
     /// Permutations used, and whether they were all of them.
     pub permutations: Option<(usize, bool)>,
-    /// Nodes where every difference is the same.
+    /// Nodes where the differences (almost) do not vary: their SD below
+    /// 1e-12 of the largest node's.
     pub flat_nodes: usize,
 }
 
+/// Refuse too few subjects or a non-finite value; count the nodes where
+/// the differences (almost) do not vary: their SD below 1e-12 of the
+/// largest node's (at a cycle's fixed points, e.g. the angle that defines
+/// the cycle at 0 and 100 %). There the RFT smoothness estimate divides by
+/// ~0 and collapses.
 fn check(d: &[Vec<f64>]) -> Result<usize, Degenerate> {
     if d.len() < 3 {
         return Err(Degenerate::TooFew(d.len()));
@@ -106,10 +126,9 @@ fn check(d: &[Vec<f64>]) -> Result<usize, Degenerate> {
     if d.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Degenerate::NonFinite);
     }
-    let q = d[0].len();
-    Ok((0..q)
-        .filter(|&k| d.iter().all(|r| r[k] == d[0][k]))
-        .count())
+    let ss = field::residual_ss(d);
+    let top = ss.iter().copied().fold(0.0f64, f64::max);
+    Ok(ss.iter().filter(|&&s| s <= 1e-24 * top).count())
 }
 
 /// The SPM{t} of the difference curves `d` by `method`.
@@ -120,6 +139,14 @@ pub fn paired(
     two_tailed: bool,
 ) -> Result<Inference, Degenerate> {
     let flat_nodes = check(d)?;
+    let n = d.len();
+    if method == Method::Permutation && n <= MAX_EXACT_N && alpha < 1.0 / 2f64.powi(n as i32) {
+        return Err(Degenerate::TooFewFlips {
+            n,
+            flips: 1 << n,
+            alpha,
+        });
+    }
     let mut r = match method {
         Method::Rft => rft_inference(d, alpha, two_tailed),
         Method::Permutation => perm_inference(d, alpha, two_tailed),

@@ -15,6 +15,7 @@
 //!   cluster integral (`t > z*`, 0 when none).
 //! - p = share of that distribution ≥ the cluster's metric, at least
 //!   1/2^n, at most α; doubled for two tails and again at most α.
+//! - α below 1/2^n is refused (as spm1d): the test cannot reach it.
 //! - Above `max_exact` subjects, `random` sign vectors from a fixed seed
 //!   replace the enumeration (then p is at least 1/random).
 
