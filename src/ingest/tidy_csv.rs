@@ -427,22 +427,36 @@ fn estimate_rate(path: &Path, time: &[f64], lines: &[usize]) -> Result<f64, Inge
             )),
         ));
     }
+    on_grid(path, time, lines, 1, 1.0 / dt)?;
+    Ok(1.0 / dt)
+}
+
+/// Every time of a time column (1-based `column`; `lines[i]` the line of
+/// time `i`) within half a sample of `t0 + i / hz`, else a jitter error
+/// naming the first one off (exports round their time columns).
+pub(crate) fn on_grid(
+    path: &Path,
+    time: &[f64],
+    lines: &[usize],
+    column: usize,
+    hz: f64,
+) -> Result<(), IngestError> {
     for (i, &t) in time.iter().enumerate() {
-        let expected = time[0] + i as f64 * dt;
-        if (t - expected).abs() > 0.5 * dt {
+        let expected = time[0] + i as f64 / hz;
+        if (t - expected).abs() > 0.5 / hz {
             return Err(IngestError::at(
                 path,
                 lines[i],
-                1,
+                column,
                 ErrorKind::Jitter {
                     found: t,
                     expected,
-                    rate_hz: 1.0 / dt,
+                    rate_hz: hz,
                 },
             ));
         }
     }
-    Ok(1.0 / dt)
+    Ok(())
 }
 
 #[cfg(test)]

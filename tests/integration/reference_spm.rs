@@ -13,6 +13,15 @@ fn curves(v: &serde_json::Value) -> Vec<Vec<f64>> {
     v.as_array().unwrap().iter().map(nums).collect()
 }
 
+/// A case's `a − b`, subject by subject (the test is exo − no exo).
+fn differences(case: &serde_json::Value) -> Vec<Vec<f64>> {
+    let (a, b) = (curves(&case["a"]), curves(&case["b"]));
+    a.iter()
+        .zip(&b)
+        .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p - q).collect())
+        .collect()
+}
+
 /// Largest relative deviations, printed for the issue note.
 #[derive(Default)]
 struct Dev {
@@ -80,12 +89,7 @@ fn paired_spm_matches_spm1d() {
     assert_eq!(cases.len(), 7);
     for case in cases {
         let name = case["name"].as_str().unwrap();
-        let (a, b) = (curves(&case["a"]), curves(&case["b"]));
-        let d: Vec<Vec<f64>> = a
-            .iter()
-            .zip(&b)
-            .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p - q).collect())
-            .collect();
+        let d = differences(case);
         let alpha = case["alpha"].as_f64().unwrap();
         let w = &case["rft"];
         let g = spm::paired(&d, Method::Rft, alpha, true).unwrap();
@@ -135,12 +139,7 @@ fn the_permutation_distribution_is_spm1ds() {
         let Some(pdf) = case["perm"].get("pdf") else {
             continue;
         };
-        let (a, b) = (curves(&case["a"]), curves(&case["b"]));
-        let d: Vec<Vec<f64>> = a
-            .iter()
-            .zip(&b)
-            .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p - q).collect())
-            .collect();
+        let d = differences(case);
         let got = spm::perm::permute(&d, spm::MAX_EXACT_N, 0, 0);
         for (g, w) in got.max_t.iter().zip(nums(pdf)) {
             assert!(rel(*g, w) < 1e-12, "{}: {g} vs {w}", case["name"]);

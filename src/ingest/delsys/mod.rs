@@ -390,7 +390,8 @@ fn timing_of(
         Some(hz) => hz,
         None => trigno_rate(rate_from(&times, body.lines[times.len() - 1], path)?),
     };
-    on_grid(&times, hz, &body.lines, j, path)?;
+    // the time column is `j - 1`, 0-based: its 1-based number is `j`
+    super::tidy_csv::on_grid(path, &times, &body.lines, j, hz)?;
     Ok((hz, times[0]))
 }
 
@@ -408,33 +409,6 @@ fn rate_from(times: &[f64], last_line: usize, path: &Path) -> Result<f64, Ingest
         ));
     }
     Ok((n - 1) as f64 / span)
-}
-
-/// Every time within half a sample of `t0 + i / hz` (the column is `j - 1`,
-/// 0-based, so its 1-based number is `j`).
-fn on_grid(
-    times: &[f64],
-    hz: f64,
-    lines: &[usize],
-    j: usize,
-    path: &Path,
-) -> Result<(), IngestError> {
-    for (i, &t) in times.iter().enumerate() {
-        let expected = times[0] + i as f64 / hz;
-        if (t - expected).abs() > 0.5 / hz {
-            return Err(IngestError::at(
-                path,
-                lines[i],
-                j,
-                ErrorKind::Jitter {
-                    found: t,
-                    expected,
-                    rate_hz: hz,
-                },
-            ));
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]
