@@ -100,3 +100,20 @@ fn effect_curves_by_hand() {
     let half = 4.302652729749462 / 3f64.sqrt();
     assert!((e.ci_high[0] - (2.0 + half)).abs() < 1e-14);
 }
+
+#[test]
+fn above_sixteen_subjects_a_fixed_sample_of_flips_is_drawn() {
+    let d = bumps(17, 3.0);
+    let a = paired(&d, Method::Permutation, 0.05, true).unwrap();
+    assert_eq!(a.permutations, Some((RANDOM_FLIPS, false)));
+    // the same draws every time: the same threshold and clusters
+    let b = paired(&d, Method::Permutation, 0.05, true).unwrap();
+    assert_eq!(a, b);
+    let bump = a
+        .clusters
+        .iter()
+        .find(|c| c.cluster.start < 50.0 && c.cluster.end > 50.0)
+        .expect("the bump is found");
+    // the p floor is 1/draws, doubled for two tails
+    assert!(bump.p >= 2.0 / RANDOM_FLIPS as f64 && bump.p < 0.05);
+}
