@@ -601,6 +601,8 @@ pub struct StudyResult {
     pub qc: Vec<QcCount>,
     /// The curve tests (`[spm]`), per variable and load.
     pub curve_tests: Vec<CurveTest>,
+    /// The models that keep the design, per tabulated variable.
+    pub models: Vec<crate::stats::models::ModelRow>,
 }
 
 impl StudyResult {

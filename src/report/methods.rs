@@ -358,6 +358,10 @@ fn statistics_section(t: &mut String, p: &Pipeline) {
         family_text(s),
     ));
     t.push_str(&format!(
+        "Beside the paired tests, each tabulated variable was analysed with models that keep the design (tables/models.csv): a two-way repeated-measures ANOVA exoskeleton × load on the subject means (F tests against each effect's subject interaction, p Greenhouse–Geisser corrected where ε < 1 — with two levels per factor sphericity holds trivially and ε = 1 —, partial and generalised η²; subjects missing a condition left out listwise; as pingouin 0.7 `rm_anova`), a linear mixed model on the repetition values with fixed effects exoskeleton, load and their interaction (treatment coded against no exoskeleton at the lowest load) and a random intercept per subject, fitted by REML (as statsmodels `MixedLM`), with Wald {} % CIs and t tests on Satterthwaite degrees of freedom (statsmodels reports z tests), which keeps every repetition of a subject with a missing repetition or condition; and ICC(3,1) and ICC(3,k) of the repetitions within each subject × condition cell (consistency, two-way mixed; as pingouin `intraclass_corr`). ",
+        fixed(s.ci_level * 100.0, 0)
+    ));
+    t.push_str(&format!(
         "{} QC flags (flat channel, clipping, mains interference, samples above 100 %MVC) were counted per condition (provenance.json); a table row carries a note where the two compared conditions differ in a flag's count and one of them reaches {} % of its trials. A muscle without an MVC trial in a session has no %MVC values for that session; its other metrics are kept.\n",
         posture_text(&p.qc),
         g(100.0 * crate::outcome::QC_NOTE_SHARE)

@@ -6,6 +6,7 @@
 
 pub mod figures;
 pub mod methods;
+pub mod models;
 pub mod provenance;
 pub mod session;
 pub mod spm;
@@ -72,7 +73,7 @@ pub fn render_summary(
     p: &Pipeline,
     base: &Path,
 ) -> Result<Vec<OutputFile>, ReportError> {
-    let mut files = render_tables(&r.tables, rows, p)?;
+    let mut files = render_tables(&r.tables, &r.models, rows, p)?;
     if p.spm.enabled {
         let dir = Path::new("tables");
         let t = &r.curve_tests;
@@ -103,10 +104,12 @@ pub fn render_summary(
     Ok(files)
 }
 
-/// `tables/`: each table as CSV and Markdown, and the long metrics as
-/// Parquet (with the `tables` feature).
+/// `tables/`: each table as CSV and Markdown, the models of the design
+/// (`models.csv`, `models.md`), and the long metrics as Parquet (with the
+/// `tables` feature).
 pub fn render_tables(
     tables: &[StatsTable],
+    models: &[crate::stats::models::ModelRow],
     rows: &[MetricRow],
     p: &Pipeline,
 ) -> Result<Vec<OutputFile>, ReportError> {
@@ -122,6 +125,14 @@ pub fn render_tables(
             tables::to_markdown(t, &p.stats),
         ));
     }
+    files.push(OutputFile::new(
+        dir.join("models.csv"),
+        models::models_csv(models),
+    ));
+    files.push(OutputFile::new(
+        dir.join("models.md"),
+        models::models_md(models, p.stats.ci_level),
+    ));
     #[cfg(feature = "tables")]
     files.push(OutputFile::new(
         dir.join("metrics.parquet"),

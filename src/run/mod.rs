@@ -230,6 +230,18 @@ pub fn study_tables(
     ))
 }
 
+/// The models of the design on the metric rows the tables read, for every
+/// variable of a `[[stats.table]]`.
+pub fn study_models(in_tables: &[MetricRow], p: &Pipeline) -> Vec<crate::stats::models::ModelRow> {
+    let patterns: Vec<String> = p
+        .stats
+        .table
+        .iter()
+        .flat_map(|t| t.metrics.clone())
+        .collect();
+    crate::stats::models::study_models(in_tables, &patterns, p.stats.ci_level)
+}
+
 /// Process every session of a study and write everything; failures of single
 /// sessions or trials are collected, the rest is written.
 pub fn run_study(
@@ -271,6 +283,7 @@ pub fn run_study(
         warnings,
         qc,
         curve_tests,
+        models: study_models(&in_tables, p),
     };
     let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
     let files = report::render_study(&result, &rows, p, &base)?;
@@ -336,6 +349,7 @@ pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated,
         warnings,
         qc,
         curve_tests,
+        models: study_models(&in_tables, p),
     };
     let files = report::render_summary(&r, &rows, p, Path::new(""))?;
     publish_summary(out, files, &["tables", "figures"])?;
@@ -417,7 +431,7 @@ fn tables_only(out: &Path, folders: &[PathBuf], p: &Pipeline) -> Result<Restated
     let (mut tables, _) = study_tables(&in_tables, p)?;
     let qc = crate::outcome::qc_counts_of(trials_qc.iter().map(|(e, l, q)| (*e, *l, q.as_slice())));
     analysis::qc::annotate(&mut tables, &qc);
-    let files = report::render_tables(&tables, &rows, p)?;
+    let files = report::render_tables(&tables, &study_models(&in_tables, p), &rows, p)?;
     publish_summary(out, files, &["tables"])?;
     Ok(Restated {
         tables,

@@ -77,44 +77,75 @@ pub fn one_window(rows: &[MetricRow]) -> Vec<MetricRow> {
         .collect()
 }
 
-/// The aggregation rule with ordered maps.
-pub fn subject_means_plain(rows: &[MetricRow]) -> Vec<SubjectMean> {
-    let order = variable_order(rows);
+/// One repetition's value of one variable: step 1 of the rule (its cycles'
+/// mean, or its whole-trial value).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RepetitionValue {
+    /// Subject id.
+    pub subject: String,
+    /// Trial id.
+    pub trial: String,
+    /// Variable.
+    pub variable: String,
+    /// Unit.
+    pub unit: String,
+    /// With the exoskeleton.
+    pub exo: bool,
+    /// Hand load, kg.
+    pub load_kg: f64,
+    /// Repetition number.
+    pub repetition: u32,
+    /// The value.
+    pub value: f64,
+}
+
+/// Steps 0 and 1 of the rule: one value per subject, trial and variable,
+/// ordered by subject, trial and variable.
+pub fn repetition_values(rows: &[MetricRow]) -> Vec<RepetitionValue> {
     let rows = &one_window(rows)[..];
-    // stage 1: (subject, trial, variable) -> (cycle values, whole-trial values)
     type TrialKey = (String, String, String);
-    // cycle values, whole-trial values, exo, load bits, unit
-    type TrialValues = (Vec<f64>, Vec<f64>, bool, u64, String);
-    let mut per_trial: BTreeMap<TrialKey, TrialValues> = BTreeMap::new();
+    // cycle values, whole-trial values, and the first row for the rest
+    let mut per_trial: BTreeMap<TrialKey, (Vec<f64>, Vec<f64>, &MetricRow)> = BTreeMap::new();
     for r in rows.iter().filter(|r| !r.value.is_nan()) {
         let e = per_trial
             .entry((r.subject.clone(), r.trial.clone(), r.variable.clone()))
-            .or_insert_with(|| {
-                (
-                    Vec::new(),
-                    Vec::new(),
-                    r.exo,
-                    r.load_kg.to_bits(),
-                    r.unit.clone(),
-                )
-            });
+            .or_insert_with(|| (Vec::new(), Vec::new(), r));
         if r.cycle.is_some() {
             e.0.push(r.value);
         } else {
             e.1.push(r.value);
         }
     }
-    // stage 2: (subject, exo, load, variable) -> trial values
+    per_trial
+        .into_iter()
+        .map(|((subject, trial, variable), (cyc, whole, r))| {
+            let vals = if cyc.is_empty() { whole } else { cyc };
+            RepetitionValue {
+                subject,
+                trial,
+                variable,
+                unit: r.unit.clone(),
+                exo: r.exo,
+                load_kg: r.load_kg,
+                repetition: r.repetition,
+                value: vals.iter().sum::<f64>() / vals.len() as f64,
+            }
+        })
+        .collect()
+}
+
+/// The aggregation rule with ordered maps.
+pub fn subject_means_plain(rows: &[MetricRow]) -> Vec<SubjectMean> {
+    let order = variable_order(rows);
+    // step 2: (subject, exo, load, variable) -> trial values
     type CondKey = (String, bool, u64, String);
     let mut per_cond: BTreeMap<CondKey, (Vec<f64>, String)> = BTreeMap::new();
-    for ((subject, _trial, variable), (cyc, whole, exo, load, unit)) in per_trial {
-        let vals = if cyc.is_empty() { whole } else { cyc };
-        let v = vals.iter().sum::<f64>() / vals.len() as f64;
+    for r in repetition_values(rows) {
         per_cond
-            .entry((subject, exo, load, variable))
-            .or_insert_with(|| (Vec::new(), unit))
+            .entry((r.subject, r.exo, r.load_kg.to_bits(), r.variable))
+            .or_insert_with(|| (Vec::new(), r.unit))
             .0
-            .push(v);
+            .push(r.value);
     }
     let mut out: Vec<SubjectMean> = per_cond
         .into_iter()

@@ -21,6 +21,7 @@ mod no_silent;
 mod pipeline_e2e;
 mod properties;
 mod real_files;
+mod reference_models;
 mod reference_signal;
 mod reference_spm;
 mod reference_stats;
