@@ -193,6 +193,16 @@ fn window_metrics(
             rows(cycle, Variable::PeakTime(m.clone()), t_peak);
         }
     }
+    for ([a, b], (ia, ib)) in p.emg.cocontraction.iter().zip(pair_indices(p)) {
+        if !(s.has_mvc[ia] && s.has_mvc[ib]) {
+            continue; // no %MVC for one of the two: said once by the MVC warning
+        }
+        let (x, y) = (&pct.channels[ia].data, &pct.channels[ib].data);
+        let (w, r) = emg::cocontraction::indices(&x[e_from..e_to], &y[e_from..e_to]);
+        let pair = format!("{a}_{b}");
+        rows(cycle, Variable::CciWinter(pair.clone()), w);
+        rows(cycle, Variable::CciRudolph(pair), r);
+    }
     for a in &s.kin.angles {
         let seg = &a.values[k_from.min(a.values.len())..k_to.min(a.values.len())];
         let (min, max) = min_max(seg);
@@ -212,6 +222,17 @@ fn window_metrics(
         let clbl = integral_abs(&t.tau[0], mr, k_from, k_to);
         rows(cycle, Variable::Clbl(joints[0].clone()), clbl);
     }
+}
+
+/// The channel indices of each `emg.cocontraction` pair (validated to name
+/// muscles of `emg.muscles`).
+fn pair_indices(p: &Pipeline) -> Vec<(usize, usize)> {
+    let at = |m: &String| p.emg.muscles.iter().position(|x| x == m).unwrap_or(0);
+    p.emg
+        .cocontraction
+        .iter()
+        .map(|[a, b]| (at(a), at(b)))
+        .collect()
 }
 
 /// The `[qc]` posture limits a trial exceeds, as flagged `excluded` rows (the
@@ -409,6 +430,23 @@ fn curves_of(s: &Stages, p: &Pipeline) -> TrialCurves {
         add(
             Variable::PctMvc(m.clone()),
             &ch.data,
+            pct.rate_hz,
+            pct.start_s,
+        );
+    }
+    for ([a, b], (ia, ib)) in p.emg.cocontraction.iter().zip(pair_indices(p)) {
+        if !(s.has_mvc[ia] && s.has_mvc[ib]) {
+            continue;
+        }
+        let (x, y) = (&pct.channels[ia].data, &pct.channels[ib].data);
+        let r: Vec<f64> = x
+            .iter()
+            .zip(y)
+            .map(|(&u, &v)| emg::cocontraction::rudolph(u, v))
+            .collect();
+        add(
+            Variable::Cocontraction(format!("{a}_{b}")),
+            &r,
             pct.rate_hz,
             pct.start_s,
         );

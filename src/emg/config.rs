@@ -118,6 +118,10 @@ pub struct EmgCfg {
     /// Flag line noise above this fraction of the power within `line_bw_hz`
     /// of each harmonic of `line_hz` (up to Nyquist).
     pub line_ratio_max: f64,
+    /// Muscle pairs whose co-contraction is reported (`[antagonist,
+    /// agonist]`, e.g. `["RA", "LES"]`): Winter's CCI and Rudolph's index
+    /// per cycle, Rudolph's index as a curve ([`crate::emg::cocontraction`]).
+    pub cocontraction: Vec<[String; 2]>,
 }
 
 impl Default for EmgCfg {
@@ -143,6 +147,9 @@ impl Default for EmgCfg {
             flat_sd_v: 1e-7,
             clip_fraction: 0.01,
             line_ratio_max: 0.25,
+            // none unless asked: the pairs name muscles of the pipeline's
+            // own list (the seed pipeline asks for RA against each erector)
+            cocontraction: Vec::new(),
         }
     }
 }
@@ -200,6 +207,22 @@ impl EmgCfg {
         p.require(self.mvc.window_ms > 0.0, "emg.mvc.window_ms", || {
             format!("must be > 0 ms, got {}", self.mvc.window_ms)
         });
+        for (i, [a, b]) in self.cocontraction.iter().enumerate() {
+            for m in [a, b] {
+                if !self.muscles.contains(m) {
+                    p.bad(
+                        format!("emg.cocontraction[{i}]"),
+                        format!("`{m}` is not one of emg.muscles {:?}", self.muscles),
+                    );
+                }
+            }
+            if a == b {
+                p.bad(
+                    format!("emg.cocontraction[{i}]"),
+                    format!("`{a}` is paired with itself"),
+                );
+            }
+        }
         self.validate_spectra(p);
     }
 

@@ -30,6 +30,7 @@
 //!   cycles pooled for `cycle`). No notch or comb filter touches the signal itself,
 //!   and there is no ECG removal.
 
+pub mod cocontraction;
 pub mod config;
 
 pub use config::{EmgCfg, EnvelopeKind, MvcCfg, MvcMethod, SpectrumWindow};

@@ -14,6 +14,8 @@
 //! | [`Variable::Clbl`] | `clbl_<joint>_nms` | N m s |
 //! | curves: [`Variable::Angle`], [`Variable::PctMvc`], [`Variable::Torque`] | `<angle>_deg`, `<muscle>_pct_mvc`, `tau_<joint>_nm` | deg, %MVC, N m |
 //! | signals: [`Variable::Time`], [`Variable::SegmentAngle`], [`Variable::Envelope`] | `time_s`, `q_<segment>_rad`, `<muscle>_envelope_v` | s, rad, V |
+//! | [`Variable::CciWinter`], [`Variable::CciRudolph`] | `cci_winter_<a>_<b>`, `cci_rudolph_<a>_<b>` | %, %MVC |
+//! | curve: [`Variable::Cocontraction`] | `cci_<a>_<b>_pct_mvc` | %MVC |
 //!
 //! [`FromStr`] reads the text back (metric names first, so `peak_trunk_deg` is
 //! the peak of the trunk angle, not a curve of an angle named `peak_trunk`).
@@ -56,6 +58,12 @@ pub enum Variable {
     SegmentAngle(String),
     /// The EMG envelope in volts.
     Envelope(String),
+    /// Winter's co-contraction index of a muscle pair `<a>_<b>`.
+    CciWinter(String),
+    /// Rudolph's co-contraction index of a pair, averaged over the window.
+    CciRudolph(String),
+    /// Rudolph's index of a pair as a curve.
+    Cocontraction(String),
 }
 
 use Variable as V;
@@ -63,7 +71,10 @@ use Variable as V;
 /// (prefix, suffix, constructor) of the named variables, in parse order:
 /// metrics before curves and signals.
 type Ctor = fn(String) -> Variable;
-const NAMED: [(&str, &str, Ctor); 14] = [
+const NAMED: [(&str, &str, Ctor); 17] = [
+    ("cci_winter_", "", V::CciWinter),
+    ("cci_rudolph_", "", V::CciRudolph),
+    ("cci_", "_pct_mvc", V::Cocontraction),
     ("peak_pct_mvc_", "", V::PeakPctMvc),
     ("peak_time_s_", "", V::PeakTime),
     ("mean_pct_mvc_", "", V::MeanPctMvc),
@@ -86,6 +97,8 @@ impl Variable {
         match self {
             V::CycleDuration | V::PeakTime(_) | V::Time => "s",
             V::PeakPctMvc(_) | V::MeanPctMvc(_) | V::PctMvc(_) => "%MVC",
+            V::CciRudolph(_) | V::Cocontraction(_) => "%MVC",
+            V::CciWinter(_) => "%",
             V::Mdf(_) | V::Mnf(_) => "Hz",
             V::PeakAngle(_) | V::RangeAngle(_) | V::Angle(_) => "deg",
             V::PeakTorque(_) | V::Torque(_) => "N m",
@@ -113,7 +126,10 @@ impl Variable {
             | V::PctMvc(s)
             | V::Torque(s)
             | V::SegmentAngle(s)
-            | V::Envelope(s) => Some(s),
+            | V::Envelope(s)
+            | V::CciWinter(s)
+            | V::CciRudolph(s)
+            | V::Cocontraction(s) => Some(s),
         }
     }
 

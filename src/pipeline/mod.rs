@@ -91,7 +91,12 @@ impl Default for Pipeline {
             name: "lumbar-exo".into(),
             session: SessionCfg::default(),
             ingest: IngestCfg::default(),
-            emg: EmgCfg::default(),
+            // seed 000 worries about abdominal co-activation: RA against
+            // each erector
+            emg: EmgCfg {
+                cocontraction: vec![["RA".into(), "TES".into()], ["RA".into(), "LES".into()]],
+                ..EmgCfg::default()
+            },
             markers: MarkersCfg::default(),
             plane: PlaneCfg::default(),
             angles,
@@ -170,6 +175,29 @@ mod tests {
         p.validate(Path::new("default")).unwrap();
         let back = Pipeline::from_toml(&p.to_toml(), Path::new("x")).unwrap();
         assert_eq!(p, back);
+    }
+
+    #[test]
+    fn cocontraction_pairs_name_muscles_of_the_pipeline() {
+        let ok = "[emg]\nmuscles = [\"ES\", \"RA\"]\ncocontraction = [[\"RA\", \"ES\"]]\n";
+        assert!(Pipeline::from_toml(ok, Path::new("p.toml")).is_ok());
+        // a pipeline of its own muscles asks for no pair unless it names one
+        let own = Pipeline::from_toml("[emg]\nmuscles = [\"ES\"]\n", Path::new("p.toml")).unwrap();
+        assert!(own.emg.cocontraction.is_empty());
+        let bad =
+            "[emg]\nmuscles = [\"ES\"]\ncocontraction = [[\"RA\", \"ES\"], [\"ES\", \"ES\"]]\n";
+        let e = Pipeline::from_toml(bad, Path::new("p.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("emg.cocontraction[0]") && e.contains("`RA` is not one of"),
+            "{e}"
+        );
+        assert!(
+            e.contains("emg.cocontraction[1]") && e.contains("paired with itself"),
+            "{e}"
+        );
+        assert_eq!(Pipeline::default().emg.cocontraction.len(), 2);
     }
 
     #[test]

@@ -115,6 +115,17 @@ fn emg_section(t: &mut String, p: &Pipeline, sessions: &[SessionResult]) {
     t.push_str(&envelope_and_mvc_text(e));
     t.push_str("Values are reported in %MVC; samples above 100 %MVC were counted and flagged. ");
     t.push_str(&spectrum_text(e));
+    if !e.cocontraction.is_empty() {
+        let pairs: Vec<String> = e
+            .cocontraction
+            .iter()
+            .map(|[a, b]| format!("{a}–{b}"))
+            .collect();
+        t.push_str(&format!(
+            "Co-contraction ({}) was computed from the two %MVC envelopes over each cycle as Winter's index, 2 Σ min(a, b) / Σ (a + b) × 100 % (Winter 2009), and Rudolph's index, the mean of (lower / higher) × (lower + higher) per sample in %MVC (Rudolph et al. 2000), whose per-sample values are also the curve `cci_<a>_<b>_pct_mvc`. ",
+            pairs.join(", ")
+        ));
+    }
     let audit: Vec<String> = sessions
         .iter()
         .map(|s| {

@@ -126,6 +126,11 @@ impl Default for StatsCfg {
                     &["peak_tau_*_nm", "clbl_*_nms"],
                 ),
                 t(
+                    "cocontraction",
+                    "Co-contraction of RA with the erectors (Winter CCI, %; Rudolph index, %MVC)",
+                    &["cci_winter_*", "cci_rudolph_*"],
+                ),
+                t(
                     "emg_spectrum",
                     "EMG median and mean power frequency (Hz)",
                     &["mdf_hz_*", "mnf_hz_*"],

@@ -931,3 +931,38 @@ fn curve_tests_are_written_with_their_figures_and_can_be_turned_off() {
     assert!(!methods.contains("## Curve statistics"));
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn cocontraction_is_reported_per_cycle_within_its_bounds() {
+    let out = temp("cci");
+    let r = run_into(&out, 2);
+    let mut seen = 0;
+    for t in r.sessions.iter().flat_map(|s| &s.trials) {
+        for m in t.metrics.iter().filter(|m| m.cycle.is_some()) {
+            if m.variable.starts_with("cci_winter_") {
+                assert!(
+                    (0.0..=100.0).contains(&m.value),
+                    "{}: {}",
+                    m.variable,
+                    m.value
+                );
+                seen += 1;
+            } else if m.variable.starts_with("cci_rudolph_") {
+                assert!(m.value >= 0.0, "{}: {}", m.variable, m.value);
+            }
+        }
+        assert!(
+            t.curves
+                .variables
+                .iter()
+                .any(|v| v.to_string() == "cci_RA_LES_pct_mvc")
+        );
+    }
+    assert!(seen > 0);
+    let md = std::fs::read_to_string(out.join("tables/cocontraction.md")).unwrap();
+    assert!(
+        md.contains("cci_winter_RA_TES") && md.contains("cci_rudolph_RA_LES"),
+        "{md}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
