@@ -203,6 +203,9 @@ fn window_metrics(
         rows(cycle, Variable::CciWinter(pair.clone()), w);
         rows(cycle, Variable::CciRudolph(pair), r);
     }
+    if let Some(c) = c {
+        relaxation_metrics(s, p, cycle, c, rows);
+    }
     for a in &s.kin.angles {
         let seg = &a.values[k_from.min(a.values.len())..k_to.min(a.values.len())];
         let (min, max) = min_max(seg);
@@ -221,6 +224,80 @@ fn window_metrics(
         }
         let clbl = integral_abs(&t.tau[0], mr, k_from, k_to);
         rows(cycle, Variable::Clbl(joints[0].clone()), clbl);
+    }
+}
+
+/// Flexion–relaxation of each `emg.flexion_relaxation` muscle in cycle `c`
+/// ([`emg::relaxation`]): the FRR, whether there is silence, and its onset
+/// and cessation as the trunk and lumbar angles and as cycle %.
+fn relaxation_metrics(
+    s: &Stages,
+    p: &Pipeline,
+    cycle: Option<u32>,
+    c: &cycles::Cycle,
+    rows: Rows<'_>,
+) {
+    use emg::relaxation::{Phases, Series, relaxation};
+    let fr = &p.emg.flexion_relaxation;
+    let Some(angle) = s.kin.angle(&p.cycles.signal) else {
+        return;
+    };
+    let (mr, ms) = (s.kin.planar.rate_hz, s.kin.planar.start_s);
+    fn series(values: &[f64], rate_hz: f64, start_s: f64) -> Series<'_> {
+        Series {
+            values,
+            rate_hz,
+            start_s,
+        }
+    }
+    let phases = Phases {
+        onset: c.t_onset,
+        max: c.t_max,
+        end: c.t_end,
+    };
+    let pct = &s.pct;
+    for m in &fr.muscles {
+        let Some(k) = p
+            .emg
+            .muscles
+            .iter()
+            .position(|x| x == m)
+            .filter(|&k| s.has_mvc[k])
+        else {
+            continue;
+        };
+        let env = Series {
+            values: &pct.channels[k].data,
+            rate_hz: pct.rate_hz,
+            start_s: pct.start_s,
+        };
+        let r = relaxation(env, series(&angle.values, mr, ms), phases, fr);
+        rows(cycle, Variable::Frr(m.clone()), r.frr);
+        rows(
+            cycle,
+            Variable::FrpPresent(m.clone()),
+            f64::from(u8::from(r.silence.is_some())),
+        );
+        let (on, off) = r.silence.unwrap_or((f64::NAN, f64::NAN));
+        for a in s
+            .kin
+            .angles
+            .iter()
+            .filter(|a| a.name == "trunk" || a.name == "lumbar")
+        {
+            let at = |t: f64| {
+                if t.is_nan() {
+                    f64::NAN
+                } else {
+                    series(&a.values, mr, ms).at(t)
+                }
+            };
+            let key = format!("{m}_{}", a.name);
+            rows(cycle, Variable::SilenceOnsetAngle(key.clone()), at(on));
+            rows(cycle, Variable::SilenceEndAngle(key), at(off));
+        }
+        rows(cycle, Variable::SilenceOnsetPct(m.clone()), phases.pct(on));
+        rows(cycle, Variable::SilenceEndPct(m.clone()), phases.pct(off));
     }
 }
 

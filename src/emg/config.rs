@@ -122,6 +122,8 @@ pub struct EmgCfg {
     /// agonist]`, e.g. `["RA", "LES"]`): Winter's CCI and Rudolph's index
     /// per cycle, Rudolph's index as a curve ([`crate::emg::cocontraction`]).
     pub cocontraction: Vec<[String; 2]>,
+    /// Flexion–relaxation of the erectors ([`crate::emg::relaxation`]).
+    pub flexion_relaxation: crate::emg::relaxation::RelaxationCfg,
 }
 
 impl Default for EmgCfg {
@@ -150,6 +152,7 @@ impl Default for EmgCfg {
             // none unless asked: the pairs name muscles of the pipeline's
             // own list (the seed pipeline asks for RA against each erector)
             cocontraction: Vec::new(),
+            flexion_relaxation: Default::default(),
         }
     }
 }
@@ -223,6 +226,7 @@ impl EmgCfg {
                 );
             }
         }
+        self.flexion_relaxation.validate(&self.muscles, p);
         self.validate_spectra(p);
     }
 

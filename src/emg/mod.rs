@@ -32,6 +32,7 @@
 
 pub mod cocontraction;
 pub mod config;
+pub mod relaxation;
 
 pub use config::{EmgCfg, EnvelopeKind, MvcCfg, MvcMethod, SpectrumWindow};
 

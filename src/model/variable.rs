@@ -16,6 +16,9 @@
 //! | signals: [`Variable::Time`], [`Variable::SegmentAngle`], [`Variable::Envelope`] | `time_s`, `q_<segment>_rad`, `<muscle>_envelope_v` | s, rad, V |
 //! | [`Variable::CciWinter`], [`Variable::CciRudolph`] | `cci_winter_<a>_<b>`, `cci_rudolph_<a>_<b>` | %, %MVC |
 //! | curve: [`Variable::Cocontraction`] | `cci_<a>_<b>_pct_mvc` | %MVC |
+//! | [`Variable::Frr`], [`Variable::FrpPresent`] | `frr_<muscle>`, `frp_present_<muscle>` | 1 |
+//! | [`Variable::SilenceOnsetAngle`], [`Variable::SilenceEndAngle`] | `silence_onset_<muscle>_<angle>_deg`, `silence_end_…_deg` | deg |
+//! | [`Variable::SilenceOnsetPct`], [`Variable::SilenceEndPct`] | `silence_onset_pct_<muscle>`, `silence_end_pct_<muscle>` | % |
 //!
 //! [`FromStr`] reads the text back (metric names first, so `peak_trunk_deg` is
 //! the peak of the trunk angle, not a curve of an angle named `peak_trunk`).
@@ -64,6 +67,18 @@ pub enum Variable {
     CciRudolph(String),
     /// Rudolph's index of a pair as a curve.
     Cocontraction(String),
+    /// Flexion–relaxation ratio of a muscle.
+    Frr(String),
+    /// 1 when a cycle shows myoelectric silence of the muscle, else 0.
+    FrpPresent(String),
+    /// The angle `<muscle>_<angle>` at the silence's onset.
+    SilenceOnsetAngle(String),
+    /// The angle `<muscle>_<angle>` at its cessation.
+    SilenceEndAngle(String),
+    /// The cycle % of the onset.
+    SilenceOnsetPct(String),
+    /// The cycle % of the cessation.
+    SilenceEndPct(String),
 }
 
 use Variable as V;
@@ -71,7 +86,13 @@ use Variable as V;
 /// (prefix, suffix, constructor) of the named variables, in parse order:
 /// metrics before curves and signals.
 type Ctor = fn(String) -> Variable;
-const NAMED: [(&str, &str, Ctor); 17] = [
+const NAMED: [(&str, &str, Ctor); 23] = [
+    ("frr_", "", V::Frr),
+    ("frp_present_", "", V::FrpPresent),
+    ("silence_onset_pct_", "", V::SilenceOnsetPct),
+    ("silence_end_pct_", "", V::SilenceEndPct),
+    ("silence_onset_", "_deg", V::SilenceOnsetAngle),
+    ("silence_end_", "_deg", V::SilenceEndAngle),
     ("cci_winter_", "", V::CciWinter),
     ("cci_rudolph_", "", V::CciRudolph),
     ("cci_", "_pct_mvc", V::Cocontraction),
@@ -98,7 +119,9 @@ impl Variable {
             V::CycleDuration | V::PeakTime(_) | V::Time => "s",
             V::PeakPctMvc(_) | V::MeanPctMvc(_) | V::PctMvc(_) => "%MVC",
             V::CciRudolph(_) | V::Cocontraction(_) => "%MVC",
-            V::CciWinter(_) => "%",
+            V::CciWinter(_) | V::SilenceOnsetPct(_) | V::SilenceEndPct(_) => "%",
+            V::Frr(_) | V::FrpPresent(_) => "1",
+            V::SilenceOnsetAngle(_) | V::SilenceEndAngle(_) => "deg",
             V::Mdf(_) | V::Mnf(_) => "Hz",
             V::PeakAngle(_) | V::RangeAngle(_) | V::Angle(_) => "deg",
             V::PeakTorque(_) | V::Torque(_) => "N m",
@@ -129,7 +152,13 @@ impl Variable {
             | V::Envelope(s)
             | V::CciWinter(s)
             | V::CciRudolph(s)
-            | V::Cocontraction(s) => Some(s),
+            | V::Cocontraction(s)
+            | V::Frr(s)
+            | V::FrpPresent(s)
+            | V::SilenceOnsetAngle(s)
+            | V::SilenceEndAngle(s)
+            | V::SilenceOnsetPct(s)
+            | V::SilenceEndPct(s) => Some(s),
         }
     }
 

@@ -95,6 +95,11 @@ impl Default for Pipeline {
             // each erector
             emg: EmgCfg {
                 cocontraction: vec![["RA".into(), "TES".into()], ["RA".into(), "LES".into()]],
+                // and rests on the erectors' flexion–relaxation
+                flexion_relaxation: crate::emg::relaxation::RelaxationCfg {
+                    muscles: vec!["TES".into(), "LES".into()],
+                    ..Default::default()
+                },
                 ..EmgCfg::default()
             },
             markers: MarkersCfg::default(),

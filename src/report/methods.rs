@@ -115,6 +115,16 @@ fn emg_section(t: &mut String, p: &Pipeline, sessions: &[SessionResult]) {
     t.push_str(&envelope_and_mvc_text(e));
     t.push_str("Values are reported in %MVC; samples above 100 %MVC were counted and flagged. ");
     t.push_str(&spectrum_text(e));
+    let fr = &e.flexion_relaxation;
+    if !fr.muscles.is_empty() {
+        t.push_str(&format!(
+            "Flexion–relaxation of {} was read per cycle from the %MVC envelope and the cycle angle: the flexion–relaxation ratio, the envelope's maximum from onset to maximum flexion over its mean in full flexion (cycle angle ≥ {} % of its maximum; Watson et al. 1997), and myoelectric silence (Kippers & Parker 1984), the run of envelope below {} %MVC for at least {} ms that overlaps full flexion (a threshold criterion as evaluated by Schinkel-Ivy et al. 2013; level and duration are this pipeline's), with its onset and cessation as trunk and lumbar angles and as cycle %; a cycle without silence has none (absent, not zero), and the share of cycles with silence is tabulated. ",
+            fr.muscles.join(", "),
+            g(fr.full_flexion_pct),
+            g(fr.silence_pct_mvc),
+            g(fr.min_silence_ms)
+        ));
+    }
     if !e.cocontraction.is_empty() {
         let pairs: Vec<String> = e
             .cocontraction

@@ -126,6 +126,11 @@ impl Default for StatsCfg {
                     &["peak_tau_*_nm", "clbl_*_nms"],
                 ),
                 t(
+                    "flexion_relaxation",
+                    "Flexion–relaxation of the erectors: FRR and silence present (share of cycles)",
+                    &["frr_*", "frp_present_*"],
+                ),
+                t(
                     "cocontraction",
                     "Co-contraction of RA with the erectors (Winter CCI, %; Rudolph index, %MVC)",
                     &["cci_winter_*", "cci_rudolph_*"],

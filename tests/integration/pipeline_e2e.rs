@@ -933,7 +933,7 @@ fn curve_tests_are_written_with_their_figures_and_can_be_turned_off() {
 }
 
 #[test]
-fn cocontraction_is_reported_per_cycle_within_its_bounds() {
+fn cocontraction_and_flexion_relaxation_are_reported_per_cycle_within_their_bounds() {
     let out = temp("cci");
     let r = run_into(&out, 2);
     let mut seen = 0;
@@ -957,6 +957,16 @@ fn cocontraction_is_reported_per_cycle_within_its_bounds() {
                 .iter()
                 .any(|v| v.to_string() == "cci_RA_LES_pct_mvc")
         );
+        // flexion-relaxation per cycle: a ratio, and silence present or not
+        for m in t.metrics.iter().filter(|m| m.cycle.is_some()) {
+            match m.variable.as_str() {
+                "frr_TES" | "frr_LES" => assert!(m.value > 0.0, "{}", m.value),
+                "frp_present_TES" | "frp_present_LES" => {
+                    assert!(m.value == 0.0 || m.value == 1.0)
+                }
+                _ => {}
+            }
+        }
     }
     assert!(seen > 0);
     let md = std::fs::read_to_string(out.join("tables/cocontraction.md")).unwrap();

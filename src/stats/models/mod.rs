@@ -105,10 +105,27 @@ pub fn study_models(rows: &[MetricRow], patterns: &[String], level: f64) -> Vec<
         .iter()
         .filter_map(|v| by_var.get(v).map(|reps| (v, reps)))
         .flat_map(|(v, reps)| {
+            if reps.iter().all(|r| r.value == reps[0].value) {
+                return constant_rows(v, reps[0].value);
+            }
             let mut out = anova_rows(v, reps);
             out.extend(lmm_rows(v, reps, level));
             out.extend(icc_rows(v, reps, level));
             out
+        })
+        .collect()
+}
+
+/// A variable whose every value is the same: one row per model saying so
+/// (every statistic would be 0 / 0).
+fn constant_rows(v: &str, value: f64) -> Vec<ModelRow> {
+    [Model::RmAnova, Model::Lmm, Model::Icc]
+        .into_iter()
+        .map(|m| ModelRow {
+            variable: v.to_string(),
+            model: Some(m),
+            notes: format!("every value is {}: nothing to model", crate::format::num(value)),
+            ..ModelRow::default()
         })
         .collect()
 }
