@@ -124,7 +124,10 @@ fn constant_rows(v: &str, value: f64) -> Vec<ModelRow> {
         .map(|m| ModelRow {
             variable: v.to_string(),
             model: Some(m),
-            notes: format!("every value is {}: nothing to model", crate::format::num(value)),
+            notes: format!(
+                "every value is {}: nothing to model",
+                crate::format::num(value)
+            ),
             ..ModelRow::default()
         })
         .collect()
