@@ -205,6 +205,7 @@ fn window_metrics(
     }
     if let Some(c) = c {
         relaxation_metrics(s, p, cycle, c, rows);
+        rhythm_metrics(s, p, cycle, c, rows);
     }
     for a in &s.kin.angles {
         let seg = &a.values[k_from.min(a.values.len())..k_to.min(a.values.len())];
@@ -225,6 +226,38 @@ fn window_metrics(
         let clbl = integral_abs(&t.tau[0], mr, k_from, k_to);
         rows(cycle, Variable::Clbl(joints[0].clone()), clbl);
     }
+}
+
+/// The `[rhythm]` of cycle `c`: the lumbar share of trunk flexion at each
+/// `at_pct`, and the peak L5–S1 flexion (seed 003's partition of the
+/// lumbar angle).
+fn rhythm_metrics(s: &Stages, p: &Pipeline, cycle: Option<u32>, c: &cycles::Cycle, rows: Rows<'_>) {
+    let r = &p.rhythm;
+    let (Some(trunk), Some(lumbar)) = (s.kin.angle(&r.trunk), s.kin.angle(&r.lumbar)) else {
+        return;
+    };
+    let (mr, ms) = (s.kin.planar.rate_hz, s.kin.planar.start_s);
+    let n = trunk.values.len().min(lumbar.values.len());
+    let frame = |t: f64| (((t - ms) * mr).round().max(0.0) as usize).min(n.saturating_sub(1));
+    let (i0, im, ie) = (frame(c.t_onset), frame(c.t_max), frame(c.t_end));
+    if im <= i0 {
+        return;
+    }
+    let shares =
+        crate::kinematics::rhythm::lumbar_shares(&trunk.values, &lumbar.values, i0, im, &r.at_pct);
+    for (&at, v) in r.at_pct.iter().zip(shares) {
+        rows(
+            cycle,
+            Variable::LumbarShare(crate::format::num(at).trim_end_matches(".0").to_string()),
+            v,
+        );
+    }
+    let (_, peak) = min_max(&lumbar.values[i0..=ie]);
+    rows(
+        cycle,
+        Variable::PeakAngle("l5s1".into()),
+        peak * r.l5s1_fraction(),
+    );
 }
 
 /// Flexion–relaxation of each `emg.flexion_relaxation` muscle in cycle `c`

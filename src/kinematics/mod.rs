@@ -19,6 +19,7 @@ pub mod config;
 pub mod cycles;
 pub mod gaps;
 pub mod plane;
+pub mod rhythm;
 
 use std::collections::BTreeSet;
 

@@ -19,6 +19,7 @@
 //! | [`Variable::Frr`], [`Variable::FrpPresent`] | `frr_<muscle>`, `frp_present_<muscle>` | 1 |
 //! | [`Variable::SilenceOnsetAngle`], [`Variable::SilenceEndAngle`] | `silence_onset_<muscle>_<angle>_deg`, `silence_end_…_deg` | deg |
 //! | [`Variable::SilenceOnsetPct`], [`Variable::SilenceEndPct`] | `silence_onset_pct_<muscle>`, `silence_end_pct_<muscle>` | % |
+//! | [`Variable::LumbarShare`] | `lumbar_share_<p>pct` | % |
 //!
 //! [`FromStr`] reads the text back (metric names first, so `peak_trunk_deg` is
 //! the peak of the trunk angle, not a curve of an angle named `peak_trunk`).
@@ -79,6 +80,8 @@ pub enum Variable {
     SilenceOnsetPct(String),
     /// The cycle % of the cessation.
     SilenceEndPct(String),
+    /// The lumbar share of trunk flexion at `<p>` % of it.
+    LumbarShare(String),
 }
 
 use Variable as V;
@@ -86,7 +89,8 @@ use Variable as V;
 /// (prefix, suffix, constructor) of the named variables, in parse order:
 /// metrics before curves and signals.
 type Ctor = fn(String) -> Variable;
-const NAMED: [(&str, &str, Ctor); 23] = [
+const NAMED: [(&str, &str, Ctor); 24] = [
+    ("lumbar_share_", "pct", V::LumbarShare),
     ("frr_", "", V::Frr),
     ("frp_present_", "", V::FrpPresent),
     ("silence_onset_pct_", "", V::SilenceOnsetPct),
@@ -119,7 +123,9 @@ impl Variable {
             V::CycleDuration | V::PeakTime(_) | V::Time => "s",
             V::PeakPctMvc(_) | V::MeanPctMvc(_) | V::PctMvc(_) => "%MVC",
             V::CciRudolph(_) | V::Cocontraction(_) => "%MVC",
-            V::CciWinter(_) | V::SilenceOnsetPct(_) | V::SilenceEndPct(_) => "%",
+            V::CciWinter(_) | V::SilenceOnsetPct(_) | V::SilenceEndPct(_) | V::LumbarShare(_) => {
+                "%"
+            }
             V::Frr(_) | V::FrpPresent(_) => "1",
             V::SilenceOnsetAngle(_) | V::SilenceEndAngle(_) => "deg",
             V::Mdf(_) | V::Mnf(_) => "Hz",
@@ -158,7 +164,8 @@ impl Variable {
             | V::SilenceOnsetAngle(s)
             | V::SilenceEndAngle(s)
             | V::SilenceOnsetPct(s)
-            | V::SilenceEndPct(s) => Some(s),
+            | V::SilenceEndPct(s)
+            | V::LumbarShare(s) => Some(s),
         }
     }
 

@@ -56,6 +56,10 @@ pub struct Pipeline {
     pub qc: QcCfg,
     /// The Gordon chain.
     pub chain: ChainCfg,
+    /// Lumbopelvic rhythm. Left out of a pipeline file it is off (the
+    /// seed pipeline asks for it), since it names angles of the file's own.
+    #[serde(default)]
+    pub rhythm: crate::kinematics::rhythm::RhythmCfg,
     /// Statistics.
     pub stats: StatsCfg,
     /// Curve tests (statistical parametric mapping).
@@ -108,6 +112,12 @@ impl Default for Pipeline {
             cycles: CyclesCfg::default(),
             qc: QcCfg::default(),
             chain: ChainCfg::default(),
+            // seed 003's rhythm on the seed's trunk and lumbar angles
+            rhythm: crate::kinematics::rhythm::RhythmCfg {
+                trunk: "trunk".into(),
+                lumbar: "lumbar".into(),
+                ..Default::default()
+            },
             stats: StatsCfg::default(),
             spm: SpmCfg::default(),
         }
@@ -145,6 +155,8 @@ impl Pipeline {
         self.cycles.validate(&self.angles, &mut problems);
         self.qc.validate(&self.angles, &mut problems);
         self.chain.validate(&mut problems);
+        let angles: Vec<&String> = self.angles.keys().collect();
+        self.rhythm.validate(&angles, &mut problems);
         self.stats.validate(&mut problems);
         self.spm.validate(&mut problems);
         problems.finish()

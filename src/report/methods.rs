@@ -315,6 +315,19 @@ fn kinematics_section(t: &mut String, p: &Pipeline) {
             Warp::Linear => ", linearly from onset to end",
         }
     ));
+    let r = &p.rhythm;
+    if r.enabled() {
+        let at: Vec<String> = r.at_pct.iter().map(|x| g(*x)).collect();
+        t.push_str(&format!(
+            "Lumbopelvic rhythm: in each cycle's flexion phase, the lumbar share of trunk flexion (100 × the {} angle's change over the {} angle's, both from their onset values) where the trunk has covered {} % of its excursion; and the peak L5–S1 flexion, the {} angle (T12–S1) times L5–S1's share of it in seed 003's partition of flexion over T11–T12 … L5–S1 ({} %), {}.\n\n",
+            r.lumbar,
+            r.trunk,
+            at.join(", "),
+            r.lumbar,
+            r.partition_pct.iter().map(|x| g(*x)).collect::<Vec<_>>().join(", "),
+            fixed(r.l5s1_fraction(), 3)
+        ));
+    }
 }
 
 /// `## Joint torques`: the chain, its segments and the load.

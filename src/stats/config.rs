@@ -126,6 +126,11 @@ impl Default for StatsCfg {
                     &["peak_tau_*_nm", "clbl_*_nms"],
                 ),
                 t(
+                    "rhythm",
+                    "Lumbopelvic rhythm: lumbar share of trunk flexion (%) and peak L5–S1 flexion (deg, seed 003's partition)",
+                    &["lumbar_share_*", "peak_l5s1_deg"],
+                ),
+                t(
                     "flexion_relaxation",
                     "Flexion–relaxation of the erectors: FRR and silence present (share of cycles)",
                     &["frr_*", "frp_present_*"],

@@ -491,7 +491,11 @@ fn process_per_session_then_stats_equals_run() {
         .unwrap();
     assert_eq!(refused.status.code(), Some(2));
     let err = String::from_utf8_lossy(&refused.stderr);
-    assert!(err.contains("processed with other [emg] settings"), "{err}");
+    // a file without [rhythm] turns the rhythm off: that differs too
+    assert!(
+        err.contains("processed with other [emg], [rhythm] settings"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&jobs).unwrap();
 }
@@ -974,5 +978,37 @@ fn cocontraction_and_flexion_relaxation_are_reported_per_cycle_within_their_boun
         md.contains("cci_winter_RA_TES") && md.contains("cci_rudolph_RA_LES"),
         "{md}"
     );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn the_rhythm_recovers_the_generators_lumbar_share() {
+    // the generator splits trunk flexion into pelvis (1 − s) and lumbar
+    // spine (s) per subject: the lumbar share at every stage of flexion is
+    // 100 s, whatever spinelab's own angle definitions
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture().join("truth.json")).unwrap())
+            .unwrap();
+    let out = temp("rhythm");
+    let r = run_into(&out, 2);
+    let mut worst = 0.0f64;
+    for s in truth["subjects"].as_array().unwrap() {
+        let id = s["subject"].as_str().unwrap();
+        let want = 100.0 * s["lumbar_share"].as_f64().unwrap();
+        let session = r.sessions.iter().find(|x| x.subject.id == id).unwrap();
+        for at in ["25", "50", "75"] {
+            let name = format!("lumbar_share_{at}pct");
+            let v: Vec<f64> = session
+                .metrics()
+                .filter(|m| m.cycle.is_some() && m.variable == name)
+                .map(|m| m.value)
+                .collect();
+            assert!(!v.is_empty(), "{id} {name}");
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            worst = worst.max((mean - want).abs());
+            assert!((mean - want).abs() < 2.0, "{id} {name}: {mean} vs {want}");
+        }
+    }
+    println!("rhythm: largest |recovered − true| lumbar share {worst:.2} percentage points");
     std::fs::remove_dir_all(&out).unwrap();
 }
