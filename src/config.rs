@@ -116,6 +116,14 @@ impl<'a> Problems<'a> {
         }
     }
 
+    /// How many problems `check` finds (for the sections' tests).
+    #[cfg(test)]
+    pub fn count(check: impl FnOnce(&mut Problems<'_>)) -> usize {
+        let mut p = Problems::new(Path::new("p.toml"));
+        check(&mut p);
+        p.found.len()
+    }
+
     /// `Ok` without problems, the problem itself for one, [`ConfigError::Many`]
     /// for several.
     pub fn finish(mut self) -> Result<(), ConfigError> {

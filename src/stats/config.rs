@@ -253,15 +253,7 @@ mod tests {
         assert_eq!(cfg.family_of("emg_mean", "mean_pct_mvc_LES"), "emg_mean");
         assert!(toml::from_str::<StatsCfg>("family = \"tables\"").is_err());
         assert!(toml::from_str::<StatsCfg>("test = \"welch\"").is_err());
-        let check = |cfg: &StatsCfg| {
-            let mut p = Problems::new(std::path::Path::new("p.toml"));
-            cfg.validate(&mut p);
-            match p.finish() {
-                Ok(()) => 0,
-                Err(crate::config::ConfigError::Many(v)) => v.len(),
-                Err(_) => 1,
-            }
-        };
+        let check = |cfg: &StatsCfg| Problems::count(|p| cfg.validate(p));
         assert_eq!(check(&cfg), 0);
         let lonely = StatsCfg {
             family: FamilyScope::Groups,

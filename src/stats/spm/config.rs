@@ -74,13 +74,7 @@ mod tests {
 
     fn problems(text: &str) -> usize {
         let cfg: SpmCfg = toml::from_str(text).unwrap();
-        let mut p = Problems::new(std::path::Path::new("p.toml"));
-        cfg.validate(&mut p);
-        match p.finish() {
-            Ok(()) => 0,
-            Err(crate::config::ConfigError::Many(v)) => v.len(),
-            Err(_) => 1,
-        }
+        Problems::count(|p| cfg.validate(p))
     }
 
     #[test]
