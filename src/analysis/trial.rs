@@ -560,6 +560,17 @@ fn curves_of(s: &Stages, p: &Pipeline) -> TrialCurves {
             pct.rate_hz,
             pct.start_s,
         );
+        let w: Vec<f64> = x
+            .iter()
+            .zip(y)
+            .map(|(&u, &v)| emg::cocontraction::winter(u, v))
+            .collect();
+        add(
+            Variable::CocontractionWinter(format!("{a}_{b}")),
+            &w,
+            pct.rate_hz,
+            pct.start_s,
+        );
     }
     if let Some((joints, t)) = &s.torques {
         for (j, tau) in joints.iter().zip(&t.tau) {

@@ -5,7 +5,7 @@
 //!   Control of Human Movement*, 4th ed., §10.4; Falconer & Winter 1985):
 //!   `CCI = 2 Σ min(a, b) / Σ (a + b) × 100 %`, the common area of the two
 //!   envelopes over their total (100 % when they are equal, 0 when one is
-//!   silent);
+//!   silent); its per-sample form `200 min(a, b) / (a + b)` is its curve;
 //! - Rudolph's index (Rudolph, Axe & Snyder-Mackler 2000, Knee Surg Sports
 //!   Traumatol Arthrosc 8:262): per sample `(lower / higher) × (lower +
 //!   higher)`, in %MVC, 0 where both are 0; its window value is the mean
@@ -13,6 +13,16 @@
 //!
 //! Samples where either envelope is NaN (a muscle without MVC) are left
 //! out; a window with none left gives NaN.
+
+/// Winter's index of one sample pair, `200 min(a, b) / (a + b)` % (its
+/// per-sample form, the curve; NaN where both are 0).
+pub fn winter(a: f64, b: f64) -> f64 {
+    if a + b > 0.0 {
+        200.0 * a.min(b) / (a + b)
+    } else {
+        f64::NAN
+    }
+}
 
 /// Rudolph's index of one sample pair.
 pub fn rudolph(a: f64, b: f64) -> f64 {
@@ -60,5 +70,10 @@ mod tests {
         assert!((w - 200.0 * 15.0 / 45.0).abs() < 1e-12);
         assert!((r - (0.5 * 15.0 + 0.5 * 30.0) / 2.0).abs() < 1e-12);
         assert!(indices(&[f64::NAN], &[1.0]).0.is_nan());
+        assert_eq!(
+            (winter(5.0, 10.0), winter(3.0, 3.0)),
+            (200.0 * 5.0 / 15.0, 100.0)
+        );
+        assert!(winter(0.0, 0.0).is_nan());
     }
 }

@@ -15,7 +15,7 @@
 //! | curves: [`Variable::Angle`], [`Variable::PctMvc`], [`Variable::Torque`] | `<angle>_deg`, `<muscle>_pct_mvc`, `tau_<joint>_nm` | deg, %MVC, N m |
 //! | signals: [`Variable::Time`], [`Variable::SegmentAngle`], [`Variable::Envelope`] | `time_s`, `q_<segment>_rad`, `<muscle>_envelope_v` | s, rad, V |
 //! | [`Variable::CciWinter`], [`Variable::CciRudolph`] | `cci_winter_<a>_<b>`, `cci_rudolph_<a>_<b>` | %, %MVC |
-//! | curve: [`Variable::Cocontraction`] | `cci_<a>_<b>_pct_mvc` | %MVC |
+//! | curves: [`Variable::Cocontraction`], [`Variable::CocontractionWinter`] | `cci_<a>_<b>_pct_mvc`, `cciw_<a>_<b>_pct` | %MVC, % |
 //! | [`Variable::Frr`], [`Variable::FrpPresent`] | `frr_<muscle>`, `frp_present_<muscle>` | 1 |
 //! | [`Variable::SilenceOnsetAngle`], [`Variable::SilenceEndAngle`] | `silence_onset_<muscle>_<angle>_deg`, `silence_end_…_deg` | deg |
 //! | [`Variable::SilenceOnsetPct`], [`Variable::SilenceEndPct`] | `silence_onset_pct_<muscle>`, `silence_end_pct_<muscle>` | % |
@@ -68,6 +68,8 @@ pub enum Variable {
     CciRudolph(String),
     /// Rudolph's index of a pair as a curve.
     Cocontraction(String),
+    /// Winter's index of a pair per sample, as a curve.
+    CocontractionWinter(String),
     /// Flexion–relaxation ratio of a muscle.
     Frr(String),
     /// 1 when a cycle shows myoelectric silence of the muscle, else 0.
@@ -89,7 +91,8 @@ use Variable as V;
 /// (prefix, suffix, constructor) of the named variables, in parse order:
 /// metrics before curves and signals.
 type Ctor = fn(String) -> Variable;
-const NAMED: [(&str, &str, Ctor); 24] = [
+const NAMED: [(&str, &str, Ctor); 25] = [
+    ("cciw_", "_pct", V::CocontractionWinter),
     ("lumbar_share_", "pct", V::LumbarShare),
     ("frr_", "", V::Frr),
     ("frp_present_", "", V::FrpPresent),
@@ -123,9 +126,11 @@ impl Variable {
             V::CycleDuration | V::PeakTime(_) | V::Time => "s",
             V::PeakPctMvc(_) | V::MeanPctMvc(_) | V::PctMvc(_) => "%MVC",
             V::CciRudolph(_) | V::Cocontraction(_) => "%MVC",
-            V::CciWinter(_) | V::SilenceOnsetPct(_) | V::SilenceEndPct(_) | V::LumbarShare(_) => {
-                "%"
-            }
+            V::CciWinter(_)
+            | V::CocontractionWinter(_)
+            | V::SilenceOnsetPct(_)
+            | V::SilenceEndPct(_)
+            | V::LumbarShare(_) => "%",
             V::Frr(_) | V::FrpPresent(_) => "1",
             V::SilenceOnsetAngle(_) | V::SilenceEndAngle(_) => "deg",
             V::Mdf(_) | V::Mnf(_) => "Hz",
@@ -159,6 +164,7 @@ impl Variable {
             | V::CciWinter(s)
             | V::CciRudolph(s)
             | V::Cocontraction(s)
+            | V::CocontractionWinter(s)
             | V::Frr(s)
             | V::FrpPresent(s)
             | V::SilenceOnsetAngle(s)

@@ -132,7 +132,7 @@ fn emg_section(t: &mut String, p: &Pipeline, sessions: &[SessionResult]) {
             .map(|[a, b]| format!("{a}–{b}"))
             .collect();
         t.push_str(&format!(
-            "Co-contraction ({}) was computed from the two %MVC envelopes over each cycle as Winter's index, 2 Σ min(a, b) / Σ (a + b) × 100 % (Winter 2009), and Rudolph's index, the mean of (lower / higher) × (lower + higher) per sample in %MVC (Rudolph et al. 2000), whose per-sample values are also the curve `cci_<a>_<b>_pct_mvc`. ",
+            "Co-contraction ({}) was computed from the two %MVC envelopes over each cycle as Winter's index, 2 Σ min(a, b) / Σ (a + b) × 100 % (Winter 2009), and Rudolph's index, the mean of (lower / higher) × (lower + higher) per sample in %MVC (Rudolph et al. 2000), whose per-sample values are also the curve `cci_<a>_<b>_pct_mvc` (Winter's per-sample 200 min / (a + b) the curve `cciw_<a>_<b>_pct`). ",
             pairs.join(", ")
         ));
     }
