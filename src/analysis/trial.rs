@@ -535,6 +535,24 @@ fn curves_of(s: &Stages, p: &Pipeline) -> TrialCurves {
     for a in &kin.angles {
         add(Variable::Angle(a.name.clone()), &a.values, mr, ms);
     }
+    let r = &p.rhythm;
+    if let (Some(trunk), Some(lumbar)) = (kin.angle(&r.trunk), kin.angle(&r.lumbar)) {
+        // the rhythm as a curve: 100 lumbar / trunk, both zeroed on standing;
+        // inside an angle-defined cycle the trunk is above cycles.onset_deg
+        let share: Vec<f64> = trunk
+            .values
+            .iter()
+            .zip(&lumbar.values)
+            .map(|(&t, &l)| {
+                if t.abs() >= 1.0 {
+                    100.0 * l / t
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        add(Variable::LumbarShareCurve(r.lumbar.clone()), &share, mr, ms);
+    }
     let pct = &s.pct;
     for (m, ch) in p.emg.muscles.iter().zip(&pct.channels) {
         add(

@@ -20,6 +20,7 @@
 //! | [`Variable::SilenceOnsetAngle`], [`Variable::SilenceEndAngle`] | `silence_onset_<muscle>_<angle>_deg`, `silence_end_…_deg` | deg |
 //! | [`Variable::SilenceOnsetPct`], [`Variable::SilenceEndPct`] | `silence_onset_pct_<muscle>`, `silence_end_pct_<muscle>` | % |
 //! | [`Variable::LumbarShare`] | `lumbar_share_<p>pct` | % |
+//! | curve: [`Variable::LumbarShareCurve`] | `share_<lumbar>_pct` | % |
 //!
 //! [`FromStr`] reads the text back (metric names first, so `peak_trunk_deg` is
 //! the peak of the trunk angle, not a curve of an angle named `peak_trunk`).
@@ -84,6 +85,9 @@ pub enum Variable {
     SilenceEndPct(String),
     /// The lumbar share of trunk flexion at `<p>` % of it.
     LumbarShare(String),
+    /// The lumbar share of trunk flexion, `100 lumbar / trunk`, as a curve
+    /// (its subject names the lumbar angle).
+    LumbarShareCurve(String),
 }
 
 use Variable as V;
@@ -91,7 +95,8 @@ use Variable as V;
 /// (prefix, suffix, constructor) of the named variables, in parse order:
 /// metrics before curves and signals.
 type Ctor = fn(String) -> Variable;
-const NAMED: [(&str, &str, Ctor); 25] = [
+const NAMED: [(&str, &str, Ctor); 26] = [
+    ("share_", "_pct", V::LumbarShareCurve),
     ("cciw_", "_pct", V::CocontractionWinter),
     ("lumbar_share_", "pct", V::LumbarShare),
     ("frr_", "", V::Frr),
@@ -130,7 +135,8 @@ impl Variable {
             | V::CocontractionWinter(_)
             | V::SilenceOnsetPct(_)
             | V::SilenceEndPct(_)
-            | V::LumbarShare(_) => "%",
+            | V::LumbarShare(_)
+            | V::LumbarShareCurve(_) => "%",
             V::Frr(_) | V::FrpPresent(_) => "1",
             V::SilenceOnsetAngle(_) | V::SilenceEndAngle(_) => "deg",
             V::Mdf(_) | V::Mnf(_) => "Hz",
@@ -171,7 +177,8 @@ impl Variable {
             | V::SilenceEndAngle(s)
             | V::SilenceOnsetPct(s)
             | V::SilenceEndPct(s)
-            | V::LumbarShare(s) => Some(s),
+            | V::LumbarShare(s)
+            | V::LumbarShareCurve(s) => Some(s),
         }
     }
 

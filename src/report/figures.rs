@@ -437,6 +437,16 @@ fn figure_variables(p: &Pipeline) -> Vec<(Variable, String, String)> {
             "Lumbar angle (deg, flexion +)".into(),
         ));
     }
+    if p.rhythm.enabled() {
+        vars.push((
+            Variable::LumbarShareCurve(p.rhythm.lumbar.clone()),
+            "Lumbopelvic rhythm".into(),
+            format!(
+                "{} share of {} flexion (%)",
+                p.rhythm.lumbar, p.rhythm.trunk
+            ),
+        ));
+    }
     if let Some(j) = p.chain.joint_names().first() {
         vars.push((
             Variable::Torque(j.clone()),

@@ -319,7 +319,7 @@ fn kinematics_section(t: &mut String, p: &Pipeline) {
     if r.enabled() {
         let at: Vec<String> = r.at_pct.iter().map(|x| g(*x)).collect();
         t.push_str(&format!(
-            "Lumbopelvic rhythm: in each cycle's flexion phase, the lumbar share of trunk flexion (100 × the {} angle's change over the {} angle's, both from their onset values) where the trunk has covered {} % of its excursion; and the peak L5–S1 flexion, the {} angle (T12–S1) times L5–S1's share of it in seed 003's partition of flexion over T11–T12 … L5–S1 ({} %), {}.\n\n",
+            "Lumbopelvic rhythm: in each cycle's flexion phase, the lumbar share of trunk flexion (100 × the {} angle's change over the {} angle's, both from their onset values) where the trunk has covered {} % of its excursion; and the peak L5–S1 flexion, the {} angle (T12–S1) times L5–S1's share of it in seed 003's partition of flexion over T11–T12 … L5–S1 ({} %), {}. The rhythm is also a curve per cycle, 100 × lumbar / trunk angle (both zeroed on standing; undefined where the trunk is within 1° of standing), which the figures show; a lumbar / hip ratio curve is not formed, since the hip angle passes through 0 near the onset.\n\n",
             r.lumbar,
             r.trunk,
             at.join(", "),

@@ -1009,6 +1009,22 @@ fn the_rhythm_recovers_the_generators_lumbar_share() {
             assert!((mean - want).abs() < 2.0, "{id} {name}: {mean} vs {want}");
         }
     }
+    // the rhythm curve at maximum flexion (50 % of the cycle) says the same
+    for s in truth["subjects"].as_array().unwrap() {
+        let id = s["subject"].as_str().unwrap();
+        let want = 100.0 * s["lumbar_share"].as_f64().unwrap();
+        let session = r.sessions.iter().find(|x| x.subject.id == id).unwrap();
+        let at_max: Vec<f64> = session
+            .condition_curves()
+            .iter()
+            .filter(|(k, _)| k.variable.to_string() == "share_lumbar_pct")
+            .map(|(_, c)| c[50])
+            .collect();
+        assert!(!at_max.is_empty(), "{id}");
+        for v in at_max {
+            assert!((v - want).abs() < 2.0, "{id}: curve {v} vs {want}");
+        }
+    }
     println!("rhythm: largest |recovered − true| lumbar share {worst:.2} percentage points");
     std::fs::remove_dir_all(&out).unwrap();
 }
