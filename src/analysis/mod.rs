@@ -10,6 +10,7 @@
 pub mod mvc;
 pub mod planner;
 pub mod qc;
+pub mod sensitivity;
 pub mod spm;
 pub mod trial;
 

@@ -16,7 +16,7 @@
 //! curve or above-100 % flag; its peak time (read off the envelope, which
 //! peaks where its %MVC would), spectra and quality flags are kept.
 
-use crate::dynamics::{self, gordon::Torques, integral_abs};
+use crate::dynamics::{self, Dynamics, integral_abs};
 use std::ops::Range;
 
 use crate::emg::{self, EmgDesign, Quality, SpectrumWindow};
@@ -51,9 +51,6 @@ pub fn emg_envelopes(
     Ok((e, idx))
 }
 
-/// The joint names and torques of a trial, when the chain's points are usable.
-type JointTorques = Option<(Vec<String>, Torques)>;
-
 /// What the stages computed for one trial, before metrics are read off.
 struct Stages {
     raw_idx: Vec<usize>,
@@ -63,7 +60,25 @@ struct Stages {
     above: Vec<usize>,
     has_mvc: Vec<bool>,
     kin: KinematicsOut,
-    torques: JointTorques,
+    /// Torques, device forces and disc loads, when the chain's points are
+    /// usable.
+    dynamics: Option<Dynamics>,
+    /// The base torque and compression with the base moved (the
+    /// sensitivity to the joint centre's place).
+    shifted: Vec<Shifted>,
+}
+
+/// How far the sensitivity moves the chain's base along w, m.
+pub const BASE_SHIFT_M: f64 = 0.02;
+
+/// The base torque and compression with the chain's base moved by
+/// [`BASE_SHIFT_M`] ventral or dorsal (along −w or +w of the first marker
+/// segment); NaN where the moved chain cannot be built.
+struct Shifted {
+    /// `ventral2cm` or `dorsal2cm`.
+    name: &'static str,
+    tau: Vec<f64>,
+    compression: Vec<f64>,
 }
 
 fn run_stages(
@@ -88,7 +103,7 @@ fn run_stages(
     let (pct, above) = emg::normalise(envelope.clone(), &refs);
     let has_mvc = mvc.iter().map(Option::is_some).collect();
     let kin = kinematics::process_with(markers, p.kinematics(), d.markers, zero)?;
-    let torques = joint_torques(&kin, subject, p, trial.meta.load_kg)?;
+    let (dynamics, shifted) = dynamics_of(&kin, subject, p, &trial.meta)?;
     Ok(Stages {
         raw_idx,
         filtered,
@@ -97,31 +112,64 @@ fn run_stages(
         above,
         has_mvc,
         kin,
-        torques,
+        dynamics,
+        shifted,
     })
 }
 
-fn joint_torques(
+fn dynamics_of(
     kin: &KinematicsOut,
     subject: &Subject,
     p: &Pipeline,
-    load_kg: f64,
-) -> Result<JointTorques, TrialError> {
+    meta: &crate::model::TrialMeta,
+) -> Result<(Option<Dynamics>, Vec<Shifted>), TrialError> {
     let usable = !p.chain.segment.is_empty()
         && p.chain
             .points
             .iter()
             .all(|pt| !kin.bad_markers.contains(pt));
     if !usable {
-        return Ok(None);
+        return Ok((None, Vec::new()));
     }
-    let chain =
-        dynamics::build_chain(&p.chain, subject, &kin.planar, kin.standing_frames, load_kg)?;
-    let motion = dynamics::motion(&p.chain, &chain, &kin.planar)?;
-    Ok(Some((
-        chain.joints.clone(),
-        dynamics::torques(&chain, &motion),
-    )))
+    let lumbar = if p.rhythm.lumbar.is_empty() {
+        "lumbar"
+    } else {
+        &p.rhythm.lumbar
+    };
+    let trial = dynamics::DynTrial {
+        subject,
+        planar: &kin.planar,
+        standing: kin.standing_frames,
+        load_kg: meta.load_kg,
+        exo: meta.exo,
+        lumbar_deg: kin.angle(lumbar).map(|a| a.values.as_slice()),
+    };
+    let d = dynamics::analyse(p.dynamics(), trial)?;
+    let frames = kin.planar.frames();
+    let shifted = [("ventral2cm", -BASE_SHIFT_M), ("dorsal2cm", BASE_SHIFT_M)]
+        .into_iter()
+        .map(|(name, dw)| {
+            let mut chain = p.chain.clone();
+            chain.base_offset.normal_m += dw;
+            let cfg = dynamics::DynCfg {
+                chain: &chain,
+                ..p.dynamics()
+            };
+            match dynamics::analyse(cfg, trial) {
+                Ok(mut m) => Shifted {
+                    name,
+                    tau: m.torques.tau.swap_remove(0),
+                    compression: m.spine.compression_n,
+                },
+                Err(_) => Shifted {
+                    name,
+                    tau: vec![f64::NAN; frames],
+                    compression: vec![f64::NAN; frames],
+                },
+            }
+        })
+        .collect();
+    Ok((Some(d), shifted))
 }
 
 /// Run one task trial.
@@ -158,27 +206,17 @@ pub fn process_trial(
 /// A sink of metric values: (cycle, variable, value).
 type Rows<'a> = &'a mut dyn FnMut(Option<u32>, Variable, f64);
 
-/// The metrics of one window: the whole trial (`c` = `None`) or one cycle.
-fn window_metrics(
+/// The EMG's metrics over envelope samples `[e_from, e_to)`: peak, its
+/// time and mean %MVC per muscle (only the peak's time without an MVC), and
+/// the co-contraction indices of each pair with both MVCs.
+fn emg_metrics(
     s: &Stages,
     p: &Pipeline,
     cycle: Option<u32>,
-    c: Option<&cycles::Cycle>,
+    (e_from, e_to): (usize, usize),
     rows: Rows<'_>,
 ) {
-    let (mr, ms, frames) = (
-        s.kin.planar.rate_hz,
-        s.kin.planar.start_s,
-        s.kin.planar.frames(),
-    );
     let pct = &s.pct;
-    let (e_from, e_to) = c.map_or((0, pct.len()), |c| {
-        cycles::window(c, pct.rate_hz, pct.start_s, pct.len())
-    });
-    let (k_from, k_to) = c.map_or((0, frames), |c| cycles::window(c, mr, ms, frames));
-    if let Some(c) = c {
-        rows(cycle, Variable::CycleDuration, c.t_end - c.t_onset);
-    }
     for (k, (m, ch)) in p.emg.muscles.iter().zip(&pct.channels).enumerate() {
         if s.has_mvc[k] {
             let (peak, t_peak, mean) =
@@ -203,6 +241,30 @@ fn window_metrics(
         rows(cycle, Variable::CciWinter(pair.clone()), w);
         rows(cycle, Variable::CciRudolph(pair), r);
     }
+}
+
+/// The metrics of one window: the whole trial (`c` = `None`) or one cycle.
+fn window_metrics(
+    s: &Stages,
+    p: &Pipeline,
+    cycle: Option<u32>,
+    c: Option<&cycles::Cycle>,
+    rows: Rows<'_>,
+) {
+    let (mr, ms, frames) = (
+        s.kin.planar.rate_hz,
+        s.kin.planar.start_s,
+        s.kin.planar.frames(),
+    );
+    let pct = &s.pct;
+    let (e_from, e_to) = c.map_or((0, pct.len()), |c| {
+        cycles::window(c, pct.rate_hz, pct.start_s, pct.len())
+    });
+    let (k_from, k_to) = c.map_or((0, frames), |c| cycles::window(c, mr, ms, frames));
+    if let Some(c) = c {
+        rows(cycle, Variable::CycleDuration, c.t_end - c.t_onset);
+    }
+    emg_metrics(s, p, cycle, (e_from, e_to), rows);
     if let Some(c) = c {
         relaxation_metrics(s, p, cycle, c, rows);
         rhythm_metrics(s, p, cycle, c, rows);
@@ -218,14 +280,94 @@ fn window_metrics(
     for name in &s.kin.excluded_angles {
         rows(cycle, Variable::PeakAngle(name.clone()), f64::NAN);
     }
-    if let Some((joints, t)) = &s.torques {
-        for (j, tau) in joints.iter().zip(&t.tau) {
-            let (_, max) = min_max(&tau[k_from..k_to.min(tau.len())]);
-            rows(cycle, Variable::PeakTorque(j.clone()), max);
-        }
-        let clbl = integral_abs(&t.tau[0], mr, k_from, k_to);
-        rows(cycle, Variable::Clbl(joints[0].clone()), clbl);
+    if let Some(d) = &s.dynamics {
+        dynamics_metrics(s, d, (k_from, k_to), mr, cycle, rows);
     }
+}
+
+/// The torques', the device's and the disc's metrics over marker frames
+/// `[from, to)`, with the ±2 cm base-shift analyses' peaks.
+fn dynamics_metrics(
+    s: &Stages,
+    d: &Dynamics,
+    (k_from, k_to): (usize, usize),
+    mr: f64,
+    cycle: Option<u32>,
+    rows: Rows<'_>,
+) {
+    for (j, tau) in d.joints.iter().zip(&d.torques.tau) {
+        let (_, max) = min_max(&tau[k_from..k_to.min(tau.len())]);
+        rows(cycle, Variable::PeakTorque(j.clone()), max);
+    }
+    let clbl = integral_abs(&d.torques.tau[0], mr, k_from, k_to);
+    rows(cycle, Variable::Clbl(d.joints[0].clone()), clbl);
+    load_metrics(d, (k_from, k_to), mr, cycle, rows);
+    let level = dynamics::spine::LEVEL;
+    for sh in &s.shifted {
+        let tau = peak_of(&sh.tau[k_from..k_to.min(sh.tau.len())]);
+        let c = peak_of(&sh.compression[k_from..k_to.min(sh.compression.len())]);
+        let torque = Variable::SensPeakTorque(format!("{}_{}", d.joints[0], sh.name));
+        rows(cycle, torque, tau);
+        let compression = Variable::SensPeakCompression(format!("{level}_{}", sh.name));
+        rows(cycle, compression, c);
+    }
+}
+
+/// The device's and the disc's metrics over marker frames `[from, to)`.
+fn load_metrics(
+    d: &Dynamics,
+    (from, to): (usize, usize),
+    rate: f64,
+    cycle: Option<u32>,
+    rows: Rows<'_>,
+) {
+    use dynamics::spine::LEVEL;
+    fn w(x: &[f64], from: usize, to: usize) -> &[f64] {
+        &x[from.min(x.len())..to.min(x.len())]
+    }
+    let peak = |x: &[f64]| peak_of(w(x, from, to));
+    if let Some(e) = &d.device {
+        rows(
+            cycle,
+            Variable::PeakExoForce("chest".into()),
+            peak(&e.chest_n),
+        );
+        rows(
+            cycle,
+            Variable::PeakExoForce("back".into()),
+            peak(&e.back_n),
+        );
+        rows(
+            cycle,
+            Variable::PeakExoMoment(d.joints[0].clone()),
+            peak(&e.moment_nm),
+        );
+    }
+    let sp = &d.spine;
+    let c = w(&sp.compression_n, from, to);
+    let mean = c.iter().sum::<f64>() / c.len() as f64;
+    rows(
+        cycle,
+        Variable::PeakCompression(LEVEL.into()),
+        peak(&sp.compression_n),
+    );
+    rows(cycle, Variable::MeanCompression(LEVEL.into()), mean);
+    rows(
+        cycle,
+        Variable::CumCompression(LEVEL.into()),
+        dynamics::integral(&sp.compression_n, rate, from, to),
+    );
+    let shear = w(&sp.shear_n, from, to)
+        .iter()
+        .fold(f64::NAN, |m: f64, &v| {
+            if m.is_nan() || v.abs() > m.abs() {
+                v
+            } else {
+                m
+            }
+        });
+    rows(cycle, Variable::PeakShear(LEVEL.into()), shear);
+    rows(cycle, Variable::PeakIdp(LEVEL.into()), peak(&sp.idp_mpa));
 }
 
 /// The `[rhythm]` of cycle `c`: the lumbar share of trunk flexion at each
@@ -368,6 +510,16 @@ fn posture_exclusions(trial: &str, kin: &KinematicsOut, p: &Pipeline) -> Vec<QcR
         }
     }
     out
+}
+
+/// The largest value of `x`, NaN when it has none but NaN.
+fn peak_of(x: &[f64]) -> f64 {
+    let (_, max) = min_max(x);
+    if max == f64::NEG_INFINITY {
+        f64::NAN
+    } else {
+        max
+    }
 }
 
 fn min_max(x: &[f64]) -> (f64, f64) {
@@ -536,21 +688,7 @@ fn curves_of(s: &Stages, p: &Pipeline) -> TrialCurves {
         add(Variable::Angle(a.name.clone()), &a.values, mr, ms);
     }
     let r = &p.rhythm;
-    if let (Some(trunk), Some(lumbar)) = (kin.angle(&r.trunk), kin.angle(&r.lumbar)) {
-        // the rhythm as a curve: 100 lumbar / trunk, both zeroed on standing;
-        // inside an angle-defined cycle the trunk is above cycles.onset_deg
-        let share: Vec<f64> = trunk
-            .values
-            .iter()
-            .zip(&lumbar.values)
-            .map(|(&t, &l)| {
-                if t.abs() >= 1.0 {
-                    100.0 * l / t
-                } else {
-                    f64::NAN
-                }
-            })
-            .collect();
+    if let Some(share) = lumbar_share(kin, r) {
         add(Variable::LumbarShareCurve(r.lumbar.clone()), &share, mr, ms);
     }
     let pct = &s.pct;
@@ -562,40 +700,80 @@ fn curves_of(s: &Stages, p: &Pipeline) -> TrialCurves {
             pct.start_s,
         );
     }
+    for (v, x) in cocontraction_curves(s, p) {
+        add(v, &x, pct.rate_hz, pct.start_s);
+    }
+    if let Some(d) = &s.dynamics {
+        for (j, tau) in d.joints.iter().zip(&d.torques.tau) {
+            add(Variable::Torque(j.clone()), tau, mr, ms);
+        }
+        for (v, x) in load_columns(d) {
+            if !matches!(v, Variable::Shear(_)) {
+                add(v, x, mr, ms);
+            }
+        }
+    }
+    TrialCurves { variables, values }
+}
+
+/// The rhythm as a curve: 100 lumbar / trunk, both zeroed on standing,
+/// NaN where the trunk is within 1° of standing (inside an angle-defined
+/// cycle the trunk is above cycles.onset_deg).
+fn lumbar_share(
+    kin: &crate::kinematics::KinematicsOut,
+    r: &crate::kinematics::rhythm::RhythmCfg,
+) -> Option<Vec<f64>> {
+    let (trunk, lumbar) = (kin.angle(&r.trunk)?, kin.angle(&r.lumbar)?);
+    let share = trunk.values.iter().zip(&lumbar.values);
+    Some(
+        share
+            .map(|(&t, &l)| {
+                if t.abs() >= 1.0 {
+                    100.0 * l / t
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect(),
+    )
+}
+
+/// Rudolph's and Winter's co-contraction per %MVC sample, for each pair
+/// with both MVCs.
+fn cocontraction_curves(s: &Stages, p: &Pipeline) -> Vec<(Variable, Vec<f64>)> {
+    let pct = &s.pct;
+    let mut out = Vec::new();
     for ([a, b], (ia, ib)) in p.emg.cocontraction.iter().zip(pair_indices(p)) {
         if !(s.has_mvc[ia] && s.has_mvc[ib]) {
             continue;
         }
         let (x, y) = (&pct.channels[ia].data, &pct.channels[ib].data);
-        let r: Vec<f64> = x
-            .iter()
-            .zip(y)
-            .map(|(&u, &v)| emg::cocontraction::rudolph(u, v))
-            .collect();
-        add(
-            Variable::Cocontraction(format!("{a}_{b}")),
-            &r,
-            pct.rate_hz,
-            pct.start_s,
-        );
-        let w: Vec<f64> = x
-            .iter()
-            .zip(y)
-            .map(|(&u, &v)| emg::cocontraction::winter(u, v))
-            .collect();
-        add(
-            Variable::CocontractionWinter(format!("{a}_{b}")),
-            &w,
-            pct.rate_hz,
-            pct.start_s,
-        );
+        let per_sample = |f: fn(f64, f64) -> f64| -> Vec<f64> {
+            x.iter().zip(y).map(|(&u, &v)| f(u, v)).collect()
+        };
+        let pair = format!("{a}_{b}");
+        let rudolph = per_sample(emg::cocontraction::rudolph);
+        out.push((Variable::Cocontraction(pair.clone()), rudolph));
+        let winter = per_sample(emg::cocontraction::winter);
+        out.push((Variable::CocontractionWinter(pair), winter));
     }
-    if let Some((joints, t)) = &s.torques {
-        for (j, tau) in joints.iter().zip(&t.tau) {
-            add(Variable::Torque(j.clone()), tau, mr, ms);
-        }
+    out
+}
+
+/// The device's and the disc's series of a trial, by their variables.
+fn load_columns(d: &Dynamics) -> Vec<(Variable, &[f64])> {
+    use dynamics::spine::LEVEL;
+    let mut out: Vec<(Variable, &[f64])> = Vec::new();
+    if let Some(e) = &d.device {
+        out.push((Variable::ExoForce("chest".into()), &e.chest_n));
+        out.push((Variable::ExoForce("back".into()), &e.back_n));
+        out.push((Variable::ExoMoment(d.joints[0].clone()), &e.moment_nm));
     }
-    TrialCurves { variables, values }
+    let sp = &d.spine;
+    out.push((Variable::Compression(LEVEL.into()), &sp.compression_n));
+    out.push((Variable::Shear(LEVEL.into()), &sp.shear_n));
+    out.push((Variable::Idp(LEVEL.into()), &sp.idp_mpa));
+    out
 }
 
 fn signals_of(s: &Stages, p: &Pipeline) -> TrialSignals {
@@ -608,7 +786,12 @@ fn signals_of(s: &Stages, p: &Pipeline) -> TrialSignals {
     for a in &kin.angles {
         columns.push((Variable::Angle(a.name.clone()), a.values.clone()));
     }
-    if let Some(idx) = p
+    if let Some(d) = &s.dynamics {
+        // the chain's own angles: the first from the base point
+        for (seg, q) in p.chain.segment.iter().zip(&d.q) {
+            columns.push((Variable::SegmentAngle(seg.name.clone()), q.clone()));
+        }
+    } else if let Some(idx) = p
         .chain
         .points
         .iter()
@@ -620,9 +803,12 @@ fn signals_of(s: &Stages, p: &Pipeline) -> TrialSignals {
             columns.push((Variable::SegmentAngle(seg.name.clone()), q));
         }
     }
-    if let Some((joints, t)) = &s.torques {
-        for (j, tau) in joints.iter().zip(&t.tau) {
+    if let Some(d) = &s.dynamics {
+        for (j, tau) in d.joints.iter().zip(&d.torques.tau) {
             columns.push((Variable::Torque(j.clone()), tau.clone()));
+        }
+        for (v, x) in load_columns(d) {
+            columns.push((v, x.to_vec()));
         }
     }
     let env = &s.envelope;

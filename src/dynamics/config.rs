@@ -4,14 +4,81 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Problems;
 
+/// A point fixed on a chain segment: `along_m` along the segment's unit
+/// vector u (from its proximal chain point towards the distal one) and
+/// `normal_m` along w = u rotated +90° (w = (−u_y, u_x): posterior for an
+/// upright segment of a subject facing +x).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentPoint {
+    /// The segment, by its `[[chain.segment]]` name.
+    pub on: String,
+    /// Distance along u from the segment's proximal chain point, m.
+    pub along_m: f64,
+    /// Distance along w, m.
+    pub normal_m: f64,
+}
+
+/// An offset in a segment's (u, w) frame, m (see [`SegmentPoint`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Offset {
+    /// Along u, m.
+    pub along_m: f64,
+    /// Along w (posterior for an upright segment), m.
+    pub normal_m: f64,
+}
+
 /// Where the trial's hand load acts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "LoadAtFile", into = "LoadAtFile")]
 pub enum LoadAt {
-    /// At the distal end of the chain.
+    /// At the distal end of the chain (`"tip"`).
     Tip,
-    /// Not applied.
+    /// Not applied (`"none"`).
     None,
+    /// At a point of a chain segment (`{ on, along_m, normal_m }`): its weight
+    /// and its inertial force from that point's acceleration.
+    Point(SegmentPoint),
+}
+
+impl Default for LoadAt {
+    /// A `[chain]` without `load_at` keeps the load at the tip.
+    fn default() -> Self {
+        LoadAt::Tip
+    }
+}
+
+/// `load_at` as written: a word or a point table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+enum LoadAtFile {
+    Word(String),
+    Point(SegmentPoint),
+}
+
+impl TryFrom<LoadAtFile> for LoadAt {
+    type Error = String;
+    fn try_from(f: LoadAtFile) -> Result<LoadAt, String> {
+        match f {
+            LoadAtFile::Word(w) if w == "tip" => Ok(LoadAt::Tip),
+            LoadAtFile::Word(w) if w == "none" => Ok(LoadAt::None),
+            LoadAtFile::Word(w) => Err(format!(
+                "load_at `{w}`: expected \"tip\", \"none\" or {{ on = \"<segment>\", along_m = ..., normal_m = ... }}"
+            )),
+            LoadAtFile::Point(p) => Ok(LoadAt::Point(p)),
+        }
+    }
+}
+
+impl From<LoadAt> for LoadAtFile {
+    fn from(l: LoadAt) -> LoadAtFile {
+        match l {
+            LoadAt::Tip => LoadAtFile::Word("tip".into()),
+            LoadAt::None => LoadAtFile::Word("none".into()),
+            LoadAt::Point(p) => LoadAtFile::Point(p),
+        }
+    }
 }
 
 /// A segment's mass: absolute (scaled by subject mass / `reference_mass_kg`
@@ -130,7 +197,14 @@ pub struct ChainCfg {
     /// points. Joint i is at point i, between segment i-1 (the base for i = 0) and
     /// segment i.
     pub joints: Vec<String>,
-    /// Where the hand load acts: `tip` or `none`.
+    /// The L5/S1 joint centre, offset from the base marker in the frame of
+    /// the marker segment from the base marker to the next chain point; the
+    /// chain starts there. Left out it is zero (the marker itself).
+    #[serde(default)]
+    pub base_offset: Offset,
+    /// Where the hand load acts: `tip`, `none` or a point of a segment. Left
+    /// out it is the tip.
+    #[serde(default)]
     pub load_at: LoadAt,
     /// Include the inertial force m a of the load.
     pub load_inertia: bool,
@@ -144,6 +218,23 @@ pub struct ChainCfg {
     pub segment: Vec<SegmentCfg>,
 }
 
+/// The seed pipeline's L5/S1 joint centre: 6 cm ventral of the S1 skin
+/// marker, perpendicular to the S1–T12 line (w is posterior, so `normal_m`
+/// is negative).
+pub const SEED_BASE_OFFSET: Offset = Offset {
+    along_m: 0.0,
+    normal_m: -0.06,
+};
+
+/// The seed pipeline's shoulder point on the T12–T7 segment: 27 cm along it
+/// from T12 (T7 is about 13 cm along; the glenohumeral joints about 14 cm
+/// above T7) and 7 cm ventral of the spinous line. A plausible adult
+/// geometry, not a measurement: a lab with shoulder markers should use them.
+pub const SEED_SHOULDER: Offset = Offset {
+    along_m: 0.27,
+    normal_m: -0.07,
+};
+
 impl Default for ChainCfg {
     fn default() -> Self {
         // Seed 000 markers S1-T12-T7. Mass fractions of body mass from Dempster as
@@ -155,9 +246,19 @@ impl Default for ChainCfg {
         // segment (a documented approximation).
         ChainCfg {
             points: vec!["S1".into(), "T12".into(), "T7".into()],
-            // the S1 marker sits at the L5/S1 joint
             joints: vec!["L5".into(), "T12".into()],
-            load_at: LoadAt::Tip,
+            // The L5/S1 joint centre lies ventral to the S1 skin marker:
+            // 6 cm, perpendicular to the S1–T12 line (the middle of the
+            // 5–7 cm skin-to-joint-centre distance the review of the chain
+            // used); `SEED_BASE_OFFSET`.
+            base_offset: SEED_BASE_OFFSET,
+            // The seed's arms hang vertically: the load acts below the
+            // shoulders, not at T7 (`SEED_SHOULDER`).
+            load_at: LoadAt::Point(SegmentPoint {
+                on: "thorax_hat".into(),
+                along_m: SEED_SHOULDER.along_m,
+                normal_m: SEED_SHOULDER.normal_m,
+            }),
             load_inertia: true,
             reference_mass_kg: None,
             gravity: 9.81,
@@ -224,5 +325,37 @@ impl ChainCfg {
         p.require(self.gravity > 0.0, "chain.gravity", || {
             format!("must be > 0, got {}", self.gravity)
         });
+        let o = self.base_offset;
+        p.require(
+            o.along_m.is_finite() && o.normal_m.is_finite(),
+            "chain.base_offset",
+            || format!("must be finite, got {o:?}"),
+        );
+        if let LoadAt::Point(pt) = &self.load_at {
+            self.check_point(pt, "chain.load_at", p);
+        }
+    }
+
+    /// The index of the segment named `name`.
+    pub fn segment_index(&self, name: &str) -> Option<usize> {
+        self.segment.iter().position(|s| s.name == name)
+    }
+
+    /// Check a point on a chain segment (its segment exists, its offsets are
+    /// finite); `key` names it in messages.
+    pub fn check_point(&self, pt: &SegmentPoint, key: &str, p: &mut Problems<'_>) {
+        let names: Vec<&str> = self.segment.iter().map(|s| s.name.as_str()).collect();
+        p.require(self.segment_index(&pt.on).is_some(), key, || {
+            format!(
+                "`on = \"{}\"` is not a chain segment (the segments are {})",
+                pt.on,
+                names.join(", ")
+            )
+        });
+        p.require(
+            pt.along_m.is_finite() && pt.normal_m.is_finite(),
+            key,
+            || "along_m and normal_m must be finite".to_string(),
+        );
     }
 }

@@ -1,36 +1,82 @@
 //! Dynamics: planar marker trajectories -> segment angles q, q̇, q̈ -> Gordon's
-//! inverse dynamics -> joint torques, peaks and the cumulative low-back load.
+//! inverse dynamics -> joint torques, peaks and the cumulative low-back load;
+//! the exoskeleton's forces ([`exo`]) and the disc loads ([`spine`]).
 //!
-//! - Segment i runs from chain point i to point i+1 (pipeline `chain.points`,
-//!   proximal to distal); its length is the mean distance over the standing
-//!   phase; q_i is its angle from the horizontal (see [`gordon`] for every sign).
+//! - The chain starts at the base point: the base marker (`chain.points[0]`)
+//!   moved by `chain.base_offset`, in the frame of the marker segment from the
+//!   base marker to the next chain point (u along it, w = u rotated +90°,
+//!   posterior when upright). The torque at the base is about that point:
+//!   the L5/S1 joint centre as the offset defines it, not the skin marker.
+//!   The offset is rigid in that frame: it assumes the base marker moves with
+//!   the first segment.
+//! - Segment i runs from chain point i to point i+1 (proximal to distal);
+//!   its length is the mean distance over the standing phase; q_i is its
+//!   angle from the horizontal (see [`gordon`] for every sign).
 //! - Derivatives are central differences of the low-pass-filtered angles.
-//! - The base point (point 0) moves: its measured acceleration enters as the
-//!   effective gravity g_eff = (0, −g) − a_base.
-//! - The trial's hand load acts at the distal tip: its weight, plus its inertial
-//!   force −m a_tip when `chain.load_inertia` is set.
+//! - The base point moves: its measured acceleration enters as the effective
+//!   gravity g_eff = (0, −g) − a_base.
+//! - The trial's hand load acts at the distal tip (`load_at = "tip"`) or at a
+//!   point of a segment (`load_at = { on, along_m, normal_m }`): its weight,
+//!   plus its inertial force −m a (that point's acceleration relative to the
+//!   base, and g_eff) when `chain.load_inertia` is set.
+//! - With the exoskeleton, its pad forces are point forces on their segments:
+//!   τ at the base is then the body's own torque (muscles and passive
+//!   tissues), the torque without the device minus M_exo.
 //! - Torques are in N m, positive = extensor; CLBL = ∫|τ_base| dt (trapezoidal,
 //!   N m s), per cycle and per trial.
 
 pub mod config;
+pub mod exo;
+pub mod frame;
 pub mod gordon;
+#[cfg(test)]
+mod hand_tests;
+pub mod spine;
 
-pub use config::{ChainCfg, Inertia, LoadAt, Mass, SegmentCfg};
+pub use config::{ChainCfg, Inertia, LoadAt, Mass, Offset, SegmentCfg, SegmentPoint};
+pub use exo::{Device, ExoCfg, ExoModel};
+pub use spine::{SpineCfg, SpineLoad};
 
-use crate::kinematics::angles::{derivatives, segment_angle};
+use crate::kinematics::angles::{derivatives, unwrap};
 use crate::kinematics::plane::Planar;
 use crate::model::Subject;
-use gordon::{ChainMotion, Segment, Torques};
+use frame::{offset, sub, unit};
+use gordon::{ChainMotion, PointForce, Segment, Torques};
 
-/// A chain that cannot be built.
+/// A chain that cannot be built or a device that cannot be placed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DynError {
-    /// A chain point is not among the markers.
+    /// A chain point or a device marker is not among the markers.
     #[error("chain point `{0}` is not available (missing or with unfillable gaps)")]
     MissingPoint(String),
     /// A segment of zero length.
     #[error("chain segment `{0}` has zero length over the standing phase")]
     ZeroLength(String),
+    /// The exoskeleton's back rod cannot reach its lever at this time (s).
+    #[error(
+        "the exoskeleton cannot be assembled at t = {0:.3} s: the back rod (exo.rod_m) and the lever arm (exo.lever_arm_back_m) do not reach between the pivot and the back pad"
+    )]
+    Unreachable(f64),
+}
+
+/// Where the hand load acts on a resolved chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Load {
+    /// No load.
+    None,
+    /// `kg` at the distal tip.
+    Tip(f64),
+    /// `kg` at (along, normal) of a segment.
+    Point {
+        /// Segment index.
+        segment: usize,
+        /// Along u, m.
+        along: f64,
+        /// Along w, m.
+        normal: f64,
+        /// Mass, kg.
+        kg: f64,
+    },
 }
 
 /// The resolved chain of one trial.
@@ -42,20 +88,49 @@ pub struct Chain {
     pub names: Vec<String>,
     /// Joint names (`tau_<joint>_nm`).
     pub joints: Vec<String>,
-    /// Hand load at the tip, kg.
-    pub load_kg: f64,
+    /// The hand load.
+    pub load: Load,
 }
 
-/// The chain points among the planar markers, resolved once.
-fn point_indices(cfg: &ChainCfg, planar: &Planar) -> Result<Vec<usize>, DynError> {
-    cfg.points
-        .iter()
-        .map(|p| {
-            planar
-                .index(p)
-                .ok_or_else(|| DynError::MissingPoint(p.clone()))
-        })
-        .collect()
+/// The chain's points per frame: the base point (the base marker moved by
+/// `base_offset`), then the other chain markers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainPaths {
+    /// `points[i][f]`, m.
+    pub points: Vec<Vec<[f64; 2]>>,
+    /// Marker rate, Hz.
+    pub rate_hz: f64,
+}
+
+/// The chain's points among the planar markers, the base moved by
+/// `cfg.base_offset`.
+pub fn chain_paths(cfg: &ChainCfg, planar: &Planar) -> Result<ChainPaths, DynError> {
+    let mut points: Vec<Vec<[f64; 2]>> = Vec::with_capacity(cfg.points.len());
+    for p in &cfg.points {
+        let k = planar
+            .index(p)
+            .ok_or_else(|| DynError::MissingPoint(p.clone()))?;
+        points.push(planar.points[k].clone());
+    }
+    let o = cfg.base_offset;
+    if (o.along_m != 0.0 || o.normal_m != 0.0) && points.len() > 1 {
+        let base: Vec<[f64; 2]> = points[0]
+            .iter()
+            .zip(&points[1])
+            .map(|(&a, &b)| offset(a, unit(sub(b, a)), o.along_m, o.normal_m))
+            .collect();
+        points[0] = base;
+    }
+    Ok(ChainPaths {
+        points,
+        rate_hz: planar.rate_hz,
+    })
+}
+
+/// The mean length of the path segment a–b over the first `standing` frames.
+fn standing_length(a: &[[f64; 2]], b: &[[f64; 2]], standing: usize) -> f64 {
+    let k = standing.clamp(1, a.len().max(1)).min(a.len());
+    (0..k).map(|f| frame::norm(sub(b[f], a[f]))).sum::<f64>() / k.max(1) as f64
 }
 
 /// Build the chain's segments from the configuration, the subject and the
@@ -63,20 +138,14 @@ fn point_indices(cfg: &ChainCfg, planar: &Planar) -> Result<Vec<usize>, DynError
 pub fn build_chain(
     cfg: &ChainCfg,
     subject: &Subject,
-    planar: &Planar,
+    paths: &ChainPaths,
     standing: usize,
     load_kg: f64,
 ) -> Result<Chain, DynError> {
-    let idx = point_indices(cfg, planar)?;
     let scale = cfg.reference_mass_kg.map_or(1.0, |r| subject.mass_kg / r);
     let mut segments = Vec::with_capacity(cfg.segment.len());
     for (i, s) in cfg.segment.iter().enumerate() {
-        let (a, b) = (&planar.points[idx[i]], &planar.points[idx[i + 1]]);
-        let k = standing.clamp(1, a.len());
-        let length = (0..k)
-            .map(|f| ((b[f][0] - a[f][0]).powi(2) + (b[f][1] - a[f][1]).powi(2)).sqrt())
-            .sum::<f64>()
-            / k as f64;
+        let length = standing_length(&paths.points[i], &paths.points[i + 1], standing);
         if !(length > 1e-6) {
             return Err(DynError::ZeroLength(s.name.clone()));
         }
@@ -95,76 +164,217 @@ pub fn build_chain(
             com: s.com_fraction * length,
         });
     }
+    let load = match &cfg.load_at {
+        _ if load_kg == 0.0 => Load::None,
+        LoadAt::None => Load::None,
+        LoadAt::Tip => Load::Tip(load_kg),
+        LoadAt::Point(p) => Load::Point {
+            segment: cfg.segment_index(&p.on).unwrap_or(0),
+            along: p.along_m,
+            normal: p.normal_m,
+            kg: load_kg,
+        },
+    };
     Ok(Chain {
         segments,
         names: cfg.segment.iter().map(|s| s.name.clone()).collect(),
         joints: cfg.joint_names(),
-        load_kg: if cfg.load_at == LoadAt::Tip {
-            load_kg
-        } else {
-            0.0
-        },
+        load,
     })
 }
 
-/// Segment angles and their derivatives from the planar points.
-pub fn motion(cfg: &ChainCfg, chain: &Chain, planar: &Planar) -> Result<ChainMotion, DynError> {
-    let idx = point_indices(cfg, planar)?;
-    let rate = planar.rate_hz;
+/// The angle of the path a→b from the horizontal, unwrapped.
+fn path_angle(a: &[[f64; 2]], b: &[[f64; 2]]) -> Vec<f64> {
+    let mut out: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .map(|(pa, pb)| (pb[1] - pa[1]).atan2(pb[0] - pa[0]))
+        .collect();
+    unwrap(&mut out);
+    out
+}
+
+/// Segment angles and their derivatives from the chain's paths, the
+/// effective gravity and the hand load.
+pub fn motion(cfg: &ChainCfg, chain: &Chain, paths: &ChainPaths) -> ChainMotion {
+    let rate = paths.rate_hz;
     let n = chain.segments.len();
-    let mut q = Vec::with_capacity(n);
-    let mut qd = Vec::with_capacity(n);
-    let mut qdd = Vec::with_capacity(n);
+    let (mut q, mut qd, mut qdd) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
     for i in 0..n {
-        let a = segment_angle(planar, idx[i], idx[i + 1]);
+        let a = path_angle(&paths.points[i], &paths.points[i + 1]);
         let (v, acc) = derivatives(&a, rate);
         q.push(a);
         qd.push(v);
         qdd.push(acc);
     }
-    let frames = planar.frames();
+    let base = &paths.points[0];
+    let frames = base.len();
     let g = cfg.gravity;
     let g_eff: Vec<[f64; 2]> = if cfg.base_acceleration {
-        let base = &planar.points[idx[0]];
         let (_, ax) = derivatives(&base.iter().map(|p| p[0]).collect::<Vec<_>>(), rate);
         let (_, ay) = derivatives(&base.iter().map(|p| p[1]).collect::<Vec<_>>(), rate);
         (0..frames).map(|f| [-ax[f], -g - ay[f]]).collect()
     } else {
         vec![[0.0, -g]; frames]
     };
-    let tip_force: Vec<[f64; 2]> = (0..frames)
-        .map(|f| {
-            let m = chain.load_kg;
-            if m == 0.0 {
-                return [0.0, 0.0];
-            }
-            if !cfg.load_inertia {
-                return [0.0, -m * g];
-            }
-            // tip acceleration relative to the base
-            let (mut ax, mut ay) = (0.0, 0.0);
-            for i in 0..n {
-                let l = chain.segments[i].length;
-                let (s, c) = q[i][f].sin_cos();
-                ax += l * (-s * qdd[i][f] - c * qd[i][f] * qd[i][f]);
-                ay += l * (c * qdd[i][f] - s * qd[i][f] * qd[i][f]);
-            }
-            [m * (g_eff[f][0] - ax), m * (g_eff[f][1] - ay)]
-        })
-        .collect();
-    Ok(ChainMotion {
+    let mut m = ChainMotion {
         q,
         qd,
         qdd,
         g_eff,
-        tip_force,
+        tip_force: vec![[0.0, 0.0]; frames],
         point_forces: Vec::new(),
-    })
+    };
+    let at = match chain.load {
+        Load::None => None,
+        Load::Tip(kg) => Some((n - 1, chain.segments[n - 1].length, 0.0, kg)),
+        Load::Point {
+            segment,
+            along,
+            normal,
+            kg,
+        } => Some((segment, along, normal, kg)),
+    };
+    if let Some((j, along, normal, kg)) = at {
+        let force: Vec<[f64; 2]> = (0..frames)
+            .map(|f| {
+                if !cfg.load_inertia {
+                    return [0.0, -kg * g];
+                }
+                let a = frame::point_acceleration(&chain.segments, &m, (j, along, normal), f);
+                [kg * (m.g_eff[f][0] - a[0]), kg * (m.g_eff[f][1] - a[1])]
+            })
+            .collect();
+        if matches!(chain.load, Load::Tip(_)) {
+            m.tip_force = force;
+        } else {
+            m.point_forces.push(PointForce {
+                segment: j,
+                along,
+                normal,
+                force,
+            });
+        }
+    }
+    m
 }
 
 /// Torques of a trial.
 pub fn torques(chain: &Chain, m: &ChainMotion) -> Torques {
     gordon::inverse_dynamics(&chain.segments, m)
+}
+
+/// The sections the dynamics read.
+#[derive(Debug, Clone, Copy)]
+pub struct DynCfg<'a> {
+    /// `[chain]`.
+    pub chain: &'a ChainCfg,
+    /// `[exo]`.
+    pub exo: &'a ExoCfg,
+    /// `[spine]`.
+    pub spine: &'a SpineCfg,
+}
+
+/// One trial's inputs to the dynamics.
+#[derive(Debug, Clone, Copy)]
+pub struct DynTrial<'a> {
+    /// The subject (mass).
+    pub subject: &'a Subject,
+    /// The planar markers.
+    pub planar: &'a Planar,
+    /// Frames of the standing phase.
+    pub standing: usize,
+    /// Hand load, kg.
+    pub load_kg: f64,
+    /// Whether the exoskeleton is worn.
+    pub exo: bool,
+    /// The lumbar angle (T12–S1 on the pelvis), degrees, per frame.
+    pub lumbar_deg: Option<&'a [f64]>,
+}
+
+/// What the dynamics give for one trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dynamics {
+    /// Joint names.
+    pub joints: Vec<String>,
+    /// The chain's segment angles q_i, rad, per frame.
+    pub q: Vec<Vec<f64>>,
+    /// Joint torques (the body's own).
+    pub torques: Torques,
+    /// The device's forces: `None` without an `[exo]` model; zeros on a trial
+    /// without the exoskeleton.
+    pub device: Option<Device>,
+    /// The L5/S1 disc loads.
+    pub spine: SpineLoad,
+}
+
+/// The device's forces on a trial (zeros when it is not worn).
+fn device_of(
+    cfg: DynCfg<'_>,
+    t: DynTrial<'_>,
+    chain: &Chain,
+    paths: &ChainPaths,
+    m: &ChainMotion,
+) -> Result<Device, DynError> {
+    let frames = paths.points[0].len();
+    let e = cfg.exo;
+    let pads = [&e.back_pad, &e.chest_pad].map(|p| cfg.chain.segment_index(&p.on).unwrap_or(0));
+    if !t.exo {
+        let zero = |segment: usize, pt: &SegmentPoint| PointForce {
+            segment,
+            along: pt.along_m,
+            normal: pt.normal_m,
+            force: vec![[0.0, 0.0]; frames],
+        };
+        return Ok(Device {
+            chest_n: vec![0.0; frames],
+            back_n: vec![0.0; frames],
+            moment_nm: vec![0.0; frames],
+            forces: [zero(pads[1], &e.chest_pad), zero(pads[0], &e.back_pad)],
+        });
+    }
+    let marker = |name: &String| {
+        t.planar
+            .index(name)
+            .map(|k| t.planar.points[k].as_slice())
+            .ok_or_else(|| DynError::MissingPoint(name.clone()))
+    };
+    let g = exo::Geometry {
+        cfg: e,
+        pads,
+        segs: &chain.segments,
+        base: &paths.points[0],
+        thigh: [marker(&e.pivot.on[0])?, marker(&e.pivot.on[1])?],
+    };
+    g.forces(m, t.standing, (t.planar.rate_hz, t.planar.start_s))
+}
+
+/// The chain, the device and the disc loads of one trial.
+pub fn analyse(cfg: DynCfg<'_>, t: DynTrial<'_>) -> Result<Dynamics, DynError> {
+    let paths = chain_paths(cfg.chain, t.planar)?;
+    let chain = build_chain(cfg.chain, t.subject, &paths, t.standing, t.load_kg)?;
+    let mut m = motion(cfg.chain, &chain, &paths);
+    let device = if cfg.exo.enabled() {
+        let d = device_of(cfg, t, &chain, &paths, &m)?;
+        m.point_forces.extend(d.forces.iter().cloned());
+        Some(d)
+    } else {
+        None
+    };
+    let torques = torques(&chain, &m);
+    let fj = spine::joint_reaction(&chain.segments, &m);
+    let spine = spine::loads(cfg.spine, &torques.tau[0], &fj, &m, t.lumbar_deg);
+    Ok(Dynamics {
+        joints: chain.joints.clone(),
+        q: m.q,
+        torques,
+        device,
+        spine,
+    })
 }
 
 /// ∫|x| dt over samples `[from, to)` by the trapezoidal rule.
@@ -176,6 +386,19 @@ pub fn integral_abs(x: &[f64], rate_hz: f64, from: usize, to: usize) -> f64 {
     x[from..to]
         .windows(2)
         .map(|w| (w[0].abs() + w[1].abs()) / 2.0)
+        .sum::<f64>()
+        / rate_hz
+}
+
+/// ∫x dt over samples `[from, to)` by the trapezoidal rule.
+pub fn integral(x: &[f64], rate_hz: f64, from: usize, to: usize) -> f64 {
+    let to = to.min(x.len());
+    if to <= from + 1 {
+        return 0.0;
+    }
+    x[from..to]
+        .windows(2)
+        .map(|w| (w[0] + w[1]) / 2.0)
         .sum::<f64>()
         / rate_hz
 }

@@ -318,6 +318,8 @@ pub struct KinCfg<'a> {
     pub cycles: &'a CyclesCfg,
     /// The chain's points (markers the dynamics need).
     pub chain_points: &'a [String],
+    /// The exoskeleton's pivot markers (when `[exo]` is on).
+    pub device_points: &'a [String],
 }
 
 #[cfg(test)]

@@ -159,6 +159,9 @@ fn needed(p: KinCfg<'_>) -> Vec<(String, String)> {
     for m in p.chain_points {
         add(m, "the chain (chain.points)".into());
     }
+    for m in p.device_points {
+        add(m, "the exoskeleton's pivot (exo.pivot.on)".into());
+    }
     out
 }
 

@@ -49,8 +49,7 @@ impl RhythmCfg {
 
     /// L5–S1's share of the lumbar angle.
     pub fn l5s1_fraction(&self) -> f64 {
-        let p = &self.partition_pct;
-        p[p.len() - 1] / p[1..].iter().sum::<f64>()
+        l5s1_fraction_of(&self.partition_pct)
     }
 
     /// Check the section against the pipeline's angles.
@@ -106,6 +105,14 @@ pub fn lumbar_shares(
                 .map_or(f64::NAN, |i| 100.0 * (lumbar[i] - l0) / (trunk[i] - t0))
         })
         .collect()
+}
+
+/// L5–S1's share of a lumbar angle spanning T12–S1, from seed 003's
+/// partition T11–T12 … L5–S1: the last entry over the sum of the entries
+/// after the first.
+pub fn l5s1_fraction_of(partition_pct: &[f64]) -> f64 {
+    let p = partition_pct;
+    p[p.len() - 1] / p[1..].iter().sum::<f64>()
 }
 
 #[cfg(test)]

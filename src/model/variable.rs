@@ -21,6 +21,12 @@
 //! | [`Variable::SilenceOnsetPct`], [`Variable::SilenceEndPct`] | `silence_onset_pct_<muscle>`, `silence_end_pct_<muscle>` | % |
 //! | [`Variable::LumbarShare`] | `lumbar_share_<p>pct` | % |
 //! | curve: [`Variable::LumbarShareCurve`] | `share_<lumbar>_pct` | % |
+//! | curves, signals: [`Variable::ExoForce`], [`Variable::ExoMoment`] | `exo_<pad>_n` (chest, back), `exo_moment_<joint>_nm` | N, N m |
+//! | curves, signals: [`Variable::Compression`], [`Variable::Shear`], [`Variable::Idp`] | `compression_<level>_n`, `shear_<level>_n`, `idp_<level>_mpa` | N, N, MPa |
+//! | [`Variable::PeakExoForce`], [`Variable::PeakExoMoment`] | `peak_exo_<pad>_n`, `peak_exo_moment_<joint>_nm` | N, N m |
+//! | [`Variable::PeakCompression`], [`Variable::MeanCompression`], [`Variable::CumCompression`] | `peak_compression_<level>_n`, `mean_…_n`, `cum_compression_<level>_ns` | N, N, N s |
+//! | [`Variable::PeakShear`], [`Variable::PeakIdp`] | `peak_shear_<level>_n`, `peak_idp_<level>_mpa` | N, MPa |
+//! | [`Variable::SensPeakTorque`], [`Variable::SensPeakCompression`] | `sens_peak_tau_<joint>_<shift>_nm`, `sens_peak_compression_<level>_<shift>_n` (shift `ventral2cm`, `dorsal2cm`) | N m, N |
 //!
 //! [`FromStr`] reads the text back (metric names first, so `peak_trunk_deg` is
 //! the peak of the trunk angle, not a curve of an angle named `peak_trunk`).
@@ -88,6 +94,34 @@ pub enum Variable {
     /// The lumbar share of trunk flexion, `100 lumbar / trunk`, as a curve
     /// (its subject names the lumbar angle).
     LumbarShareCurve(String),
+    /// An exoskeleton pad's traction (`chest`, `back`), N.
+    ExoForce(String),
+    /// The exoskeleton's moment about a joint, N m.
+    ExoMoment(String),
+    /// Disc compression at a level, N.
+    Compression(String),
+    /// Disc shear at a level, N.
+    Shear(String),
+    /// Intradiscal pressure at a level, MPa.
+    Idp(String),
+    /// Peak pad traction, N.
+    PeakExoForce(String),
+    /// Peak exoskeleton moment, N m.
+    PeakExoMoment(String),
+    /// Peak disc compression, N.
+    PeakCompression(String),
+    /// Mean disc compression, N.
+    MeanCompression(String),
+    /// Cumulative disc compression ∫C dt, N s.
+    CumCompression(String),
+    /// Peak disc shear (largest magnitude, signed), N.
+    PeakShear(String),
+    /// Peak intradiscal pressure, MPa.
+    PeakIdp(String),
+    /// Peak base torque with the base moved (`<joint>_<shift>`), N m.
+    SensPeakTorque(String),
+    /// Peak compression with the base moved (`<level>_<shift>`), N.
+    SensPeakCompression(String),
 }
 
 use Variable as V;
@@ -95,7 +129,21 @@ use Variable as V;
 /// (prefix, suffix, constructor) of the named variables, in parse order:
 /// metrics before curves and signals.
 type Ctor = fn(String) -> Variable;
-const NAMED: [(&str, &str, Ctor); 26] = [
+const NAMED: [(&str, &str, Ctor); 40] = [
+    ("sens_peak_tau_", "_nm", V::SensPeakTorque),
+    ("sens_peak_compression_", "_n", V::SensPeakCompression),
+    ("peak_exo_moment_", "_nm", V::PeakExoMoment),
+    ("peak_exo_", "_n", V::PeakExoForce),
+    ("peak_compression_", "_n", V::PeakCompression),
+    ("mean_compression_", "_n", V::MeanCompression),
+    ("cum_compression_", "_ns", V::CumCompression),
+    ("peak_shear_", "_n", V::PeakShear),
+    ("peak_idp_", "_mpa", V::PeakIdp),
+    ("exo_moment_", "_nm", V::ExoMoment),
+    ("exo_", "_n", V::ExoForce),
+    ("compression_", "_n", V::Compression),
+    ("shear_", "_n", V::Shear),
+    ("idp_", "_mpa", V::Idp),
     ("share_", "_pct", V::LumbarShareCurve),
     ("cciw_", "_pct", V::CocontractionWinter),
     ("lumbar_share_", "pct", V::LumbarShare),
@@ -145,6 +193,17 @@ impl Variable {
             V::Clbl(_) => "N m s",
             V::SegmentAngle(_) => "rad",
             V::Envelope(_) => "V",
+            V::ExoForce(_)
+            | V::Compression(_)
+            | V::Shear(_)
+            | V::PeakExoForce(_)
+            | V::PeakCompression(_)
+            | V::MeanCompression(_)
+            | V::PeakShear(_)
+            | V::SensPeakCompression(_) => "N",
+            V::ExoMoment(_) | V::PeakExoMoment(_) | V::SensPeakTorque(_) => "N m",
+            V::Idp(_) | V::PeakIdp(_) => "MPa",
+            V::CumCompression(_) => "N s",
         }
     }
 
@@ -178,7 +237,21 @@ impl Variable {
             | V::SilenceOnsetPct(s)
             | V::SilenceEndPct(s)
             | V::LumbarShare(s)
-            | V::LumbarShareCurve(s) => Some(s),
+            | V::LumbarShareCurve(s)
+            | V::ExoForce(s)
+            | V::ExoMoment(s)
+            | V::Compression(s)
+            | V::Shear(s)
+            | V::Idp(s)
+            | V::PeakExoForce(s)
+            | V::PeakExoMoment(s)
+            | V::PeakCompression(s)
+            | V::MeanCompression(s)
+            | V::CumCompression(s)
+            | V::PeakShear(s)
+            | V::PeakIdp(s)
+            | V::SensPeakTorque(s)
+            | V::SensPeakCompression(s) => Some(s),
         }
     }
 

@@ -21,7 +21,8 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::config::ConfigError;
 use crate::config::Problems;
-pub use crate::dynamics::config::{ChainCfg, Inertia, LoadAt, Mass, SegmentCfg};
+pub use crate::dynamics::config::{ChainCfg, Inertia, LoadAt, Mass, Offset, SegmentCfg};
+pub use crate::dynamics::{ExoCfg, ExoModel, SpineCfg};
 pub use crate::emg::config::{EmgCfg, EnvelopeKind, MvcCfg, MvcMethod};
 pub use crate::ingest::config::{IngestCfg, SessionCfg};
 use crate::ingest::session::Rules;
@@ -56,6 +57,12 @@ pub struct Pipeline {
     pub qc: QcCfg,
     /// The Gordon chain.
     pub chain: ChainCfg,
+    /// The exoskeleton's forces on the chain. Left out of a pipeline file it
+    /// is off (no device forces); the seed pipeline turns it on.
+    #[serde(default)]
+    pub exo: ExoCfg,
+    /// The L5/S1 disc loads.
+    pub spine: SpineCfg,
     /// Lumbopelvic rhythm. Left out of a pipeline file it is off (the
     /// seed pipeline asks for it), since it names angles of the file's own.
     #[serde(default)]
@@ -112,6 +119,12 @@ impl Default for Pipeline {
             cycles: CyclesCfg::default(),
             qc: QcCfg::default(),
             chain: ChainCfg::default(),
+            // seed 000's traction lever, in a plausible geometry
+            exo: ExoCfg {
+                model: ExoModel::TractionLever,
+                ..ExoCfg::default()
+            },
+            spine: SpineCfg::default(),
             // seed 003's rhythm on the seed's trunk and lumbar angles
             rhythm: crate::kinematics::rhythm::RhythmCfg {
                 trunk: "trunk".into(),
@@ -155,6 +168,8 @@ impl Pipeline {
         self.cycles.validate(&self.angles, &mut problems);
         self.qc.validate(&self.angles, &mut problems);
         self.chain.validate(&mut problems);
+        self.exo.validate(&self.chain, &mut problems);
+        self.spine.validate(&mut problems);
         let angles: Vec<&String> = self.angles.keys().collect();
         self.rhythm.validate(&angles, &mut problems);
         self.stats.validate(&mut problems);
@@ -170,6 +185,15 @@ impl Pipeline {
         }
     }
 
+    /// The sections the dynamics read.
+    pub fn dynamics(&self) -> crate::dynamics::DynCfg<'_> {
+        crate::dynamics::DynCfg {
+            chain: &self.chain,
+            exo: &self.exo,
+            spine: &self.spine,
+        }
+    }
+
     /// The sections the kinematics read.
     pub fn kinematics(&self) -> KinCfg<'_> {
         KinCfg {
@@ -178,6 +202,11 @@ impl Pipeline {
             angles: &self.angles,
             cycles: &self.cycles,
             chain_points: &self.chain.points,
+            device_points: if self.exo.enabled() {
+                &self.exo.pivot.on
+            } else {
+                &[]
+            },
         }
     }
 }

@@ -450,9 +450,29 @@ fn figure_variables(p: &Pipeline) -> Vec<(Variable, String, String)> {
     if let Some(j) = p.chain.joint_names().first() {
         vars.push((
             Variable::Torque(j.clone()),
-            format!("{j} joint torque"),
+            format!("{j} joint torque (the body's own)"),
             format!("Torque at {j} (N m, extensor +)"),
         ));
+        let level = crate::dynamics::spine::LEVEL;
+        vars.push((
+            Variable::Compression(level.into()),
+            "L5/S1 disc compression".into(),
+            "Compression (N)".into(),
+        ));
+        if p.exo.enabled() {
+            for (pad, name) in [("chest", "Chest"), ("back", "Back")] {
+                vars.push((
+                    Variable::ExoForce(pad.into()),
+                    format!("{name} traction of the exoskeleton"),
+                    format!("{name} pad force (N, zero without the device)"),
+                ));
+            }
+            vars.push((
+                Variable::ExoMoment(j.clone()),
+                format!("Exoskeleton moment about {j}"),
+                format!("Device moment at {j} (N m, extensor +)"),
+            ));
+        }
     }
     vars
 }

@@ -315,6 +315,11 @@ fn kinematics_section(t: &mut String, p: &Pipeline) {
             Warp::Linear => ", linearly from onset to end",
         }
     ));
+    rhythm_paragraph(t, p);
+}
+
+/// The lumbopelvic rhythm's paragraph, where the rhythm is configured.
+fn rhythm_paragraph(t: &mut String, p: &Pipeline) {
     let r = &p.rhythm;
     if r.enabled() {
         let at: Vec<String> = r.at_pct.iter().map(|x| g(*x)).collect();
@@ -357,25 +362,97 @@ fn torques_section(t: &mut String, p: &Pipeline) {
             })
             .collect();
         t.push_str(&format!(
-            "Net joint torques were computed by inverse dynamics of an open planar chain (Gordon's method, with the corrected mass-matrix coupling cos(q_i − q_j), velocity-product terms, and gravity) through the points {} with segments {}; each joint sits at its skin marker (the first, {}, taken as the joint itself although it lies posterior to the joint centre). Body mass and height are those of session.toml. Segment lengths were the mean marker distances while standing{}. Angles from the horizontal were differentiated by central differences of the filtered trajectories; the measured acceleration of {} entered as an effective gravity (g = {} m/s²){}. {} Torques are positive in extension; the cumulative low-back load is the time integral of |τ_{}| (trapezoidal rule).\n\n",
+            "Net joint torques were computed by inverse dynamics of an open planar chain (Gordon's method, with the corrected mass-matrix coupling cos(q_i − q_j), velocity-product terms, and gravity) through the points {} with segments {}; {} Body mass and height are those of session.toml. Segment lengths were the mean distances between the chain's points while standing{}. Angles from the horizontal were differentiated by central differences of the filtered trajectories; the measured acceleration of the chain's base entered as an effective gravity (g = {} m/s²){}. {} Torques are positive in extension; the cumulative low-back load is the time integral of |τ_{}| (trapezoidal rule).\n\n",
             c.points.join("–"),
             segs.join(", "),
-            c.points[0],
+            base_sentence(c),
             c.reference_mass_kg.map_or_else(String::new, |r| format!("; masses and inertias given in kg were scaled by body mass / {} kg", g(r))),
-            c.points[0],
             g(c.gravity),
             if c.base_acceleration { "" } else { " (base acceleration not included)" },
-            match c.load_at {
-                LoadAt::Tip => format!(
-                    "The hand load acted at {}{}.",
-                    c.points.last().map_or("", String::as_str),
-                    if c.load_inertia { ", weight and inertial force" } else { ", weight only" }
-                ),
-                LoadAt::None => "Hand loads were not modelled.".into(),
-            },
+            load_sentence(c),
             c.joint_names().first().map_or("", String::as_str)
         ));
+        spinal_load_section(t, p);
     }
+}
+
+/// Where the chain's base (the torque's joint centre) is.
+fn base_sentence(c: &crate::dynamics::ChainCfg) -> String {
+    let o = c.base_offset;
+    let (b, next) = (&c.points[0], c.points.get(1).map_or("", String::as_str));
+    if o.along_m == 0.0 && o.normal_m == 0.0 {
+        return format!(
+            "the base joint sits at the {b} skin marker itself, which lies posterior to the joint centre, so the torques are about the marker, not the joint."
+        );
+    }
+    format!(
+        "the base joint centre, about which τ_{} is taken, was placed {} m along and {} m normal to the {b}→{next} marker line from {b} (normal positive posterior when upright: {} cm {}), and the chain starts there; the offset is rigid in that frame, so it assumes the {b} marker moves with the first segment.",
+        c.joint_names().first().map_or("", String::as_str),
+        g(o.along_m),
+        g(o.normal_m),
+        g((o.normal_m.abs() * 100.0 * 1e6).round() / 1e6),
+        if o.normal_m < 0.0 {
+            "ventral"
+        } else {
+            "dorsal"
+        },
+    )
+}
+
+/// Where the hand load acts.
+fn load_sentence(c: &crate::dynamics::ChainCfg) -> String {
+    let how = if c.load_inertia {
+        "weight and inertial force"
+    } else {
+        "weight only"
+    };
+    match &c.load_at {
+        LoadAt::Tip => format!(
+            "The hand load acted at {} ({how}).",
+            c.points.last().map_or("", String::as_str)
+        ),
+        LoadAt::Point(pt) => format!(
+            "The hand load acted at a point of segment {} {} m along it and {} m normal to it ({how}, from that point's acceleration), below the shoulders as with vertical arms.",
+            pt.on,
+            g(pt.along_m),
+            g(pt.normal_m)
+        ),
+        LoadAt::None => "Hand loads were not modelled.".into(),
+    }
+}
+
+/// `## Spinal load`: the exoskeleton's forces and the disc loads.
+fn spinal_load_section(t: &mut String, p: &Pipeline) {
+    use crate::dynamics::exo::{Side, SpringRest};
+    t.push_str("## Spinal load\n\n");
+    let e = &p.exo;
+    if e.enabled() {
+        t.push_str(&format!(
+            "The exoskeleton was modelled as seed 000's traction lever (massless, rigid, sagittal, both sides together) on the measured posture: chest pad on {} ({} m along, {} m normal), back pad on {} ({} m along, {} m normal), lever pivot on the {}→{} marker line ({} m along, {} m normal); lever arms {} m (to the rod) and {} m (to the spring) at {}°, back rod {} m, on the {} of the pivot→back-pad line. Per frame the rod's end is the intersection of two circles, the spring length the chest-pad distance to the lever's spring end; its rest length was {}; the chest traction is k (rest − length) with k = {} N/m{}; the back traction follows from the lever's moment balance about the pivot (seed equation 6). The two pad forces entered the chain as point forces on trials with the exoskeleton (zero without it), so τ_{} is the body's own torque (muscles and passive tissues): the torque without the device minus the device's moment about the joint. The device's geometry is a plausible one, not the seed's drawing.\n\n",
+            e.chest_pad.on, g(e.chest_pad.along_m), g(e.chest_pad.normal_m),
+            e.back_pad.on, g(e.back_pad.along_m), g(e.back_pad.normal_m),
+            e.pivot.on[0], e.pivot.on[1], g(e.pivot.along_m), g(e.pivot.normal_m),
+            g(e.lever_arm_back_m), g(e.lever_arm_spring_m), g(e.lever_angle_deg), g(e.rod_m),
+            if e.lever_side == Side::Left { "left" } else { "right" },
+            match e.spring_rest { SpringRest::Standing => "its mean over the standing phase".to_string(), SpringRest::Length(l) => format!("{} m", g(l)) },
+            g(e.spring_n_per_m),
+            if e.compression_only { ", zero where the spring would be stretched" } else { "" },
+            p.chain.joint_names().first().map_or("", String::as_str),
+        ));
+    } else {
+        t.push_str("The exoskeleton's forces were not modelled: trials with and without it have the same dynamics.\n\n");
+    }
+    let sp = &p.spine;
+    t.push_str(&format!(
+        "L5/S1 disc loads used one equivalent muscle along the disc axis (the first chain segment rotated by {}°): F_m = τ/{} m in extension, −τ/{} m in flexion; compression C = F_m + F_j·e and shear S = F_j·n, with F_j the reaction of the pelvis on the upper body from the chain's Newton–Euler balance (segment masses and accelerations, effective gravity, hand load and pad forces). Intradiscal pressure followed seed 003's regression IDP(P, θ) on the nominal pressure P = C / {} mm² and the L5–S1 flexion θ = the lumbar angle × {} % / {} % (seed 003's partition {}); the regression comes from another subject's finite-element model, so it is an estimate. Reported per cycle: peak device forces and moment, peak, mean and cumulative (∫C dt) compression, peak shear (the signed value of largest magnitude) and peak IDP. The model is sagittal, with a massless device and one equivalent muscle: no co-contraction raises the compression.\n\n",
+        g(sp.disc_angle_deg),
+        g(sp.extensor_arm_m),
+        g(sp.flexor_arm_m),
+        g(sp.disc_area_mm2),
+        g(sp.rhythm_pct[sp.rhythm_pct.len() - 1]),
+        g(sp.rhythm_pct[1..].iter().sum::<f64>()),
+        sp.rhythm_pct.iter().map(|v| g(*v)).collect::<Vec<_>>().join(", "),
+    ));
 }
 
 /// `## Statistics`: aggregation, normality, tests, effect sizes, Holm.

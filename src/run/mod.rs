@@ -272,6 +272,7 @@ pub fn run_study(
     let (mut tables, unmatched) = study_tables(&in_tables, p)?;
     let qc = crate::outcome::qc_counts(&sessions);
     analysis::qc::annotate(&mut tables, &qc);
+    analysis::sensitivity::annotate(&mut tables, &rows);
     warnings.extend(sessions.iter().flat_map(|s| s.warnings.iter().cloned()));
     warnings.extend(unmatched);
     strict(&warnings, opts)?;
@@ -331,6 +332,7 @@ pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated,
     let (mut tables, unmatched) = study_tables(&in_tables, p)?;
     let qc = crate::outcome::qc_counts(&sessions);
     analysis::qc::annotate(&mut tables, &qc);
+    analysis::sensitivity::annotate(&mut tables, &rows);
     let failures = sessions
         .iter()
         .flat_map(|s| s.failures.iter().cloned())
@@ -431,6 +433,7 @@ fn tables_only(out: &Path, folders: &[PathBuf], p: &Pipeline) -> Result<Restated
     let (mut tables, _) = study_tables(&in_tables, p)?;
     let qc = crate::outcome::qc_counts_of(trials_qc.iter().map(|(e, l, q)| (*e, *l, q.as_slice())));
     analysis::qc::annotate(&mut tables, &qc);
+    analysis::sensitivity::annotate(&mut tables, &rows);
     let files = report::render_tables(&tables, &study_models(&in_tables, p), &rows, p)?;
     publish_summary(out, files, &["tables"])?;
     Ok(Restated {

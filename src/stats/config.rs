@@ -122,8 +122,19 @@ impl Default for StatsCfg {
                 ),
                 t(
                     "dynamics",
-                    "Peak extensor torque (N m) and cumulative low-back load (N m s)",
+                    "Peak extensor torque (N m, the body's own) and cumulative low-back load (N m s)",
                     &["peak_tau_*_nm", "clbl_*_nms"],
+                ),
+                t(
+                    "spinal_load",
+                    "L5/S1 disc load: compression (peak, mean: N; cumulative: N s), shear (N) and intradiscal pressure (MPa)",
+                    &[
+                        "peak_compression_*",
+                        "mean_compression_*",
+                        "cum_compression_*",
+                        "peak_shear_*",
+                        "peak_idp_*",
+                    ],
                 ),
                 t(
                     "rhythm",

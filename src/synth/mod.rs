@@ -33,12 +33,14 @@ use std::path::PathBuf;
 
 use serde_json::json;
 
-use crate::dynamics::integral_abs;
 use crate::model::Subject;
 use crate::model::Variable;
 use crate::pipeline::Pipeline;
 use crate::signal::butterworth::{Band, butter};
 use crate::signal::filtfilt::sosfilt;
+
+mod dynamics;
+use dynamics::true_dynamics;
 
 /// What to generate.
 #[derive(Debug, Clone, PartialEq)]
@@ -171,8 +173,21 @@ impl Timing {
     }
 }
 
-/// Planar positions (x anterior, y up; metres) of the seed markers at stoop s.
-fn planar_markers(h: f64, lumbar_share: f64, trunk: f64, knee: f64) -> [[f64; 2]; 11] {
+/// The generator's distance from the L5/S1 joint centre J to the S1 skin
+/// marker, m. The marker sits dorsal of J such that J–S1 is perpendicular to
+/// S1–T12 (S1 on the circle over the diameter J–T12), so the seed pipeline's
+/// `chain.base_offset` (6 cm ventral, perpendicular to S1–T12) finds J.
+pub const SKIN_TO_JOINT_M: f64 = 0.06;
+
+/// Index of the L5/S1 joint centre after the 11 markers of
+/// [`planar_markers`] (not written to any file).
+const JOINT: usize = 11;
+
+/// Planar positions (x anterior, y up; metres) of the seed markers at stoop
+/// s, and last the L5/S1 joint centre J. The lumbar spine runs from J (fixed
+/// in the pelvis) to the T12 skin marker; the S1 skin marker rides with it,
+/// dorsal of J ([`SKIN_TO_JOINT_M`]).
+fn planar_markers(h: f64, lumbar_share: f64, trunk: f64, knee: f64) -> [[f64; 2]; 12] {
     let rot = |th: f64, p: [f64; 2]| {
         [
             p[0] * th.cos() + p[1] * th.sin(),
@@ -190,10 +205,21 @@ fn planar_markers(h: f64, lumbar_share: f64, trunk: f64, knee: f64) -> [[f64; 2]
     let lumbar = lumbar_share * trunk;
     let asis = add(hip, rot(pelvis, [0.029 * h, 0.046 * h]));
     let psis = add(hip, rot(pelvis, [-0.086 * h, 0.057 * h]));
-    let s1 = add(hip, rot(pelvis, [-0.080 * h, 0.045 * h]));
-    let base = -5f64.to_radians();
-    let t12 = add(s1, dir(base + pelvis + lumbar, 0.11 * h));
-    let t7 = add(t12, dir(base + pelvis + 1.08 * lumbar, 0.075 * h));
+    let joint = add(hip, rot(pelvis, [-0.046 * h, 0.034 * h]));
+    let t12 = add(joint, dir(-20f64.to_radians() + pelvis + lumbar, 0.128 * h));
+    // Thales: the angle at S1 over the diameter J–T12 is right when S1 is
+    // rotated from J->T12 towards the back by phi, cos phi = c / |J T12|
+    let (l, c) = (0.128 * h, SKIN_TO_JOINT_M);
+    let u = [(t12[0] - joint[0]) / l, (t12[1] - joint[1]) / l];
+    let (cos, sin) = (c / l, (1.0 - (c / l).powi(2)).sqrt());
+    let s1 = [
+        joint[0] + c * (cos * u[0] - sin * u[1]),
+        joint[1] + c * (cos * u[1] + sin * u[0]),
+    ];
+    let t7 = add(
+        t12,
+        dir(-5f64.to_radians() + pelvis + 1.08 * lumbar, 0.075 * h),
+    );
     let mid = |a: [f64; 2], b: [f64; 2]| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
     [
         t7,
@@ -207,6 +233,7 @@ fn planar_markers(h: f64, lumbar_share: f64, trunk: f64, knee: f64) -> [[f64; 2]
         mid(knee_p, ankle),
         ankle,
         toe,
+        joint,
     ]
 }
 
@@ -571,11 +598,11 @@ fn truth_json(
 }
 
 /// Lab coordinates of planar marker positions.
-fn to_lab(sp: &SubjectParams, planar: &[[f64; 2]; 11]) -> [[f64; 3]; 11] {
+fn to_lab(sp: &SubjectParams, planar: &[[f64; 2]; 12]) -> [[f64; 3]; 11] {
     let (c, s) = sp.heading;
     let (ox, oy) = sp.origin;
     let mut out = [[0.0; 3]; 11];
-    for (k, p) in planar.iter().enumerate() {
+    for (k, p) in planar.iter().take(11).enumerate() {
         let lat = LATERAL[k];
         out[k] = [p[0] * c - lat * s + ox, p[0] * s + lat * c + oy, p[1]];
     }
@@ -629,17 +656,33 @@ fn task_trial(
     // the true cycle: the noise-free trunk angle above the pipeline's onset
     let cycle = true_cycle(&geometry, p.cycles.onset_deg);
     let mut truth: Truth = vec![(Variable::CycleDuration, cycle.1 - cycle.0)];
+    // the body's torques and the device first: with the exoskeleton the
+    // erectors supply only the body's own share of the extensor moment
+    let dynamics = true_dynamics(sp, p, &geometry, rate, load, exo);
+    let share = |m: usize, t: f64| {
+        if m < 2 {
+            dynamics.erector_share(t)
+        } else {
+            1.0
+        }
+    };
     // EMG
     let mut emg = Vec::with_capacity(3);
     for m in 0..3 {
-        let (data, act) = muscle_emg(sp, opts, &timing, m, load, exo, n, rng);
+        let muscle = Muscle {
+            m,
+            load,
+            exo,
+            share: &|t| share(m, t),
+        };
+        let (data, act) = muscle_emg(sp, opts, &timing, muscle, n, rng);
         let (peak, mean) = window_peak_mean(&act, opts.emg_rate, cycle);
         truth.push((Variable::PeakPctMvc(MUSCLES[m].0.into()), 100.0 * peak));
         truth.push((Variable::MeanPctMvc(MUSCLES[m].0.into()), 100.0 * mean));
         emg.push(data);
     }
     true_angles(&geometry, &mut truth);
-    true_torques(sp, p, &geometry, rate, load, cycle, &mut truth);
+    dynamics.truth(p, cycle, &mut truth);
     (
         ViconData {
             subject: sp.subject.id.clone(),
@@ -745,7 +788,7 @@ struct TrialGeometry<'a> {
 
 impl TrialGeometry<'_> {
     /// Planar marker positions at time `t` (s; the first frame is at `t0`).
-    fn at(&self, t: f64) -> [[f64; 2]; 11] {
+    fn at(&self, t: f64) -> [[f64; 2]; 12] {
         let (s, _) = self.timing.at(t - self.t0);
         planar_markers(
             self.sp.subject.height_m,
@@ -792,25 +835,43 @@ fn occlude(
     }
 }
 
+/// One muscle of a task trial: its index, the trial's load and device, and
+/// the share of its activation the body's own torque leaves it at a time
+/// (s from the first frame).
+#[derive(Clone, Copy)]
+struct Muscle<'a> {
+    m: usize,
+    load: f64,
+    exo: bool,
+    share: &'a dyn Fn(f64) -> f64,
+}
+
 /// One muscle's EMG of a task trial and its true activation (fraction of MVC)
-/// at every sample.
-#[allow(clippy::too_many_arguments)]
+/// at every sample: the per-subject exoskeleton effect and, for the erectors
+/// with the device, the body's share of the extensor moment.
 fn muscle_emg(
     sp: &SubjectParams,
     opts: &SynthOptions,
     timing: &Timing,
-    m: usize,
-    load: f64,
-    exo: bool,
+    muscle: Muscle<'_>,
     n: usize,
     rng: &mut Rng,
 ) -> (Vec<f64>, Vec<f64>) {
+    let Muscle {
+        m,
+        load,
+        exo,
+        share,
+    } = muscle;
     let noise = emg_noise(n, opts.emg_rate, rng);
     let rep_gain = 1.0 + 0.04 * rng.normal();
     let gain = rep_gain * if exo { 1.0 + sp.exo_effect[m] } else { 1.0 };
     let phase_line = rng.uniform() * 6.0;
     let act: Vec<f64> = (0..n)
-        .map(|i| gain * activation(m, timing.at(i as f64 / opts.emg_rate).1, load))
+        .map(|i| {
+            let t = i as f64 / opts.emg_rate;
+            gain * share(t) * activation(m, timing.at(t).1, load)
+        })
         .collect();
     let data: Vec<f64> = (0..n)
         .map(|i| {
@@ -830,7 +891,7 @@ fn true_angles(geometry: &TrialGeometry<'_>, truth: &mut Truth) {
     let incl = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).atan2(b[1] - a[1]);
     let rest = geometry.at(t0);
     let peak_g = geometry.at(t0 + timing.stand + timing.flex);
-    let ang = |g: &[[f64; 2]; 11]| {
+    let ang = |g: &[[f64; 2]; 12]| {
         let pel = incl(g[3], g[4]);
         [
             incl(g[2], g[0]),
@@ -851,206 +912,19 @@ fn true_angles(geometry: &TrialGeometry<'_>, truth: &mut Truth) {
     }
 }
 
-/// True peak torques (every joint) and the base joint's CLBL over the true
-/// cycle, from the noise-free motion at 10x the marker rate by Newton–Euler
-/// on the segments' centres of mass ([`newton_euler`]), written here from the
-/// definitions rather than with `dynamics`, whose Gordon chain the truth
-/// checks. The model's parameters (segment masses, inertias, COM positions,
-/// where the load acts) are the default pipeline's.
-fn true_torques(
-    sp: &SubjectParams,
-    p: &Pipeline,
-    geometry: &TrialGeometry<'_>,
-    rate: f64,
-    load: f64,
-    cycle: (f64, f64),
-    truth: &mut Truth,
-) {
-    let (t0, timing) = (geometry.t0, geometry.timing);
-    let fine = 10.0 * rate;
-    let nf = (timing.total * fine).round() as usize;
-    // the chain's points, S1 -> T12 -> T7, in the generator's marker order
-    let idx: Vec<usize> = p
-        .chain
-        .points
-        .iter()
-        .map(|pt| {
-            MARKERS
-                .iter()
-                .position(|m| m == pt)
-                .expect("a generated marker")
-        })
-        .collect();
-    let pts: Vec<Vec<[f64; 2]>> = idx
-        .iter()
-        .map(|&k| {
-            (0..nf)
-                .map(|f| geometry.at(t0 + f as f64 / fine)[k])
-                .collect()
-        })
-        .collect();
-    let tau = newton_euler(&pts, fine, &p.chain, sp.subject.mass_kg, load);
-    let (from, to) = (
-        (cycle.0 * fine).ceil() as usize,
-        (cycle.1 * fine).floor() as usize + 1,
-    );
-    for (joint, t) in p.chain.joint_names().into_iter().zip(&tau) {
-        let (peak, _) = window_peak_mean(t, fine, cycle);
-        truth.push((Variable::PeakTorque(joint), peak));
-    }
-    let base = p.chain.joint_names()[0].clone();
-    truth.push((Variable::Clbl(base), integral_abs(&tau[0], fine, from, to)));
-}
-
-/// Second central difference of `x` sampled at `fs` (the ends copy their
-/// neighbours).
-fn second_difference(x: &[f64], fs: f64) -> Vec<f64> {
-    let n = x.len();
-    let mut d: Vec<f64> = (0..n)
-        .map(|k| {
-            if k == 0 || k + 1 == n {
-                f64::NAN
-            } else {
-                (x[k + 1] - 2.0 * x[k] + x[k - 1]) * fs * fs
-            }
-        })
-        .collect();
-    if n > 2 {
-        d[0] = d[1];
-        d[n - 1] = d[n - 2];
-    }
-    d
-}
-
-/// One rigid segment of the generating motion, as Newton–Euler needs it.
-struct Body {
-    mass: f64,
-    inertia: f64,
-    /// Centre of mass, per sample.
-    com: Vec<[f64; 2]>,
-    /// Its acceleration, per sample.
-    acc: Vec<[f64; 2]>,
-    /// Angular acceleration, per sample.
-    alpha: Vec<f64>,
-}
-
-/// Second differences of a planar path, per coordinate.
-fn accel(xy: &[[f64; 2]], fs: f64) -> Vec<[f64; 2]> {
-    let ax = second_difference(&xy.iter().map(|p| p[0]).collect::<Vec<_>>(), fs);
-    let ay = second_difference(&xy.iter().map(|p| p[1]).collect::<Vec<_>>(), fs);
-    ax.into_iter().zip(ay).map(|(x, y)| [x, y]).collect()
-}
-
-/// Segment `s` from path `a` to path `b`: mass, inertia about its COM, COM
-/// path and accelerations (the angle unwrapped before it is differenced).
-fn body(
-    s: &crate::dynamics::SegmentCfg,
-    a: &[[f64; 2]],
-    b: &[[f64; 2]],
-    fs: f64,
-    body_kg: f64,
-    scale: f64,
-) -> Body {
-    use crate::dynamics::{Inertia, Mass};
-    let len = ((b[0][0] - a[0][0]).powi(2) + (b[0][1] - a[0][1]).powi(2)).sqrt();
-    let mass = match s.mass {
-        Mass::Fraction(f) => f * body_kg,
-        Mass::Kg(kg) => kg * scale,
-    };
-    let inertia = match s.inertia {
-        Inertia::RadiusOfGyration(r) => mass * (r * len).powi(2),
-        Inertia::Kgm2(i) => i * scale,
-    };
-    let f = s.com_fraction;
-    let com: Vec<[f64; 2]> = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| [p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1])])
-        .collect();
-    let mut angle: Vec<f64> = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| (q[1] - p[1]).atan2(q[0] - p[0]))
-        .collect();
-    for k in 1..angle.len() {
-        let d = angle[k] - angle[k - 1];
-        angle[k] -= std::f64::consts::TAU * (d / std::f64::consts::TAU).round();
-    }
-    Body {
-        mass,
-        inertia,
-        acc: accel(&com, fs),
-        com,
-        alpha: second_difference(&angle, fs),
-    }
-}
-
-/// Planar Newton–Euler torques, positive counter-clockwise (x anterior, y
-/// up: extension), at each chain point from the proximal end: for joint i,
-/// τ_i = Σ_{j ≥ i} [I_j α_j + (c_j − P_i) × m_j (a_j − g)] + (P_tip − P_i) ×
-/// m_L (a_tip − g), with c_j at `com_fraction` along segment j, α_j and the
-/// accelerations by second differences of the positions (not of the angles),
-/// and the load m_L at the tip (weight only without `load_inertia`).
-fn newton_euler(
-    pts: &[Vec<[f64; 2]>],
-    fs: f64,
-    chain: &crate::dynamics::ChainCfg,
-    body_kg: f64,
-    load_kg: f64,
-) -> Vec<Vec<f64>> {
-    let g = chain.gravity;
-    let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
-    let scale = chain.reference_mass_kg.map_or(1.0, |r| body_kg / r);
-    let bodies: Vec<Body> = chain
-        .segment
-        .iter()
-        .enumerate()
-        .map(|(j, s)| body(s, &pts[j], &pts[j + 1], fs, body_kg, scale))
-        .collect();
-    let tip = pts.last().expect("a chain point");
-    let tip_acc = accel(tip, fs);
-    let load_force = |k: usize| -> [f64; 2] {
-        match chain.load_at {
-            crate::dynamics::LoadAt::None => [0.0, 0.0],
-            crate::dynamics::LoadAt::Tip => {
-                let a = if chain.load_inertia {
-                    tip_acc[k]
-                } else {
-                    [0.0, 0.0]
-                };
-                [load_kg * a[0], load_kg * (a[1] + g)]
-            }
-        }
-    };
-    (0..bodies.len())
-        .map(|i| {
-            (0..tip.len())
-                .map(|k| {
-                    let p = pts[i][k];
-                    let r = |c: [f64; 2]| [c[0] - p[0], c[1] - p[1]];
-                    let segments: f64 = bodies[i..]
-                        .iter()
-                        .map(|b| {
-                            let force = [b.mass * b.acc[k][0], b.mass * (b.acc[k][1] + g)];
-                            b.inertia * b.alpha[k] + cross(r(b.com[k]), force)
-                        })
-                        .sum();
-                    segments + cross(r(tip[k]), load_force(k))
-                })
-                .collect()
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
+    use super::dynamics::newton_euler;
     use super::*;
 
     #[test]
     fn newton_euler_gives_the_static_and_the_rotating_moments() {
         // two segments leaning forward, held still: each joint carries the
         // weights beyond it times their lever arms, plus the tip load's
-        let chain = crate::dynamics::ChainCfg::default();
+        let chain = crate::dynamics::ChainCfg {
+            load_at: crate::dynamics::LoadAt::Tip,
+            ..Default::default()
+        };
         let (body, load, n) = (70.0, 8.0, 50);
         let p0 = [0.0, 1.0];
         let p1 = [0.2, 1.15];
