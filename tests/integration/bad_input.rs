@@ -480,3 +480,60 @@ fn line_ends_in_any_mix_read_as_uniform() {
     assert_eq!(format!("{:?}", a.signal), format!("{:?}", b.signal));
     assert_eq!(a.signal.unwrap().len(), 50);
 }
+
+/// `[exo]` that cannot work: an unknown segment and a zero-length lever are
+/// refused with the pipeline, a pivot on a missing marker and a rod that
+/// cannot reach fail their trials; each one line naming what is wrong, and
+/// exit 2.
+#[test]
+fn an_exoskeleton_that_cannot_be_built_says_why() {
+    let dir = std::env::temp_dir().join(format!("spinelab-bad-exo-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let session = dir.join("S01");
+    std::fs::create_dir_all(&session).unwrap();
+    let fixture = crate::common::root().join("fixtures/study-small/S01");
+    for f in ["session.toml", "mvc_all.csv", "exo_8kg_1.csv"] {
+        std::fs::copy(fixture.join(f), session.join(f)).unwrap();
+    }
+    let on = "[exo]\nmodel = \"traction-lever\"\n";
+    let cases = [
+        (
+            "segment",
+            format!("{on}[exo.chest_pad]\non = \"pelvis\"\nalong_m = 0.1\nnormal_m = 0.0\n"),
+            "`exo.chest_pad`: `on = \"pelvis\"` is not a chain segment (the segments are lumbar, thorax_hat)",
+        ),
+        (
+            "lever",
+            format!("{on}lever_arm_back_m = 0.0\n"),
+            "`exo.lever_arm_back_m`: a zero-length or negative lever or rod: 0 m",
+        ),
+        (
+            "marker",
+            format!("{on}[exo.pivot]\non = [\"HIP\", \"GT\"]\nalong_m = 0.0\nnormal_m = 0.0\n"),
+            "exo_8kg_1.csv: kinematics: marker `GT` (file label `GT`), needed by the exoskeleton's pivot (exo.pivot.on), is not in the file",
+        ),
+        (
+            "rod",
+            format!("{on}rod_m = 0.02\n"),
+            "exo_8kg_1.csv: dynamics: the exoskeleton cannot be assembled at t = 1.000 s",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let p = dir.join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_spinelab"))
+            .arg("process")
+            .arg(&session)
+            .arg("--out")
+            .arg(dir.join(format!("out-{name}")))
+            .arg("--pipeline")
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        let lines: Vec<&str> = err.lines().filter(|l| l.contains(want)).collect();
+        assert_eq!(lines.len(), 1, "{name}: {err}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}

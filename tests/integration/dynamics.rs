@@ -56,6 +56,20 @@ fn newton_euler(
     tip: [f64; 2],
     pf: &[(usize, f64, f64, [f64; 2])],
 ) -> Vec<f64> {
+    newton_euler_with_reaction(segs, q, qd, qdd, g, tip, pf).0
+}
+
+/// Recursive Newton–Euler, distal to proximal, for one state: the joint
+/// torques and the force of the base on the first segment.
+fn newton_euler_with_reaction(
+    segs: &[Segment],
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    g: [f64; 2],
+    tip: [f64; 2],
+    pf: &[(usize, f64, f64, [f64; 2])],
+) -> (Vec<f64>, [f64; 2]) {
     let n = segs.len();
     // joint positions and accelerations (base fixed at the origin)
     let mut p = vec![[0.0; 2]; n + 1];
@@ -107,7 +121,7 @@ fn newton_euler(
         f_next = f_i;
         tau_next = tau[i];
     }
-    tau
+    (tau, f_next)
 }
 
 fn one_frame(
@@ -187,6 +201,55 @@ fn c_newton_euler_agrees_on_random_states() {
     println!(
         "(c) Newton-Euler: largest |difference| {worst:e} N m over 200 random states, n = 1..12"
     );
+}
+
+/// (f) The joint reaction of the disc loads (`dynamics::spine`) is the force
+/// of the base on the first segment of the recursive Newton–Euler above,
+/// with the tip force and point forces of random states.
+#[test]
+fn f_joint_reaction_agrees_with_newton_euler_on_random_states() {
+    let mut rng = Lcg(11);
+    let mut worst: f64 = 0.0;
+    for trial in 0..200 {
+        let n = 1 + trial % 6;
+        let segs: Vec<Segment> = (0..n)
+            .map(|_| {
+                let length = rng.range(0.03, 0.5);
+                Segment {
+                    mass: rng.range(0.1, 30.0),
+                    inertia: rng.range(0.0, 0.5),
+                    length,
+                    com: rng.range(-0.2, 1.8) * length,
+                }
+            })
+            .collect();
+        let q: Vec<f64> = (0..n).map(|_| rng.range(-3.0, 3.0)).collect();
+        let qd: Vec<f64> = (0..n).map(|_| rng.range(-5.0, 5.0)).collect();
+        let qdd: Vec<f64> = (0..n).map(|_| rng.range(-50.0, 50.0)).collect();
+        let g = [rng.range(-3.0, 3.0), rng.range(-12.0, -7.0)];
+        let tip = [rng.range(-100.0, 100.0), rng.range(-100.0, 100.0)];
+        let pf: Vec<(usize, f64, f64, [f64; 2])> = (0..3)
+            .map(|_| {
+                (
+                    ((rng.unit() * n as f64) as usize).min(n - 1),
+                    rng.range(0.0, 0.4),
+                    rng.range(-0.2, 0.2),
+                    [rng.range(-200.0, 200.0), rng.range(-200.0, 200.0)],
+                )
+            })
+            .collect();
+        let got = spinelab::dynamics::spine::joint_reaction(
+            &segs,
+            &one_frame(&q, &qd, &qdd, g, tip, &pf),
+        )[0];
+        let (_, want) = newton_euler_with_reaction(&segs, &q, &qd, &qdd, g, tip, &pf);
+        for k in 0..2 {
+            let d = (got[k] - want[k]).abs();
+            worst = worst.max(d);
+            assert!(d < 1e-9, "n={n}: reaction {got:?} vs Newton-Euler {want:?}");
+        }
+    }
+    println!("(f) joint reaction: largest |difference| {worst:e} N over 200 random states");
 }
 
 /// Energy of the chain from its centres of mass, not from the mass matrix
@@ -506,8 +569,9 @@ fn e_marker_path_recovers_the_l5_torque() {
     // m (g_eff − a_tip) at the tip, a_tip from the analytic q, q̇, q̈
     let load = 8.0;
     assert!(p.chain.load_inertia);
+    let paths = spinelab::dynamics::chain_paths(&p.chain, &kin.planar).unwrap();
     let chain =
-        spinelab::dynamics::build_chain(&p.chain, &subject, &kin.planar, kin.standing_frames, load)
+        spinelab::dynamics::build_chain(&p.chain, &subject, &paths, kin.standing_frames, load)
             .unwrap();
     for (got, want) in chain.segments.iter().zip(&segs) {
         assert!(
@@ -518,7 +582,7 @@ fn e_marker_path_recovers_the_l5_torque() {
         );
         assert!((got.mass - want.mass).abs() < 1e-12);
     }
-    let motion = spinelab::dynamics::motion(&p.chain, &chain, &kin.planar).unwrap();
+    let motion = spinelab::dynamics::motion(&p.chain, &chain, &paths);
     let got = spinelab::dynamics::torques(&chain, &motion);
     let mut worst: f64 = 0.0;
     let mut peak: f64 = 0.0;
@@ -547,4 +611,52 @@ fn e_marker_path_recovers_the_l5_torque() {
         "(e) marker path, 8 kg at the tip: L5 torque within {worst:e} N m of the analytic truth (peak {peak:.2} N m)"
     );
     assert!(worst < 5e-3, "L5 torque off by {worst} N m");
+}
+
+/// With the device, τ at the base is the torque without it minus the device's
+/// moment about the joint, frame by frame, on a real trial of the fixture
+/// study: M_exo from the pad forces' cross products, the torques from
+/// Gordon's E terms of the same forces.
+#[test]
+fn g_the_device_moment_is_the_torque_it_takes() {
+    use spinelab::ingest::vicon_csv::{ViconOptions, read_from};
+    let p = spinelab::pipeline::Pipeline::default();
+    let path = root().join("fixtures/study-small/S01/exo_8kg_1.csv");
+    let text = std::fs::read(&path).unwrap();
+    let v = read_from(text.as_slice(), &path, &ViconOptions::default()).unwrap();
+    let markers = v.markers(&path).unwrap().expect("trajectories");
+    let lowpass = butter(
+        p.markers.lowpass_order,
+        Band::Lowpass(p.markers.lowpass_hz),
+        markers.rate_hz,
+    )
+    .unwrap();
+    let kin = kinematics::process(&markers, p.kinematics(), &lowpass).unwrap();
+    let subject = Subject {
+        id: "S01".into(),
+        mass_kg: 69.5,
+        height_m: 1.8,
+    };
+    let trial = |exo: bool| spinelab::dynamics::DynTrial {
+        subject: &subject,
+        planar: &kin.planar,
+        standing: kin.standing_frames,
+        load_kg: 8.0,
+        exo,
+        lumbar_deg: kin.angle("lumbar").map(|a| a.values.as_slice()),
+    };
+    let with = spinelab::dynamics::analyse(p.dynamics(), trial(true)).unwrap();
+    let without = spinelab::dynamics::analyse(p.dynamics(), trial(false)).unwrap();
+    let m = &with.device.as_ref().unwrap().moment_nm;
+    let peak = m.iter().fold(0.0f64, |a, v| a.max(*v));
+    assert!(peak > 5.0, "the device acts: {peak} N m");
+    let mut worst: f64 = 0.0;
+    for f in 0..m.len() {
+        let d = without.torques.tau[0][f] - with.torques.tau[0][f] - m[f];
+        worst = worst.max(d.abs());
+    }
+    println!(
+        "(g) tau(no device) - tau(device) - M_exo: largest {worst:e} N m (peak M_exo {peak:.2} N m)"
+    );
+    assert!(worst < 1e-9, "{worst}");
 }

@@ -139,6 +139,40 @@ fn references(out: &spinelab::outcome::StudyResult, subject: &str) -> BTreeMap<S
         .collect()
 }
 
+/// The joint is where `chain.base_offset` puts it: on the skin marker (the
+/// offset left out) the chain misses the generator's joint centre by 6 cm
+/// and the peak L5 torque and compression leave their ±3 % tolerance.
+#[test]
+fn the_skin_marker_is_not_the_joint() {
+    let out = temp("skin");
+    let mut p = Pipeline::default();
+    p.chain.base_offset = spinelab::pipeline::Offset::default();
+    let r = run_with(&out, 2, &p);
+    let truth: Value =
+        serde_json::from_slice(&std::fs::read(fixture().join("truth.json")).unwrap()).unwrap();
+    let got = recovered(&r);
+    let mut worst: f64 = 0.0;
+    for c in truth["conditions"].as_array().unwrap() {
+        let key = |v: &str| {
+            (
+                c["subject"].as_str().unwrap().to_string(),
+                c["exo"].as_bool().unwrap(),
+                v.to_string(),
+            )
+        };
+        for v in ["peak_tau_L5_nm", "peak_compression_L5S1_n"] {
+            let rel = got[&key(v)] / c[v].as_f64().unwrap() - 1.0;
+            worst = worst.max(rel.abs());
+        }
+    }
+    println!(
+        "on the skin marker: peak L5 torque and compression off by up to {:.1} %",
+        100.0 * worst
+    );
+    assert!(worst > 0.03, "{worst}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
 #[test]
 fn recovers_the_truth_of_the_fixture_study() {
     let out = temp("truth");
@@ -197,6 +231,39 @@ fn recovers_the_truth_of_the_fixture_study() {
             g("peak_tau_L5_nm"),
             t("peak_tau_L5_nm")
         );
+        // the disc: compression from the torque (one muscle) and the joint
+        // reaction (the accelerations' ripple as the torque's): ±3 % on the
+        // peaks, ±1 % on the mean and the integral
+        for (v, tol) in [
+            ("peak_compression_L5S1_n", 0.03),
+            ("peak_shear_L5S1_n", 0.03),
+            ("peak_idp_L5S1_mpa", 0.03),
+            ("mean_compression_L5S1_n", 0.01),
+            ("cum_compression_L5S1_ns", 0.01),
+        ] {
+            note("disc loads (rel)", rel(v));
+            assert!(
+                rel(v).abs() < tol,
+                "{subject} exo={exo} {v}: {} vs {}",
+                g(v),
+                t(v)
+            );
+        }
+        // the device on the measured posture: positions only (no
+        // derivatives), so within the markers' 0.3 mm noise: ±1 %; none
+        // without the exoskeleton
+        for v in [
+            "peak_exo_chest_n",
+            "peak_exo_back_n",
+            "peak_exo_moment_L5_nm",
+        ] {
+            if exo {
+                note("device (rel)", rel(v));
+                assert!(rel(v).abs() < 0.01, "{subject} {v}: {} vs {}", g(v), t(v));
+            } else {
+                assert_eq!((g(v), t(v)), (0.0, 0.0), "{subject} {v}");
+            }
+        }
         note("CLBL (rel)", rel("clbl_L5_nms"));
         assert!(
             rel("clbl_L5_nms").abs() < 0.01,
@@ -491,9 +558,9 @@ fn process_per_session_then_stats_equals_run() {
         .unwrap();
     assert_eq!(refused.status.code(), Some(2));
     let err = String::from_utf8_lossy(&refused.stderr);
-    // a file without [rhythm] turns the rhythm off: that differs too
+    // a file without [exo] or [rhythm] turns them off: that differs too
     assert!(
-        err.contains("processed with other [emg], [rhythm] settings"),
+        err.contains("processed with other [emg], [exo], [rhythm] settings"),
         "{err}"
     );
     std::fs::remove_dir_all(&whole).unwrap();
