@@ -379,26 +379,24 @@ pub fn analyse(cfg: DynCfg<'_>, t: DynTrial<'_>) -> Result<Dynamics, DynError> {
 
 /// ∫|x| dt over samples `[from, to)` by the trapezoidal rule.
 pub fn integral_abs(x: &[f64], rate_hz: f64, from: usize, to: usize) -> f64 {
-    let to = to.min(x.len());
-    if to <= from + 1 {
-        return 0.0;
-    }
-    x[from..to]
-        .windows(2)
-        .map(|w| (w[0].abs() + w[1].abs()) / 2.0)
-        .sum::<f64>()
-        / rate_hz
+    trapezoid(x, rate_hz, from, to, f64::abs)
 }
 
 /// ∫x dt over samples `[from, to)` by the trapezoidal rule.
 pub fn integral(x: &[f64], rate_hz: f64, from: usize, to: usize) -> f64 {
+    trapezoid(x, rate_hz, from, to, |v| v)
+}
+
+/// ∫f(x) dt over samples `[from, to)` by the trapezoidal rule; 0 for fewer
+/// than two samples.
+fn trapezoid(x: &[f64], rate_hz: f64, from: usize, to: usize, f: fn(f64) -> f64) -> f64 {
     let to = to.min(x.len());
     if to <= from + 1 {
         return 0.0;
     }
     x[from..to]
         .windows(2)
-        .map(|w| (w[0] + w[1]) / 2.0)
+        .map(|w| (f(w[0]) + f(w[1])) / 2.0)
         .sum::<f64>()
         / rate_hz
 }

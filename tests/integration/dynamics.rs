@@ -150,38 +150,79 @@ fn one_frame(
     }
 }
 
+/// A random chain state: n segments, joint angles, rates and accelerations,
+/// gravity, a tip force and `pads` point forces; masses up to `mass`,
+/// inertias up to `inertia`, pad offsets within ±`normal` m and forces
+/// within ±`force` N per axis.
+struct RandomState {
+    segs: Vec<Segment>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    g: [f64; 2],
+    tip: [f64; 2],
+    pf: Vec<(usize, f64, f64, [f64; 2])>,
+}
+
+fn random_state(
+    rng: &mut Lcg,
+    n: usize,
+    (mass, inertia): (f64, f64),
+    pads: usize,
+    (normal, force): (f64, f64),
+) -> RandomState {
+    let segs: Vec<Segment> = (0..n)
+        .map(|_| {
+            let length = rng.range(0.03, 0.5);
+            Segment {
+                mass: rng.range(0.1, mass),
+                inertia: rng.range(0.0, inertia),
+                length,
+                com: rng.range(-0.2, 1.8) * length,
+            }
+        })
+        .collect();
+    let q = (0..n).map(|_| rng.range(-3.0, 3.0)).collect();
+    let qd = (0..n).map(|_| rng.range(-5.0, 5.0)).collect();
+    let qdd = (0..n).map(|_| rng.range(-50.0, 50.0)).collect();
+    let g = [rng.range(-3.0, 3.0), rng.range(-12.0, -7.0)];
+    let tip = [rng.range(-100.0, 100.0), rng.range(-100.0, 100.0)];
+    let pf = (0..pads)
+        .map(|_| {
+            (
+                ((rng.unit() * n as f64) as usize).min(n - 1),
+                rng.range(0.0, 0.4),
+                rng.range(-normal, normal),
+                [rng.range(-force, force), rng.range(-force, force)],
+            )
+        })
+        .collect();
+    RandomState {
+        segs,
+        q,
+        qd,
+        qdd,
+        g,
+        tip,
+        pf,
+    }
+}
+
 #[test]
 fn c_newton_euler_agrees_on_random_states() {
     let mut rng = Lcg(7);
     let mut worst: f64 = 0.0;
     for trial in 0..200 {
         let n = 1 + trial % 12;
-        let segs: Vec<Segment> = (0..n)
-            .map(|_| {
-                let length = rng.range(0.03, 0.5);
-                Segment {
-                    mass: rng.range(0.1, 10.0),
-                    inertia: rng.range(0.0, 0.2),
-                    length,
-                    com: rng.range(-0.2, 1.8) * length,
-                }
-            })
-            .collect();
-        let q: Vec<f64> = (0..n).map(|_| rng.range(-3.0, 3.0)).collect();
-        let qd: Vec<f64> = (0..n).map(|_| rng.range(-5.0, 5.0)).collect();
-        let qdd: Vec<f64> = (0..n).map(|_| rng.range(-50.0, 50.0)).collect();
-        let g = [rng.range(-3.0, 3.0), rng.range(-12.0, -7.0)];
-        let tip = [rng.range(-100.0, 100.0), rng.range(-100.0, 100.0)];
-        let pf: Vec<(usize, f64, f64, [f64; 2])> = (0..2)
-            .map(|_| {
-                (
-                    ((rng.unit() * n as f64) as usize).min(n - 1),
-                    rng.range(0.0, 0.4),
-                    rng.range(-0.1, 0.1),
-                    [rng.range(-80.0, 80.0), rng.range(-80.0, 80.0)],
-                )
-            })
-            .collect();
+        let RandomState {
+            segs,
+            q,
+            qd,
+            qdd,
+            g,
+            tip,
+            pf,
+        } = random_state(&mut rng, n, (10.0, 0.2), 2, (0.1, 80.0));
         let got = inverse_dynamics(&segs, &one_frame(&q, &qd, &qdd, g, tip, &pf));
         let want = newton_euler(&segs, &q, &qd, &qdd, g, tip, &pf);
         for i in 0..n {
@@ -212,32 +253,15 @@ fn f_joint_reaction_agrees_with_newton_euler_on_random_states() {
     let mut worst: f64 = 0.0;
     for trial in 0..200 {
         let n = 1 + trial % 6;
-        let segs: Vec<Segment> = (0..n)
-            .map(|_| {
-                let length = rng.range(0.03, 0.5);
-                Segment {
-                    mass: rng.range(0.1, 30.0),
-                    inertia: rng.range(0.0, 0.5),
-                    length,
-                    com: rng.range(-0.2, 1.8) * length,
-                }
-            })
-            .collect();
-        let q: Vec<f64> = (0..n).map(|_| rng.range(-3.0, 3.0)).collect();
-        let qd: Vec<f64> = (0..n).map(|_| rng.range(-5.0, 5.0)).collect();
-        let qdd: Vec<f64> = (0..n).map(|_| rng.range(-50.0, 50.0)).collect();
-        let g = [rng.range(-3.0, 3.0), rng.range(-12.0, -7.0)];
-        let tip = [rng.range(-100.0, 100.0), rng.range(-100.0, 100.0)];
-        let pf: Vec<(usize, f64, f64, [f64; 2])> = (0..3)
-            .map(|_| {
-                (
-                    ((rng.unit() * n as f64) as usize).min(n - 1),
-                    rng.range(0.0, 0.4),
-                    rng.range(-0.2, 0.2),
-                    [rng.range(-200.0, 200.0), rng.range(-200.0, 200.0)],
-                )
-            })
-            .collect();
+        let RandomState {
+            segs,
+            q,
+            qd,
+            qdd,
+            g,
+            tip,
+            pf,
+        } = random_state(&mut rng, n, (30.0, 0.5), 3, (0.2, 200.0));
         let got = spinelab::dynamics::spine::joint_reaction(
             &segs,
             &one_frame(&q, &qd, &qdd, g, tip, &pf),
