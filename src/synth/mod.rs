@@ -16,9 +16,19 @@
 //! - EMG = σ_MVC · a(t) · n(t) with n band-limited noise (20–300 Hz), a(t) the
 //!   activation as a fraction of MVC: erector spinae bursts in flexion and early
 //!   extension with flexion–relaxation near full flexion, a small rectus
-//!   abdominis burst; 50 Hz interference and a baseline offset;
+//!   abdominis burst; 50 Hz interference (1 % of the MVC plateau on the
+//!   erectors, 4 % on RA) and a baseline offset;
+//! - flexion–relaxation: the erectors fall silent (0.8 % of MVC) between a
+//!   stoop fraction chosen per subject in flexion (~0.82 of the excursion)
+//!   and one in extension (~0.86), with linear ramps (`envelope`);
 //! - the exoskeleton scales activation per subject around LES −7 %, RA −16 %,
-//!   TES 0 % (seed 000's reported effects); 8 kg raises the erector bursts.
+//!   TES 0 % (seed 000's reported effects), and the erectors supply only the
+//!   body's share of the extensor moment (`dynamics`); 8 kg raises the
+//!   bursts;
+//! - a subject's activation gain per muscle (SD 20 %) and a trial's about it
+//!   (SD 10 %, the repetition noise): the repetitions' ICC is the ratio of
+//!   these variances with the conditions' effects, and `truth.json` keeps
+//!   every repetition's true values (`repetitions`) to compute it.
 //!
 //! The truth uses the pipeline's windows, not the whole recording: each value
 //! is over the trial's true cycle (the noise-free trunk angle above
@@ -40,6 +50,7 @@ use crate::signal::butterworth::{Band, butter};
 use crate::signal::filtfilt::sosfilt;
 
 mod dynamics;
+mod envelope;
 use dynamics::true_dynamics;
 
 /// What to generate.
@@ -118,6 +129,16 @@ const MUSCLES: [(&str, f64, f64, f64, f64, f64, f64); 3] = [
     ("RA", 2.5e-4, 0.03, 0.05, 0.03, 1.10, -0.16),
 ];
 
+/// The mains interference per muscle, amplitude as a fraction of its MVC
+/// plateau (its RMS in %MVC is 100 / √2 times this): small on the erectors,
+/// whose silence it must not fill, larger on RA, whose spectrum it biases.
+const LINE: [f64; 3] = [0.01, 0.01, 0.04];
+
+/// The SD of a trial's activation gain about its subject's (the repetition
+/// noise), and of a subject's gain about 1 (fractions).
+const REPETITION_SD: f64 = 0.10;
+const SUBJECT_SD: f64 = 0.20;
+
 const MARKERS: [&str; 11] = [
     "T7", "T12", "S1", "PSIS", "ASIS", "HIP", "THIGH", "KNEE", "SHANK", "ANKLE", "TOE",
 ];
@@ -134,6 +155,11 @@ struct SubjectParams {
     origin: (f64, f64),
     mvc_sd: [f64; 3],
     exo_effect: [f64; 3],
+    /// The subject's activation gain per muscle (about 1, SD `SUBJECT_SD`).
+    act_gain: [f64; 3],
+    /// The erectors' silence: from the stoop fraction `.0` of the trial's
+    /// excursion in flexion to `.1` in extension.
+    silence: (f64, f64),
 }
 
 /// C³ smooth step 0 -> 1.
@@ -285,6 +311,11 @@ fn subjects(opts: &SynthOptions, rng: &mut Rng) -> Vec<SubjectParams> {
                 origin: (0.5 * rng.normal(), 0.5 * rng.normal()),
                 mvc_sd: [0, 1, 2].map(|m| MUSCLES[m].1 * (1.0 + 0.15 * rng.normal())),
                 exo_effect: [0, 1, 2].map(|m| MUSCLES[m].6 + [0.02, 0.02, 0.04][m] * rng.normal()),
+                act_gain: [0, 1, 2].map(|_| 1.0 + SUBJECT_SD * rng.normal()),
+                silence: (
+                    (0.82 + 0.02 * rng.normal()).clamp(0.76, 0.86),
+                    (0.86 + 0.02 * rng.normal()).clamp(0.80, 0.90),
+                ),
             }
         })
         .collect()
@@ -524,6 +555,8 @@ fn subject_truth(sp: &SubjectParams) -> serde_json::Value {
         "trunk_max_deg": sp.trunk_max_deg,
         "exo_effect_pct": {"TES": 100.0 * sp.exo_effect[0], "LES": 100.0 * sp.exo_effect[1], "RA": 100.0 * sp.exo_effect[2]},
         "mvc_plateau_v": {"TES": sp.mvc_sd[0], "LES": sp.mvc_sd[1], "RA": sp.mvc_sd[2]},
+        "activation_gain": {"TES": sp.act_gain[0], "LES": sp.act_gain[1], "RA": sp.act_gain[2]},
+        "silence_stoop_fraction": {"flexion": sp.silence.0, "extension": sp.silence.1},
     })
 }
 
@@ -568,12 +601,15 @@ fn condition_truth(
     cond.insert("subject".into(), json!(sid));
     cond.insert("exo".into(), json!(exo));
     cond.insert("load_kg".into(), json!(load));
+    let mut reps = serde_json::Map::new();
     for (k, vals) in acc {
         cond.insert(
             k.to_string(),
             json!(vals.iter().sum::<f64>() / vals.len() as f64),
         );
+        reps.insert(k.to_string(), json!(vals));
     }
+    cond.insert("repetitions".into(), serde_json::Value::Object(reps));
     serde_json::Value::Object(cond)
 }
 
@@ -588,7 +624,7 @@ fn truth_json(
         "seed": opts.seed,
         "options": {"subjects": opts.subjects, "reps": opts.reps, "loads": opts.loads, "marker_rate_hz": opts.marker_rate, "emg_rate_hz": opts.emg_rate},
         "population_exo_effect_pct": {"TES": 100.0 * MUSCLES[0].6, "LES": 100.0 * MUSCLES[1].6, "RA": 100.0 * MUSCLES[2].6},
-        "notes": "Per condition: means over repetitions of the true per-trial values, each over the trial's true cycle: from where the noise-free trunk angle rises through the pipeline's cycles.onset_deg to where it falls through it again (the pipeline's cycle window; cycle_duration_s is its length). Angles are the generating geometry's (deg, zeroed on standing); peak_pct_mvc and mean_pct_mvc are the true activation's peak and mean in % of the MVC plateau (mvc_plateau_v per subject: the EMG RMS at full activation, before the 20-450 Hz band-pass); torques come from a Newton-Euler solution written in the generator (centre-of-mass accelerations by second differences of the noise-free positions at 10x the marker rate; not spinelab's Gordon chain) with the default pipeline's anthropometry and load.",
+        "notes": "Per condition: means over repetitions of the true per-trial values, each over the trial's true cycle: from where the noise-free trunk angle rises through the pipeline's cycles.onset_deg to where it falls through it again (the pipeline's cycle window; cycle_duration_s is its length). Angles are the generating geometry's (deg, zeroed on standing); peak_pct_mvc and mean_pct_mvc are the true activation's peak and mean in % of the MVC plateau (mvc_plateau_v per subject: the EMG RMS at full activation, before the 20-450 Hz band-pass); torques come from a Newton-Euler solution written in the generator (centre-of-mass accelerations by second differences of the noise-free positions at 10x the marker rate; not spinelab's Gordon chain) with the default pipeline's anthropometry and load; the device, the disc loads and the erectors' share likewise. The silence (frp_present, silence_onset/end as trunk and lumbar angles and cycle %) and the co-contraction indices are read from the noise-free envelope, the RMS of activation and mains (synth::envelope). `repetitions` holds each repetition's true values in order.",
         "subjects": truth_subjects,
         "conditions": truth_conditions,
     });
@@ -668,19 +704,34 @@ fn task_trial(
     };
     // EMG
     let mut emg = Vec::with_capacity(3);
+    let mut acts = Vec::with_capacity(3);
     for m in 0..3 {
         let muscle = Muscle {
             m,
             load,
             exo,
             share: &|t| share(m, t),
+            silence: (m < 2).then_some(sp.silence),
         };
         let (data, act) = muscle_emg(sp, opts, &timing, muscle, n, rng);
         let (peak, mean) = window_peak_mean(&act, opts.emg_rate, cycle);
         truth.push((Variable::PeakPctMvc(MUSCLES[m].0.into()), 100.0 * peak));
         truth.push((Variable::MeanPctMvc(MUSCLES[m].0.into()), 100.0 * mean));
         emg.push(data);
+        acts.push(act);
     }
+    let envelopes: Vec<envelope::Envelope<'_>> = (0..3)
+        .map(|m| envelope::Envelope {
+            muscle: MUSCLES[m].0,
+            activation: &acts[m],
+            line: LINE[m],
+            rate_hz: opts.emg_rate,
+        })
+        .collect();
+    for env in &envelopes[..2] {
+        envelope::silence_truth(&geometry, env, cycle, &p.emg.flexion_relaxation, &mut truth);
+    }
+    envelope::cocontraction_truth(&envelopes, &p.emg.cocontraction, cycle, &mut truth);
     true_angles(&geometry, &mut truth);
     dynamics.truth(p, cycle, &mut truth);
     (
@@ -787,6 +838,26 @@ struct TrialGeometry<'a> {
 }
 
 impl TrialGeometry<'_> {
+    /// The noise-free angles (trunk, lumbar, hip, knee, ankle; deg, zeroed
+    /// on standing, as the pipeline defines them) at `t` s from the first
+    /// frame.
+    fn angles_deg(&self, t: f64) -> [f64; 5] {
+        let incl = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).atan2(b[1] - a[1]);
+        let ang = |g: &[[f64; 2]; 12]| {
+            let pel = incl(g[3], g[4]);
+            [
+                incl(g[2], g[0]),
+                incl(g[2], g[1]) - pel,
+                pel - incl(g[5], g[7]),
+                -(incl(g[5], g[7]) - incl(g[7], g[9]) - std::f64::consts::TAU),
+                incl(g[9], g[7]) - incl(g[9], g[10]),
+            ]
+        };
+        let (a0, a1) = (ang(&self.at(self.t0)), ang(&self.at(self.t0 + t)));
+        let (pi, tau) = (std::f64::consts::PI, std::f64::consts::TAU);
+        [0, 1, 2, 3, 4].map(|k| ((a1[k] - a0[k] + pi).rem_euclid(tau) - pi).to_degrees())
+    }
+
     /// Planar marker positions at time `t` (s; the first frame is at `t0`).
     fn at(&self, t: f64) -> [[f64; 2]; 12] {
         let (s, _) = self.timing.at(t - self.t0);
@@ -844,6 +915,8 @@ struct Muscle<'a> {
     load: f64,
     exo: bool,
     share: &'a dyn Fn(f64) -> f64,
+    /// The silence's stoop fractions (erectors only).
+    silence: Option<(f64, f64)>,
 }
 
 /// One muscle's EMG of a task trial and its true activation (fraction of MVC)
@@ -862,22 +935,26 @@ fn muscle_emg(
         load,
         exo,
         share,
+        silence,
     } = muscle;
     let noise = emg_noise(n, opts.emg_rate, rng);
-    let rep_gain = 1.0 + 0.04 * rng.normal();
-    let gain = rep_gain * if exo { 1.0 + sp.exo_effect[m] } else { 1.0 };
+    let rep_gain = 1.0 + REPETITION_SD * rng.normal();
+    let gain = rep_gain * sp.act_gain[m] * if exo { 1.0 + sp.exo_effect[m] } else { 1.0 };
     let phase_line = rng.uniform() * 6.0;
     let act: Vec<f64> = (0..n)
         .map(|i| {
             let t = i as f64 / opts.emg_rate;
-            gain * share(t) * activation(m, timing.at(t).1, load)
+            let (stoop, phase) = timing.at(t);
+            let a = activation(m, phase, load);
+            let a = silence.map_or(a, |edges| envelope::silenced(a, stoop, phase, edges));
+            gain * share(t) * a
         })
         .collect();
     let data: Vec<f64> = (0..n)
         .map(|i| {
             let t = i as f64 / opts.emg_rate;
             let line =
-                0.04 * sp.mvc_sd[m] * (2.0 * std::f64::consts::PI * 50.0 * t + phase_line).sin();
+                LINE[m] * sp.mvc_sd[m] * (2.0 * std::f64::consts::PI * 50.0 * t + phase_line).sin();
             sp.mvc_sd[m] * act[i] * noise[i] + line + 2e-4
         })
         .collect();
@@ -887,28 +964,10 @@ fn muscle_emg(
 /// True peak angles (trunk, lumbar, hip, knee, ankle) from the noise-free
 /// geometry.
 fn true_angles(geometry: &TrialGeometry<'_>, truth: &mut Truth) {
-    let (t0, timing) = (geometry.t0, geometry.timing);
-    let incl = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).atan2(b[1] - a[1]);
-    let rest = geometry.at(t0);
-    let peak_g = geometry.at(t0 + timing.stand + timing.flex);
-    let ang = |g: &[[f64; 2]; 12]| {
-        let pel = incl(g[3], g[4]);
-        [
-            incl(g[2], g[0]),
-            incl(g[2], g[1]) - pel,
-            pel - incl(g[5], g[7]),
-            -(incl(g[5], g[7]) - incl(g[7], g[9]) - std::f64::consts::TAU),
-            incl(g[9], g[7]) - incl(g[9], g[10]),
-        ]
-    };
-    let (a0, a1) = (ang(&rest), ang(&peak_g));
-    for (k, name) in ["trunk", "lumbar", "hip", "knee", "ankle"]
-        .iter()
-        .enumerate()
-    {
-        let d = (a1[k] - a0[k] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        truth.push((Variable::PeakAngle(name.to_string()), d.to_degrees()));
+    let timing = geometry.timing;
+    let peak = geometry.angles_deg(timing.stand + timing.flex);
+    for (name, d) in ["trunk", "lumbar", "hip", "knee", "ankle"].iter().zip(peak) {
+        truth.push((Variable::PeakAngle(name.to_string()), d));
     }
 }
 
