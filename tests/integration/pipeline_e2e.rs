@@ -1135,6 +1135,13 @@ fn the_silence_and_the_cocontraction_recover_the_generators() {
     for (k, v) in &worst {
         println!("largest deviation from truth, {k}: {v:.3}");
     }
+    // the figure marks every subject's silence (all 3 fell silent)
+    for m in ["TES", "LES"] {
+        let svg =
+            std::fs::read_to_string(out.join(format!("figures/relaxation_{m}_8kg.svg"))).unwrap();
+        assert_eq!(svg.matches("onset (n = 3)").count(), 2, "{m}: {svg}");
+        assert_eq!(svg.matches("end (n = 3)").count(), 2, "{m}");
+    }
     std::fs::remove_dir_all(&out).unwrap();
 }
 

@@ -7,7 +7,10 @@
 //! the curve tests take it; the ensemble is the mean and SD (ddof = 1) of the
 //! subject curves, point by point. The phases the first `[spm]` method that
 //! ran finds are shaded (the caption names it), and each figure has an `spm_` twin with the SPM{t} curve and
-//! ± z*.
+//! ± z*. [`relaxation`] draws an erector's envelope against the lumbar
+//! angle with the silence marked.
+
+pub mod relaxation;
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -18,7 +21,7 @@ use crate::pipeline::Pipeline;
 use crate::stats::curves::ensemble;
 
 /// One line with its band.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Series {
     /// Legend label.
     pub label: String,
@@ -30,10 +33,12 @@ pub struct Series {
     pub sd: Vec<f64>,
     /// Subjects.
     pub n: usize,
+    /// The x of each point (empty: the cycle's points, 0–100 %).
+    pub x: Vec<f64>,
 }
 
 /// A figure.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Figure {
     /// Title.
     pub title: String,
@@ -47,6 +52,21 @@ pub struct Figure {
     pub hlines: Vec<f64>,
     /// A line under the plot saying what the shading is (empty: none).
     pub caption: String,
+    /// The x axis' label (empty: the cycle, %), when the series carry x.
+    pub x_label: String,
+    /// Dotted vertical lines at x, each with its colour and label.
+    pub vlines: Vec<VLine>,
+}
+
+/// A dotted vertical line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VLine {
+    /// Where, in x units.
+    pub at: f64,
+    /// Colour (`#rrggbb`).
+    pub colour: String,
+    /// Label printed at its top.
+    pub label: String,
 }
 
 /// A shaded phase, % of the cycle, with a label printed at its top.
@@ -120,16 +140,32 @@ struct Canvas {
     y1: f64,
     /// y tick step.
     step: f64,
+    /// Left and right ends of the x axis and its tick step.
+    x0: f64,
+    x1: f64,
+    xstep: f64,
 }
 
 impl Canvas {
-    /// The 640 × 400 canvas with a y axis covering `lo..hi` in nice steps.
-    fn new(lo: f64, hi: f64) -> Self {
+    /// The 640 × 400 canvas with a y axis covering `lo..hi` and an x axis
+    /// covering `xs` (the cycle's 0–100 % when `None`), in nice steps.
+    fn new(lo: f64, hi: f64, xs: Option<(f64, f64)>) -> Self {
         let (w, h) = (640.0, 400.0);
         let (ml, mr, mt, mb) = (70.0, 20.0, 40.0, 50.0);
         let (pw, ph) = (w - ml - mr, h - mt - mb);
         let step = nice_step(hi - lo);
         let (y0, y1) = ((lo / step).floor() * step, (hi / step).ceil() * step);
+        let (x0, x1, xstep) = match xs {
+            None => (0.0, 100.0, 10.0),
+            Some((a, b)) => {
+                let xstep = nice_step(b - a);
+                (
+                    (a / xstep).floor() * xstep,
+                    (b / xstep).ceil() * xstep,
+                    xstep,
+                )
+            }
+        };
         Canvas {
             w,
             h,
@@ -140,12 +176,15 @@ impl Canvas {
             y0,
             y1,
             step,
+            x0,
+            x1,
+            xstep,
         }
     }
 
-    /// Horizontal position of a cycle percentage.
-    fn x(&self, pct: f64) -> f64 {
-        self.ml + pct / 100.0 * self.pw
+    /// Horizontal position of an x value (a cycle percentage by default).
+    fn x(&self, v: f64) -> f64 {
+        self.ml + (v - self.x0) / (self.x1 - self.x0) * self.pw
     }
 
     /// Vertical position of a value.
@@ -180,6 +219,25 @@ fn y_range(f: &Figure) -> (f64, f64) {
         hi = lo + 1.0;
     }
     (lo, hi)
+}
+
+/// The x range the series' x values and the vertical lines span (`None`:
+/// the cycle; at least 1 wide).
+fn x_range(f: &Figure) -> Option<(f64, f64)> {
+    let xs = f
+        .series
+        .iter()
+        .flat_map(|s| &s.x)
+        .chain(f.vlines.iter().map(|v| &v.at));
+    let (lo, hi) = xs
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return None;
+    }
+    Some((lo, hi.max(lo + 1.0)))
 }
 
 /// Writes the opening `<svg>` tag, the background and the title.
@@ -227,12 +285,15 @@ fn write_y_grid(out: &mut String, c: Canvas) {
     }
 }
 
-/// Writes the x ticks and labels every 10 % of the cycle.
+/// Writes the x ticks and labels (every 10 % of the cycle by default).
 fn write_x_ticks(out: &mut String, c: Canvas) {
-    let Canvas { mt, ph, .. } = c;
-    for k in 0..=10 {
-        let pct = k as f64 * 10.0;
-        let xx = c.x(pct);
+    let Canvas {
+        mt, ph, x0, xstep, ..
+    } = c;
+    let ticks = ((c.x1 - x0) / xstep).round() as usize;
+    for k in 0..=ticks {
+        let v = x0 + k as f64 * xstep;
+        let xx = c.x(v);
         let _ = writeln!(
             out,
             r##"<line x1="{xx:.2}" y1="{:.2}" x2="{xx:.2}" y2="{:.2}" stroke="#333333"/>"##,
@@ -243,7 +304,7 @@ fn write_x_ticks(out: &mut String, c: Canvas) {
             out,
             r#"<text x="{xx:.2}" y="{:.2}" text-anchor="middle">{}</text>"#,
             mt + ph + 18.0,
-            pct as i64
+            fmt_tick(v, xstep)
         );
     }
 }
@@ -257,11 +318,17 @@ fn write_axes(out: &mut String, f: &Figure, c: Canvas) {
         out,
         r##"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="#333333"/>"##
     );
+    let x_label = if f.x_label.is_empty() {
+        "Cycle (%; 50 % = maximum flexion)"
+    } else {
+        &f.x_label
+    };
     let _ = writeln!(
         out,
-        r#"<text x="{:.2}" y="{:.2}" text-anchor="middle">Cycle (%; 50 % = maximum flexion)</text>"#,
+        r#"<text x="{:.2}" y="{:.2}" text-anchor="middle">{}</text>"#,
         ml + pw / 2.0,
-        h - 12.0
+        h - 12.0,
+        esc(x_label)
     );
     let _ = writeln!(
         out,
@@ -277,7 +344,13 @@ fn write_series(out: &mut String, s: &Series, c: Canvas) {
     if n < 2 {
         return;
     }
-    let px = |k: usize| 100.0 * k as f64 / (n - 1) as f64;
+    let px = |k: usize| {
+        if s.x.len() == n {
+            s.x[k]
+        } else {
+            100.0 * k as f64 / (n - 1) as f64
+        }
+    };
     if s.sd.iter().all(|d| d.is_finite()) {
         let mut d = String::new();
         for k in 0..n {
@@ -314,6 +387,16 @@ fn write_series(out: &mut String, s: &Series, c: Canvas) {
         d.trim_end(),
         s.colour
     );
+    if s.x.len() == n {
+        // where a loop starts
+        let _ = writeln!(
+            out,
+            r#"<circle cx="{:.2}" cy="{:.2}" r="4" fill="white" stroke="{}" stroke-width="2"/>"#,
+            c.x(px(0)),
+            c.y(s.mean[0]),
+            s.colour
+        );
+    }
 }
 
 /// Writes the shaded phases with their labels, the dashed thresholds and
@@ -335,6 +418,24 @@ fn write_shades(out: &mut String, f: &Figure, c: Canvas) {
             (x0 + x1) / 2.0,
             mt + 12.0,
             esc(&s.label)
+        );
+    }
+    for (i, v) in f.vlines.iter().enumerate() {
+        let xx = c.x(v.at);
+        let _ = writeln!(
+            out,
+            r#"<line x1="{xx:.2}" y1="{mt}" x2="{xx:.2}" y2="{:.2}" stroke="{}" stroke-dasharray="2,3"/>"#,
+            mt + ph,
+            v.colour
+        );
+        // below the legend, staggered, left of the line
+        let _ = writeln!(
+            out,
+            r#"<text x="{:.2}" y="{:.2}" text-anchor="end" font-size="10" fill="{}">{}</text>"#,
+            xx - 3.0,
+            mt + 64.0 + 12.0 * i as f64,
+            v.colour,
+            esc(&v.label)
         );
     }
     for &v in &f.hlines {
@@ -386,7 +487,7 @@ fn write_legend(out: &mut String, f: &Figure, c: Canvas) {
 /// Render a figure as SVG.
 pub fn svg(f: &Figure) -> String {
     let (lo, hi) = y_range(f);
-    let c = Canvas::new(lo, hi);
+    let c = Canvas::new(lo, hi, x_range(f));
     let mut out = String::new();
     write_head(&mut out, f, c);
     // grid and ticks
@@ -546,6 +647,7 @@ pub fn study_figures(
                         mean,
                         sd,
                         n: c.len(),
+                        x: Vec::new(),
                     });
                 }
             }
@@ -559,8 +661,8 @@ pub fn study_figures(
                 y_label: ylab.clone(),
                 series,
                 shaded: shaded.clone(),
-                hlines: Vec::new(),
                 caption: caption.clone(),
+                ..Figure::default()
             };
             out.push((format!("{var}_{kg}kg.svg"), svg(&fig)));
             if let Some(inf) = test {
@@ -596,10 +698,12 @@ fn spm_figure(
             mean: inf.t.clone(),
             sd: vec![f64::NAN; inf.t.len()],
             n: inf.n,
+            x: Vec::new(),
         }],
         shaded,
         hlines,
         caption,
+        ..Figure::default()
     })
 }
 
@@ -620,6 +724,7 @@ mod tests {
                     .collect(),
                 sd: vec![3.0; 101],
                 n: 8,
+                x: Vec::new(),
             }],
             shaded: vec![Shade {
                 start_pct: 40.0,
@@ -628,6 +733,7 @@ mod tests {
             }],
             hlines: vec![3.1],
             caption: "Shaded: phases".into(),
+            ..Figure::default()
         };
         let s = svg(&f);
         assert!(s.starts_with("<svg"));
