@@ -14,6 +14,11 @@
 //!    process) and peak resident memory (each read once in a fresh child
 //!    process, VmHWM).
 //!
+//! 5. `stream` (only when named): `spinelab emg` (stage rms) on tidy CSVs of 8 channels ×
+//!    2000 Hz × 10 min, 1 h and 2 h with a time column, `--stream` and (10 min
+//!    only) in memory, each once in a fresh child process: wall time and peak
+//!    resident memory (VmHWM).
+//!
 //! Each is timed as the best of a few repetitions; the result is printed as
 //! `name seconds` lines.
 
@@ -184,7 +189,100 @@ fn spm_step(study: &Path, p: &Pipeline, dir: &Path) {
     .unwrap();
 }
 
+/// A tidy CSV of `ch` channels × 2000 Hz × `seconds` with a time column
+/// (noise bursts on an offset, in mV), written row by row.
+fn write_tidy(path: &Path, ch: usize, seconds: usize) {
+    let mut f = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path).unwrap());
+    let names: Vec<String> = (0..ch).map(|c| format!("EMG{c} [mV]")).collect();
+    writeln!(f, "time,{}", names.join(",")).unwrap();
+    let mut s: u64 = 7;
+    let mut line = String::new();
+    for i in 0..seconds * FS as usize {
+        line.clear();
+        let t = i as f64 / FS;
+        line.push_str(&format!("{t:.4}"));
+        for c in 0..ch {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let a = 0.2 + 0.1 * ((t * 0.5 + c as f64).sin() + 1.0);
+            line.push_str(&format!(",{:.5}", 0.2 + a * u));
+        }
+        line.push('\n');
+        f.write_all(line.as_bytes()).unwrap();
+    }
+}
+
+/// Child mode of the `stream` benchmark: `spinelab emg` once, then the
+/// wall time and the peak memory (kB).
+fn emg_child(path: &str, stream: bool, out: &Path) {
+    let args = spinelab::run::emg_tool::EmgArgs {
+        input: PathBuf::from(path),
+        channels: None,
+        fs: None,
+        force_rate: false,
+        stream,
+        band: [20.0, 450.0],
+        order: 4,
+        rms_ms: 50.0,
+        mvc: None,
+        mvc_rule: spinelab::run::emg_tool::MvcRule::BestWindow,
+        mvc_window_ms: 500.0,
+        stage: None,
+        out: out.to_path_buf(),
+    };
+    let t = Instant::now();
+    spinelab::run::emg_tool::run(&args).unwrap();
+    println!("{} {}", t.elapsed().as_secs_f64(), peak_kb());
+}
+
+/// The `stream` benchmark (see the module docs).
+fn stream_bench(dir: &Path) {
+    for (label, seconds) in [("10min", 600), ("1h", 3600), ("2h", 7200)] {
+        let input = dir.join(format!("tidy_8ch_{label}.csv"));
+        if !input.is_file() {
+            write_tidy(&input, 8, seconds);
+        }
+        let modes: &[(&str, bool)] = if seconds == 600 {
+            &[("stream", true), ("memory", false)]
+        } else {
+            &[("stream", true)]
+        };
+        for &(mode, stream) in modes {
+            let out = std::process::Command::new(std::env::current_exe().unwrap())
+                .env("SPINELAB_BENCH_EMG", &input)
+                .env("SPINELAB_BENCH_EMG_STREAM", if stream { "1" } else { "0" })
+                .env("SPINELAB_BENCH_EMG_OUT", dir.join("emg_out.csv"))
+                .output()
+                .unwrap();
+            let text = String::from_utf8_lossy(&out.stdout);
+            let v: Vec<f64> = text
+                .split_whitespace()
+                .filter_map(|x| x.parse().ok())
+                .collect();
+            let mb = std::fs::metadata(&input).unwrap().len() as f64 / 1e6;
+            println!(
+                "emg_{mode}_{label}_s {:.3}",
+                v.first().copied().unwrap_or(f64::NAN)
+            );
+            println!(
+                "emg_{mode}_{label}_peak_mb {:.1}",
+                v.get(1).copied().unwrap_or(f64::NAN) / 1024.0
+            );
+            println!("emg_{mode}_{label}_file_mb {mb:.1}");
+        }
+    }
+}
+
 fn main() {
+    // child mode of the `stream` benchmark
+    if let Ok(path) = std::env::var("SPINELAB_BENCH_EMG") {
+        let stream = std::env::var("SPINELAB_BENCH_EMG_STREAM").as_deref() == Ok("1");
+        let out = PathBuf::from(std::env::var("SPINELAB_BENCH_EMG_OUT").unwrap());
+        emg_child(&path, stream, &out);
+        return;
+    }
     // child mode of the `mcap` benchmark: read one file, report the peak memory
     if let Ok(path) = std::env::var("SPINELAB_BENCH_READ") {
         let base = peak_kb();
@@ -204,6 +302,14 @@ fn main() {
         .unwrap_or_else(|| std::env::temp_dir().join("spinelab-bench"));
     let want = |name: &str| args.len() <= 1 || args[1..].iter().any(|a| a == name);
     std::fs::create_dir_all(&dir).unwrap();
+    // `stream` writes 2.4 GB of inputs: only when named
+    let named = |name: &str| args.iter().skip(1).any(|a| a == name);
+    if named("stream") {
+        stream_bench(&dir);
+        if args[1..].iter().all(|a| a == "stream") {
+            return;
+        }
+    }
     let data = emg_data();
     let csv = dir.join("devices_16ch_600s.csv");
     if !csv.is_file() {

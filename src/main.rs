@@ -185,6 +185,12 @@ struct EmgCli {
     /// Use --fs even where the file's time column or rate says otherwise.
     #[arg(long)]
     force_rate: bool,
+    /// Read a tidy CSV input block by block, in memory bounded whatever the
+    /// recording's length (two passes over the file; the outputs equal the
+    /// in-memory ones to ~1e-14 of the signal's RMS, not always to the last
+    /// digit).
+    #[arg(long)]
+    stream: bool,
     /// Band-pass edges in Hz.
     #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [20.0, 450.0])]
     band: Vec<f64>,
@@ -410,6 +416,7 @@ fn cmd_emg(a: EmgCli) -> anyhow::Result<()> {
         channels: a.channels,
         fs: a.fs,
         force_rate: a.force_rate,
+        stream: a.stream,
         band: [a.band[0], a.band[1]],
         order: a.order,
         rms_ms: a.rms_ms,

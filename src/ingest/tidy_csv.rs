@@ -93,26 +93,216 @@ pub fn read_from<R: BufRead>(
     path: &Path,
     opts: &TidyOptions,
 ) -> Result<Tidy, IngestError> {
-    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
-    let mut lines = LineReader::new(reader);
-    let (header, d) = loop {
-        let Some(l) = lines.next_line().map_err(io)? else {
-            return Err(IngestError::file(path, ErrorKind::Empty));
-        };
-        if !is_blank_any(l.text) {
-            let d = sniff_delimiter(l.text);
-            break (header_cells(l.text, d), d);
-        }
-    };
-    let header_line = lines.line_no();
-    let layout = Layout::of(&header, path, header_line, opts)?;
-    let mut cols = Columns::new(&layout);
-    while let Some(l) = lines.next_line().map_err(io)? {
-        if !is_blank(l.text, d) {
-            cols.row(&l, d, &layout, &header, path)?;
-        }
+    let mut s = TidyStream::from_reader(reader, path, opts)?;
+    let mut cols = Columns::new(&s.layout);
+    s.fill(&mut cols, usize::MAX)?;
+    assemble(s.layout, cols, path, s.header_line, opts)
+}
+
+/// A tidy CSV read a block of rows at a time, for recordings that need not
+/// fit in memory (`spinelab emg`): the header as [`read`] takes it, then
+/// the rows in order, every cell checked as [`read`] checks it. The rate is
+/// the caller's: [`TidyStream::time_span`] gives what [`read`] estimates it
+/// from.
+pub struct TidyStream<R> {
+    lines: LineReader<R>,
+    delimiter: u8,
+    header: Vec<String>,
+    layout: Layout,
+    header_line: usize,
+    path: std::path::PathBuf,
+}
+
+impl<R> std::fmt::Debug for TidyStream<R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TidyStream")
+            .field("path", &self.path)
+            .field("header", &self.header)
+            .finish_non_exhaustive()
     }
-    assemble(layout, cols, path, header_line, opts)
+}
+
+/// One block of rows of a [`TidyStream`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TidyBlock {
+    /// The time column's values in s (empty without one).
+    pub time: Vec<f64>,
+    /// The line of each row.
+    pub lines: Vec<usize>,
+    /// The channel columns, in SI units.
+    pub channels: Vec<Vec<f64>>,
+}
+
+/// The time column's extent: rows, first and last time (s), the last row's
+/// line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeSpan {
+    /// Rows.
+    pub rows: usize,
+    /// The first time, s.
+    pub first_s: f64,
+    /// The last time, s.
+    pub last_s: f64,
+    /// The last row's line.
+    pub last_line: usize,
+}
+
+impl TimeSpan {
+    /// The rate [`read`] estimates, `(rows − 1) / (last − first)`, with its
+    /// errors (fewer than two rows, a time column that does not increase).
+    pub fn rate(&self, path: &Path) -> Result<f64, IngestError> {
+        if self.rows < 2 {
+            return Err(IngestError::file(path, ErrorKind::NoTime));
+        }
+        let dt = (self.last_s - self.first_s) / (self.rows - 1) as f64;
+        if !(dt > 0.0) {
+            return Err(IngestError::at_line(
+                path,
+                self.last_line,
+                ErrorKind::Other(format!(
+                    "the time column does not increase ({} s at the start, {} s at the end)",
+                    self.first_s, self.last_s
+                )),
+            ));
+        }
+        Ok(1.0 / dt)
+    }
+}
+
+impl TidyStream<BufReader<File>> {
+    /// Opens a tidy CSV file and reads its header.
+    pub fn open(path: &Path, opts: &TidyOptions) -> Result<Self, IngestError> {
+        let file = File::open(path).map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+        TidyStream::from_reader(BufReader::with_capacity(1 << 16, file), path, opts)
+    }
+}
+
+impl<R: BufRead> TidyStream<R> {
+    /// Reads the header from `reader`; `path` is used in messages.
+    pub fn from_reader(reader: R, path: &Path, opts: &TidyOptions) -> Result<Self, IngestError> {
+        let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+        let mut lines = LineReader::new(reader);
+        let (header, delimiter) = loop {
+            let Some(l) = lines.next_line().map_err(io)? else {
+                return Err(IngestError::file(path, ErrorKind::Empty));
+            };
+            if !is_blank_any(l.text) {
+                let d = sniff_delimiter(l.text);
+                break (header_cells(l.text, d), d);
+            }
+        };
+        let header_line = lines.line_no();
+        let layout = Layout::of(&header, path, header_line, opts)?;
+        Ok(TidyStream {
+            lines,
+            delimiter,
+            header,
+            layout,
+            header_line,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The channel columns' names and units, as [`Tidy`] gives them.
+    pub fn channels(&self) -> (&[String], &[Unit]) {
+        (&self.layout.channel_names, &self.layout.channel_units)
+    }
+
+    /// Whether the file has a time column, and its 1-based column.
+    pub fn time_column(&self) -> Option<usize> {
+        let j = self
+            .layout
+            .roles
+            .iter()
+            .position(|r| matches!(r, Role::Time(_)))?;
+        Some(j + 1)
+    }
+
+    /// The header's line.
+    pub fn header_line(&self) -> usize {
+        self.header_line
+    }
+
+    /// Up to `max` rows into `cols`; the number read (0 at the end).
+    fn fill(&mut self, cols: &mut Columns, max: usize) -> Result<usize, IngestError> {
+        let path = self.path.clone();
+        let io = |e: std::io::Error| IngestError::file(&path, ErrorKind::Io(e));
+        let mut n = 0;
+        while n < max {
+            let Some(l) = self.lines.next_line().map_err(io)? else {
+                break;
+            };
+            if !is_blank(l.text, self.delimiter) {
+                cols.row(&l, self.delimiter, &self.layout, &self.header, &path)?;
+                n += 1;
+            }
+        }
+        Ok(n)
+    }
+
+    /// The next block of up to `max` rows, `None` at the end.
+    pub fn next_block(&mut self, max: usize) -> Result<Option<TidyBlock>, IngestError> {
+        let mut cols = Columns::new(&self.layout);
+        if self.fill(&mut cols, max)? == 0 {
+            return Ok(None);
+        }
+        let lines = if self.layout.has_time {
+            cols.time_lines
+        } else {
+            Vec::new()
+        };
+        Ok(Some(TidyBlock {
+            time: cols.time,
+            lines,
+            channels: cols.chans,
+        }))
+    }
+
+    /// Reads the remaining rows' time cells only (the other cells are not
+    /// parsed) for the span [`read`] estimates the rate from; `None`
+    /// without a time column.
+    pub fn time_span(mut self) -> Result<Option<TimeSpan>, IngestError> {
+        let Some(col) = self.time_column() else {
+            return Ok(None);
+        };
+        let Role::Time(factor) = self.layout.roles[col - 1] else {
+            unreachable!("the time column's role")
+        };
+        let path = self.path.clone();
+        let io = |e: std::io::Error| IngestError::file(&path, ErrorKind::Io(e));
+        let mut span = TimeSpan {
+            rows: 0,
+            first_s: f64::NAN,
+            last_s: f64::NAN,
+            last_line: self.header_line,
+        };
+        while let Some(l) = self.lines.next_line().map_err(io)? {
+            if is_blank(l.text, self.delimiter) {
+                continue;
+            }
+            let cell = l
+                .text
+                .split(|&b| b == self.delimiter)
+                .nth(col - 1)
+                .map(trim);
+            let v = cell
+                .filter(|c| !c.is_empty())
+                .and_then(|c| parse_f64(c, self.delimiter == b';'))
+                .ok_or_else(|| {
+                    let found = String::from_utf8_lossy(cell.unwrap_or_default()).into_owned();
+                    let column = self.header[col - 1].clone();
+                    IngestError::at(&path, l.no, col, ErrorKind::NonNumeric { found, column })
+                })?;
+            let t = v * factor;
+            if span.rows == 0 {
+                span.first_s = t;
+            }
+            span.rows += 1;
+            span.last_s = t;
+            span.last_line = l.no;
+        }
+        Ok(Some(span))
+    }
 }
 
 /// What each column of the header is.

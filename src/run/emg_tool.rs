@@ -35,6 +35,8 @@ pub struct EmgArgs {
     pub fs: Option<f64>,
     /// Use `fs` even where the file's time column gives another rate.
     pub force_rate: bool,
+    /// Read a tidy CSV block by block ([`super::emg_stream`]).
+    pub stream: bool,
     /// Band edges, Hz.
     pub band: [f64; 2],
     /// Butterworth order N.
@@ -113,7 +115,13 @@ fn read(
 }
 
 /// `--fs` against the rate the file gives (`what` names where it comes from).
-fn check_rate(path: &Path, fs: f64, file: f64, what: &str, force: bool) -> Result<(), RunError> {
+pub(super) fn check_rate(
+    path: &Path,
+    fs: f64,
+    file: f64,
+    what: &str,
+    force: bool,
+) -> Result<(), RunError> {
     if (file - fs).abs() <= 1e-6 * fs || force {
         return Ok(());
     }
@@ -210,12 +218,19 @@ fn timed(
 /// labels), in that order; a name that is missing or ambiguous is an error
 /// listing what the file has.
 fn pick(path: &Path, mut input: Input, names: &[String]) -> Result<Input, RunError> {
+    let kept = picked(path, &input.signal, names)?;
     let s = &input.signal;
+    input.signal.channels = kept.iter().map(|&i| s.channels[i].clone()).collect();
+    Ok(input)
+}
+
+/// The indices of the channels `names` picks (by full name or component).
+pub(super) fn picked(path: &Path, s: &Signal, names: &[String]) -> Result<Vec<usize>, RunError> {
     let mut kept = Vec::with_capacity(names.len());
     for name in names {
         let why = match s.resolve(name) {
             Ok(i) => {
-                kept.push(s.channels[i].clone());
+                kept.push(i);
                 continue;
             }
             Err(crate::model::Resolve::Missing) => {
@@ -238,11 +253,10 @@ fn pick(path: &Path, mut input: Input, names: &[String]) -> Result<Input, RunErr
             why,
         )));
     }
-    input.signal.channels = kept;
-    Ok(input)
+    Ok(kept)
 }
 
-fn emg_error(path: &Path, source: EmgError) -> RunError {
+pub(super) fn emg_error(path: &Path, source: EmgError) -> RunError {
     // a filter design names the option it came from, as typed
     let source = match source {
         EmgError::Design { key, fs_hz, source } => EmgError::Design {
@@ -283,16 +297,15 @@ fn envelope_of(
 
 /// The MVC reference of each output channel, from the MVC file's channel of
 /// the same name (the rule of [`crate::analysis::mvc`]).
-fn references(
-    out: &Signal,
+pub(super) fn references(
+    wanted: &[String],
     mvc_path: &Path,
     fs: Option<f64>,
     cfg: &EmgCfg,
 ) -> Result<Vec<f64>, RunError> {
     let ms = read(mvc_path, fs, true, None)?.signal;
     let (menv, served, d) = envelope_of(mvc_path, &ms, cfg, Stage::Envelope)?;
-    let wanted: Vec<String> = out.channels.iter().map(|c| c.name.clone()).collect();
-    let mut best = MvcBest::new(&wanted);
+    let mut best = MvcBest::new(wanted);
     best.add(&mvc_path.display().to_string(), &served, &menv, &d);
     let audit = best.finish().map_err(|problem| {
         let source = match problem {
@@ -314,7 +327,7 @@ fn references(
 }
 
 /// The EMG settings of the command line, checked by the rules of a pipeline.
-fn settings(a: &EmgArgs) -> Result<EmgCfg, RunError> {
+pub(super) fn settings(a: &EmgArgs) -> Result<EmgCfg, RunError> {
     let cfg = EmgCfg {
         muscles: vec!["x".into()],
         bandpass_hz: a.band,
@@ -361,7 +374,7 @@ fn flag_names(e: ConfigError) -> ConfigError {
 }
 
 /// The stage to write: the one asked, else pct-mvc with `--mvc`, else rms.
-fn stage_of(a: &EmgArgs) -> Result<OutStage, RunError> {
+pub(super) fn stage_of(a: &EmgArgs) -> Result<OutStage, RunError> {
     let stage = a.stage.unwrap_or(if a.mvc.is_some() {
         OutStage::PctMvc
     } else {
@@ -381,6 +394,16 @@ fn stage_of(a: &EmgArgs) -> Result<OutStage, RunError> {
 pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
     let cfg = settings(a)?;
     let stage = stage_of(a)?;
+    if a.stream {
+        if ingest::detect(&a.input)? != ingest::Format::TidyCsv {
+            return Err(RunError::Config(ConfigError::invalid(
+                &a.input,
+                "--stream",
+                "reads tidy CSV files only; the other formats are read whole",
+            )));
+        }
+        return super::emg_stream::run(a, &cfg, stage);
+    }
     let Input { signal: s, time } = read(&a.input, a.fs, a.force_rate, a.channels.as_deref())?;
     let inner = match stage {
         OutStage::Bandpass => Stage::Bandpass,
@@ -390,7 +413,8 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
     let mut out = envelope_of(&a.input, &s, &cfg, inner)?.0.envelope;
     if stage == OutStage::PctMvc {
         let mvc_path = a.mvc.as_ref().expect("checked by stage_of");
-        let refs = references(&out, mvc_path, a.fs, &cfg)?;
+        let wanted: Vec<String> = out.channels.iter().map(|c| c.name.clone()).collect();
+        let refs = references(&wanted, mvc_path, a.fs, &cfg)?;
         out = emg::normalise(out, &refs).0;
     } else {
         // back to the input's unit

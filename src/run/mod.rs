@@ -21,6 +21,7 @@
 //! paths).
 
 pub mod convert;
+pub mod emg_stream;
 pub mod emg_tool;
 pub mod files;
 pub mod plan;

@@ -5,6 +5,8 @@
 //! - [`envelope`]: rectification, centred moving RMS;
 //! - [`chain`]: zero-phase band-pass and moving RMS in one go (fewer passes
 //!   over memory, the same bits);
+//! - [`stream`]: the zero-phase band-pass and the RMS over a stream of
+//!   blocks, in bounded memory, equal to the whole-signal chain;
 //! - [`spectrum`]: Welch PSD, median and mean power frequency.
 
 pub mod butterworth;
@@ -13,5 +15,6 @@ pub mod envelope;
 pub mod filtfilt;
 pub mod spectrum;
 pub mod spline;
+pub mod stream;
 
 pub use filtfilt::PadType;

@@ -8,11 +8,13 @@
 //!   Nexus CSV export of the same trial.
 //! - `no_silent`: skipped inputs, stale outputs and overwrites are never silent.
 //! - `layers`: the one-way imports of ARCHITECTURE.md, read off the source.
+//! - `emg_stream`: `spinelab emg --stream` against the in-memory command.
 
 mod bad_input;
 mod c3d;
 mod common;
 mod dynamics;
+mod emg_stream;
 mod handmade_stats;
 mod kinematics;
 mod layers;

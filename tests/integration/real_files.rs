@@ -169,12 +169,21 @@ fn emg_command_on_real_emg_matches_scipy() {
     let r = crate::common::reference("real_emg.json");
     let dir = std::env::temp_dir().join(format!("spinelab-real-emg-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("rms.csv");
+    // in memory and streamed (`--stream`), against the same scipy vectors
+    for stream in [false, true] {
+        emg_rms_matches_scipy(&real, &dir, &r, stream);
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+fn emg_rms_matches_scipy(real: &Path, dir: &Path, r: &serde_json::Value, stream: bool) {
+    let out = dir.join(format!("rms-{stream}.csv"));
     let status = Command::new(env!("CARGO_BIN_EXE_spinelab"))
         .arg("emg")
         .arg(real.join("kineticstoolkit/emg_biceps_brachii.csv"))
         .args(["--stage", "rms", "--out"])
         .arg(&out)
+        .args(stream.then_some("--stream"))
         .output()
         .unwrap();
     assert!(
@@ -195,8 +204,10 @@ fn emg_command_on_real_emg_matches_scipy() {
     for (k, e) in want.iter().enumerate() {
         w.check("real EMG rms", got[k * step] / scale, e / scale, 1e-10);
     }
-    w.report("spinelab emg on the real Delsys EMG vs scipy (relative to the peak)");
-    std::fs::remove_dir_all(dir).unwrap();
+    w.report(&format!(
+        "spinelab emg{} on the real Delsys EMG vs scipy (relative to the peak)",
+        if stream { " --stream" } else { "" }
+    ));
 }
 
 #[test]
