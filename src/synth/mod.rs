@@ -695,6 +695,61 @@ fn task_trial(
     // the body's torques and the device first: with the exoskeleton the
     // erectors supply only the body's own share of the extensor moment
     let dynamics = true_dynamics(sp, p, &geometry, rate, load, exo);
+    let trial = TrialEmg {
+        geometry: &geometry,
+        dynamics: &dynamics,
+        cycle,
+        load,
+        exo,
+        n,
+    };
+    let emg = trial_emg(sp, opts, p, &trial, &mut truth, rng);
+    true_angles(&geometry, &mut truth);
+    dynamics.truth(p, cycle, &mut truth);
+    (
+        ViconData {
+            subject: sp.subject.id.clone(),
+            emg,
+            emg_rate: opts.emg_rate,
+            markers,
+            rate,
+            first_frame,
+        },
+        truth,
+    )
+}
+
+/// What the EMG of one task trial depends on.
+struct TrialEmg<'a> {
+    geometry: &'a TrialGeometry<'a>,
+    dynamics: &'a dynamics::TrueDynamics,
+    cycle: (f64, f64),
+    load: f64,
+    exo: bool,
+    /// Samples.
+    n: usize,
+}
+
+/// The three muscles' EMG of a task trial, with their truths: peak and
+/// mean %MVC, the erectors' silence and the co-contraction indices. With
+/// the exoskeleton the erectors supply only the body's own share of the
+/// extensor moment.
+fn trial_emg(
+    sp: &SubjectParams,
+    opts: &SynthOptions,
+    p: &Pipeline,
+    trial: &TrialEmg<'_>,
+    truth: &mut Truth,
+    rng: &mut Rng,
+) -> Vec<Vec<f64>> {
+    let TrialEmg {
+        geometry,
+        dynamics,
+        cycle,
+        load,
+        exo,
+        n,
+    } = *trial;
     let share = |m: usize, t: f64| {
         if m < 2 {
             dynamics.erector_share(t)
@@ -702,7 +757,6 @@ fn task_trial(
             1.0
         }
     };
-    // EMG
     let mut emg = Vec::with_capacity(3);
     let mut acts = Vec::with_capacity(3);
     for m in 0..3 {
@@ -713,7 +767,7 @@ fn task_trial(
             share: &|t| share(m, t),
             silence: (m < 2).then_some(sp.silence),
         };
-        let (data, act) = muscle_emg(sp, opts, &timing, muscle, n, rng);
+        let (data, act) = muscle_emg(sp, opts, &geometry.timing, muscle, n, rng);
         let (peak, mean) = window_peak_mean(&act, opts.emg_rate, cycle);
         truth.push((Variable::PeakPctMvc(MUSCLES[m].0.into()), 100.0 * peak));
         truth.push((Variable::MeanPctMvc(MUSCLES[m].0.into()), 100.0 * mean));
@@ -729,22 +783,10 @@ fn task_trial(
         })
         .collect();
     for env in &envelopes[..2] {
-        envelope::silence_truth(&geometry, env, cycle, &p.emg.flexion_relaxation, &mut truth);
+        envelope::silence_truth(geometry, env, cycle, &p.emg.flexion_relaxation, truth);
     }
-    envelope::cocontraction_truth(&envelopes, &p.emg.cocontraction, cycle, &mut truth);
-    true_angles(&geometry, &mut truth);
-    dynamics.truth(p, cycle, &mut truth);
-    (
-        ViconData {
-            subject: sp.subject.id.clone(),
-            emg,
-            emg_rate: opts.emg_rate,
-            markers,
-            rate,
-            first_frame,
-        },
-        truth,
-    )
+    envelope::cocontraction_truth(&envelopes, &p.emg.cocontraction, cycle, truth);
+    emg
 }
 
 /// The true cycle (onset, end), s from the first frame: where the noise-free
