@@ -363,14 +363,7 @@ impl Layout {
         unit_text: Option<String>,
         opts: &TidyOptions,
     ) -> Result<(), ErrorKind> {
-        let unit = match &unit_text {
-            Some(u) => Some(parse_unit(u).ok_or_else(|| ErrorKind::UnknownUnit {
-                unit: u.clone(),
-                column: name.clone(),
-                expected: "m, cm, mm, V, mV, uV".into(),
-            })?),
-            None => None,
-        };
+        // the time column first: its units (s, ms) are not a channel's
         let lower = name.to_ascii_lowercase();
         if !self.has_time && (lower == "time" || lower == "t") {
             let factor = match unit_text.as_deref() {
@@ -388,6 +381,14 @@ impl Layout {
             self.roles.push(Role::Time(factor));
             return Ok(());
         }
+        let unit = match &unit_text {
+            Some(u) => Some(parse_unit(u).ok_or_else(|| ErrorKind::UnknownUnit {
+                unit: u.clone(),
+                column: name.clone(),
+                expected: "m, cm, mm, V, mV, uV".into(),
+            })?),
+            None => None,
+        };
         let axis = ["_x", "_y", "_z"]
             .iter()
             .position(|suffix| lower.ends_with(suffix) && lower.len() > 2);
@@ -655,6 +656,15 @@ mod tests {
 
     fn parse(text: &str) -> Result<Tidy, IngestError> {
         read_from(text.as_bytes(), Path::new("t.csv"), &TidyOptions::default())
+    }
+
+    #[test]
+    fn a_time_column_in_ms_is_read_in_s() {
+        let t = parse("time [ms],LES\n0,1\n0.5,2\n1.0,3\n").unwrap();
+        assert_eq!(t.time.unwrap(), [0.0, 0.0005, 0.001]);
+        assert!((t.signal.unwrap().rate_hz - 2000.0).abs() < 1e-6);
+        let e = parse("time [h],LES\n0,1\n1,2\n").unwrap_err().to_string();
+        assert!(e.contains("unknown unit `h`") && e.contains("s, ms"), "{e}");
     }
 
     #[test]
