@@ -149,3 +149,60 @@ fn a_bad_row_past_the_first_block_names_its_line_and_writes_nothing() {
     assert!(left.is_empty(), "{left:?}");
     std::fs::remove_dir_all(d).unwrap();
 }
+
+/// Without a time column (`--fs`), with `--channels`, and a time column in
+/// ms: the same rows as in memory, and no `t` column where the file had none.
+#[test]
+fn the_rate_and_the_channels_come_as_in_memory() {
+    let d = dir("options");
+    let input = d.join("task.csv");
+    tidy(&input, 70_000, None);
+    let text = std::fs::read_to_string(&input).unwrap();
+    // the time column dropped, and one in ms
+    let no_time: String = text
+        .lines()
+        .map(|l| l.split_once(',').unwrap().1.to_string() + "\n")
+        .collect();
+    let untimed = d.join("untimed.csv");
+    std::fs::write(&untimed, no_time).unwrap();
+    let ms: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            let rest = l.split_once(',').unwrap().1;
+            if i == 0 {
+                format!("time [ms],{rest}\n")
+            } else {
+                format!("{:.1},{rest}\n", (i - 1) as f64 * 0.5)
+            }
+        })
+        .collect();
+    let in_ms = d.join("ms.csv");
+    std::fs::write(&in_ms, ms).unwrap();
+    for (file, extra) in [
+        (&untimed, &["--fs", "2000", "--channels", "TES"][..]),
+        (&in_ms, &["--channels", "TES,LES"][..]),
+    ] {
+        let (a, b) = (d.join("a.csv"), d.join("b.csv"));
+        for (out, s) in [(&a, &[][..]), (&b, &["--stream"][..])] {
+            let o = emg(file, out, &[extra, s].concat());
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        let ((ha, ca), (hb, cb)) = (columns(&a), columns(&b));
+        assert_eq!(ha, hb, "{}", file.display());
+        assert_eq!(ca[0].len(), 70_000);
+        for (x, y) in ca.iter().zip(&cb) {
+            let rms = (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
+            let worst = x
+                .iter()
+                .zip(y)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            assert!(worst <= 1e-12 * rms, "{}: {worst:e}", file.display());
+        }
+    }
+    assert_eq!(columns(&d.join("a.csv")).0, ["t", "TES", "LES"]);
+    let o = emg(&untimed, &d.join("c.csv"), &["--stream"]);
+    assert_eq!(o.status.code(), Some(2), "no time column and no --fs");
+    std::fs::remove_dir_all(d).unwrap();
+}
