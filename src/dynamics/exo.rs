@@ -165,7 +165,7 @@ impl Default for ExoCfg {
             chest_pad: SegmentPoint {
                 on: "thorax_hat".into(),
                 along_m: 0.15,
-                normal_m: -0.22,
+                normal_m: -0.17,
             },
         }
     }
