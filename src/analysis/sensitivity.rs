@@ -6,23 +6,22 @@
 //! over subjects of those peaks per condition, beside the table's own.
 
 use crate::model::Variable;
-use crate::stats::aggregate::{SubjectMean, subject_means_plain};
+use crate::stats::aggregate::{condition_means, subject_means_plain};
 use crate::stats::metrics::MetricRow;
 use crate::stats::table::StatsTable;
 
 /// The mean over subjects of `variable` at `load_kg` without and with the
 /// exoskeleton.
-fn condition_means(means: &[SubjectMean], variable: &str, load_kg: f64) -> Option<(f64, f64)> {
+fn condition_pair(means: &ConditionMeans, variable: &str, load_kg: f64) -> Option<(f64, f64)> {
     let mean = |exo: bool| {
-        let v: Vec<f64> = means
-            .iter()
-            .filter(|m| m.variable == variable && m.load_kg == load_kg && m.exo == exo)
-            .map(|m| m.value)
-            .collect();
-        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        let key = (variable.to_string(), exo, load_kg.to_bits());
+        means.get(&key).map(|&(m, _)| m)
     };
     Some((mean(false)?, mean(true)?))
 }
+
+/// [`condition_means`]' map.
+type ConditionMeans = std::collections::BTreeMap<(String, bool, u64), (f64, usize)>;
 
 /// The `sens_` variables (with their units) of a table row's variable and a
 /// shift: the base torque's for its peak; the base torque's and the
@@ -61,7 +60,7 @@ pub fn annotate(tables: &mut [StatsTable], rows: &[MetricRow]) {
         return;
     }
     let joint = base_joint(&sens);
-    let means = subject_means_plain(&sens);
+    let means = condition_means(&subject_means_plain(&sens));
     for row in tables.iter_mut().flat_map(|t| &mut t.rows) {
         let mut parts = Vec::new();
         for (shift, label) in [("ventral2cm", "2 cm ventral"), ("dorsal2cm", "2 cm dorsal")] {
@@ -70,7 +69,7 @@ pub fn annotate(tables: &mut [StatsTable], rows: &[MetricRow]) {
                     Variable::SensPeakTorque(_) => "peak torque",
                     _ => "peak compression",
                 };
-                if let Some((no, yes)) = condition_means(&means, &v.to_string(), row.load_kg) {
+                if let Some((no, yes)) = condition_pair(&means, &v.to_string(), row.load_kg) {
                     parts.push(format!(
                         "{label}, {what}: no exo {no:.1}, exo {yes:.1} {unit} ({:+.1} %)",
                         100.0 * (yes - no) / no

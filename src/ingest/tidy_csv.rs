@@ -602,24 +602,15 @@ fn assemble(
 /// Rate from the time column: `(n - 1) / (t_last - t_0)`, with every sample within
 /// half a sample period of the uniform grid (exports round the time column).
 fn estimate_rate(path: &Path, time: &[f64], lines: &[usize]) -> Result<f64, IngestError> {
-    let n = time.len();
-    if n < 2 {
-        return Err(IngestError::file(path, ErrorKind::NoTime));
-    }
-    let dt = (time[n - 1] - time[0]) / (n - 1) as f64;
-    if !(dt > 0.0) {
-        return Err(IngestError::at_line(
-            path,
-            lines[n - 1],
-            ErrorKind::Other(format!(
-                "the time column does not increase ({} s at the start, {} s at the end)",
-                time[0],
-                time[n - 1]
-            )),
-        ));
-    }
-    on_grid(path, time, lines, 1, 1.0 / dt)?;
-    Ok(1.0 / dt)
+    let span = TimeSpan {
+        rows: time.len(),
+        first_s: time.first().copied().unwrap_or(f64::NAN),
+        last_s: time.last().copied().unwrap_or(f64::NAN),
+        last_line: lines.last().copied().unwrap_or(0),
+    };
+    let hz = span.rate(path)?;
+    on_grid(path, time, lines, 1, hz)?;
+    Ok(hz)
 }
 
 /// Every time of a time column (1-based `column`; `lines[i]` the line of
@@ -632,8 +623,24 @@ pub(crate) fn on_grid(
     column: usize,
     hz: f64,
 ) -> Result<(), IngestError> {
+    match time.first() {
+        Some(&t0) => on_grid_from(path, (t0, 0), time, lines, column, hz),
+        None => Ok(()),
+    }
+}
+
+/// [`on_grid`] for a block of a longer column: `time[i]` is sample
+/// `first + i` of a grid that starts at `t0`.
+pub fn on_grid_from(
+    path: &Path,
+    (t0, first): (f64, usize),
+    time: &[f64],
+    lines: &[usize],
+    column: usize,
+    hz: f64,
+) -> Result<(), IngestError> {
     for (i, &t) in time.iter().enumerate() {
-        let expected = time[0] + i as f64 / hz;
+        let expected = t0 + (first + i) as f64 / hz;
         if (t - expected).abs() > 0.5 / hz {
             return Err(IngestError::at(
                 path,

@@ -22,7 +22,7 @@ use super::RunError;
 use super::emg_tool::{EmgArgs, OutStage, check_rate, emg_error, picked, references};
 use crate::emg::{EmgCfg, EmgDesign, EmgError, EnvelopeDesign};
 use crate::format::{field, push_num};
-use crate::ingest::tidy_csv::{TidyOptions, TidyStream};
+use crate::ingest::tidy_csv::{self, TidyOptions, TidyStream};
 use crate::ingest::{ErrorKind, IngestError};
 use crate::model::{Channel, Signal};
 use crate::signal::stream::{StreamOutput, ZeroPhaseStream};
@@ -47,12 +47,7 @@ impl Staged {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(io)?;
         }
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-        let tmp = path.with_file_name(format!(
-            ".{}.tmp-{}",
-            name.unwrap_or_default(),
-            std::process::id()
-        ));
+        let tmp = super::files::staging_path(path);
         let file = std::fs::File::create(&tmp).map_err(io)?;
         Ok(Staged {
             path: path.to_path_buf(),
@@ -181,30 +176,6 @@ fn plan(
     })
 }
 
-/// A time off the uniform grid, as the in-memory reader says it.
-fn off_grid(
-    path: &Path,
-    column: usize,
-    t0: f64,
-    hz: f64,
-    first: usize,
-    time: &[f64],
-    lines: &[usize],
-) -> Result<(), RunError> {
-    for (k, (&t, &line)) in time.iter().zip(lines).enumerate() {
-        let expected = t0 + (first + k) as f64 / hz;
-        if (t - expected).abs() > 0.5 / hz {
-            let kind = ErrorKind::Jitter {
-                found: t,
-                expected,
-                rate_hz: hz,
-            };
-            return Err(IngestError::at(path, line, column, kind).into());
-        }
-    }
-    Ok(())
-}
-
 /// Appends `rows` output rows: the time (when the file has one) and each
 /// channel times its factor.
 fn push_rows(text: &mut String, times: &mut VecDeque<f64>, out: &[Vec<f64>], factors: &[f64]) {
@@ -261,7 +232,7 @@ pub fn run(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError
             if taken == 0 {
                 t0 = b.time[0];
             }
-            off_grid(&a.input, col, t0, rate, taken, &b.time, &b.lines)?;
+            tidy_csv::on_grid_from(&a.input, (t0, taken), &b.time, &b.lines, col, rate)?;
             times.extend(&b.time);
         }
         let chans: Vec<&[f64]> = p

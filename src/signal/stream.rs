@@ -38,7 +38,7 @@ use std::collections::VecDeque;
 
 use super::butterworth::Sos;
 use super::envelope::moving_rms;
-use super::filtfilt::{FilterError, PadType, Padding, padlen, sosfilt_zi};
+use super::filtfilt::{FilterError, PadType, Padding, extend, padlen, sosfilt_zi};
 
 /// What the stream emits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -135,18 +135,6 @@ pub struct ZeroPhaseStream {
     settle: usize,
     output: StreamOutput,
     lanes: Vec<Lane>,
-}
-
-/// The extension of `n` samples beyond the end `x[0]` of `x` (for the left
-/// end pass the first samples, for the right end the last ones reversed).
-fn extension(x: &[f64], n: usize, kind: PadType) -> Vec<f64> {
-    let first = x[0];
-    match kind {
-        PadType::None => Vec::new(),
-        PadType::Odd => (1..=n).map(|i| 2.0 * first - x[i]).collect(),
-        PadType::Even => (1..=n).map(|i| x[i]).collect(),
-        PadType::Constant => vec![first; n],
-    }
 }
 
 impl ZeroPhaseStream {
@@ -257,11 +245,11 @@ impl ZeroPhaseStream {
     /// samples, with the whole-signal filter's initial state.
     fn start_forward(&self, lane: &mut Lane) {
         let head = std::mem::take(&mut lane.pending);
-        let mut ext = extension(&head, self.edge, self.kind);
-        ext.reverse();
+        // the whole-signal extension of the first samples, its left part
+        let ext = &extend(&head[..=self.edge], self.edge, self.kind)[..self.edge];
         let x0 = ext.first().copied().unwrap_or(head[0]);
         let mut state: Vec<[f64; 2]> = self.zi.iter().map(|z| [z[0] * x0, z[1] * x0]).collect();
-        for &v in &ext {
+        for &v in ext {
             step(&self.sos, &mut state, v);
         }
         for &v in &head {
@@ -276,10 +264,11 @@ impl ZeroPhaseStream {
     fn settle_backward(&self, lane: &mut Lane, at_end: bool) {
         let end = lane.y0 + lane.y.len();
         if at_end {
-            let tail: Vec<f64> = lane.tail.iter().rev().copied().collect();
-            let ext = extension(&tail, self.edge, self.kind);
+            // the whole-signal extension of the last samples, its right part
+            let tail: Vec<f64> = lane.tail.iter().copied().collect();
+            let ext = extend(&tail, self.edge, self.kind);
             let state = lane.forward.as_mut().expect("started");
-            for &v in &ext {
+            for &v in &ext[self.edge + tail.len()..] {
                 lane.y.push_back(step(&self.sos, state, v));
             }
         }

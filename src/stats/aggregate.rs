@@ -134,6 +134,19 @@ pub fn repetition_values(rows: &[MetricRow]) -> Vec<RepetitionValue> {
         .collect()
 }
 
+/// The mean over subjects of each (variable, exo, load bits) of `means`,
+/// with the number of subjects.
+pub fn condition_means(means: &[SubjectMean]) -> BTreeMap<(String, bool, u64), (f64, usize)> {
+    let mut acc: BTreeMap<(String, bool, u64), Vec<f64>> = BTreeMap::new();
+    for m in means {
+        let key = (m.variable.clone(), m.exo, m.load_kg.to_bits());
+        acc.entry(key).or_default().push(m.value);
+    }
+    acc.into_iter()
+        .map(|(k, v)| (k, (v.iter().sum::<f64>() / v.len() as f64, v.len())))
+        .collect()
+}
+
 /// The aggregation rule with ordered maps.
 pub fn subject_means_plain(rows: &[MetricRow]) -> Vec<SubjectMean> {
     let order = variable_order(rows);

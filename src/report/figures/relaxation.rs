@@ -17,7 +17,7 @@ use super::{Figure, Series, VLine, subject_curves, svg};
 use crate::model::Variable;
 use crate::outcome::{CurveKey, SessionResult};
 use crate::pipeline::Pipeline;
-use crate::stats::aggregate::subject_means_plain;
+use crate::stats::aggregate::{condition_means, subject_means_plain};
 use crate::stats::curves::ensemble;
 
 /// The angle the figures put on x (the analysis reports the silence as
@@ -31,22 +31,20 @@ const CONDITIONS: [(bool, &str, &str); 2] = [
 ];
 
 /// The mean across subjects of a per-subject mean, by (variable, exo, load
-/// bits); subjects whose mean is NaN (no silent cycle) are left out, with
-/// their count.
+/// bits), with the number of subjects; subjects whose mean is NaN (no
+/// silent cycle) are left out.
 type Means = BTreeMap<(String, bool, u64), (f64, usize)>;
 
 fn subject_level_means(sessions: &[SessionResult]) -> Means {
-    let rows: Vec<_> = sessions.iter().flat_map(|s| s.metrics().cloned()).collect();
-    let mut acc: BTreeMap<(String, bool, u64), Vec<f64>> = BTreeMap::new();
-    for m in subject_means_plain(&rows) {
-        if m.variable.starts_with("silence_") && m.value.is_finite() {
-            let key = (m.variable, m.exo, m.load_kg.to_bits());
-            acc.entry(key).or_default().push(m.value);
-        }
-    }
-    acc.into_iter()
-        .map(|(k, v)| (k, (v.iter().sum::<f64>() / v.len() as f64, v.len())))
-        .collect()
+    let rows: Vec<_> = sessions
+        .iter()
+        .flat_map(|s| s.metrics())
+        .filter(|m| m.variable.starts_with("silence_"))
+        .cloned()
+        .collect();
+    let mut means = subject_means_plain(&rows);
+    means.retain(|m| m.value.is_finite());
+    condition_means(&means)
 }
 
 /// One figure per flexion–relaxation muscle and load. Returns (file name,
