@@ -4,9 +4,11 @@
 //!
 //! Two passes over the file. The first reads only the time column's cells,
 //! for the rate the in-memory reader estimates (`(rows − 1) / (last −
-//! first)`; `--fs` without a time column). The second reads blocks of
-//! [`BLOCK`] rows, checks every time against the uniform grid (half a
-//! sample, as the in-memory reader), and runs [`ZeroPhaseStream`]: the
+//! first)`), which `--fs` must agree with unless `--force-rate`; `--fs` is
+//! then the rate, as in memory. The second reads blocks of [`BLOCK`] rows,
+//! checks every time against the uniform grid of the file's rate (half a
+//! sample, as the in-memory reader; not with `--fs`, as in memory), and
+//! runs [`ZeroPhaseStream`]: the
 //! outputs equal the in-memory command's to ~1e-14 of the signal's RMS (its
 //! module docs say how; they are not always the same last digit, so the
 //! in-memory path stays the default). The MVC file of `--mvc` is read whole
@@ -115,11 +117,9 @@ fn rate_of(a: &EmgArgs, opts: &TidyOptions) -> Result<f64, RunError> {
             if let Some(fs) = fs {
                 check_rate(&a.input, fs, file, "time column", a.force_rate)?;
             }
-            Ok(if a.force_rate {
-                fs.unwrap_or(file)
-            } else {
-                file
-            })
+            // as the in-memory reader: `--fs` is the rate once it agrees
+            // with the file's (or is forced)
+            Ok(fs.unwrap_or(file))
         }
         (None, Some(fs)) => Ok(fs),
         (None, None) => Err(IngestError::file(&a.input, ErrorKind::NoTime).into()),
@@ -232,7 +232,11 @@ pub fn run(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError
             if taken == 0 {
                 t0 = b.time[0];
             }
-            tidy_csv::on_grid_from(&a.input, (t0, taken), &b.time, &b.lines, col, rate)?;
+            // the grid is the file's own rate's; with --fs the in-memory
+            // reader takes the rate as given and checks no grid
+            if a.fs.is_none() {
+                tidy_csv::on_grid_from(&a.input, (t0, taken), &b.time, &b.lines, col, rate)?;
+            }
             times.extend(&b.time);
         }
         let chans: Vec<&[f64]> = p

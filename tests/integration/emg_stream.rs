@@ -150,8 +150,10 @@ fn a_bad_row_past_the_first_block_names_its_line_and_writes_nothing() {
     std::fs::remove_dir_all(d).unwrap();
 }
 
-/// Without a time column (`--fs`), with `--channels`, and a time column in
-/// ms: the same rows as in memory, and no `t` column where the file had none.
+/// Without a time column (`--fs`), with `--channels`, a time column in ms,
+/// and `--fs` beside a time column (agreeing, or forced to another rate, when
+/// it is the rate and the time grid is not checked, as in memory): the same
+/// rows as in memory, and no `t` column where the file had none.
 #[test]
 fn the_rate_and_the_channels_come_as_in_memory() {
     let d = dir("options");
@@ -181,6 +183,8 @@ fn the_rate_and_the_channels_come_as_in_memory() {
     std::fs::write(&in_ms, ms).unwrap();
     for (file, extra) in [
         (&untimed, &["--fs", "2000", "--channels", "TES"][..]),
+        (&in_ms, &["--fs", "2000"][..]),
+        (&in_ms, &["--fs", "1000", "--force-rate"][..]),
         (&in_ms, &["--channels", "TES,LES"][..]),
     ] {
         let (a, b) = (d.join("a.csv"), d.join("b.csv"));
