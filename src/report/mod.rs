@@ -90,11 +90,7 @@ pub fn render_summary(
             spm::clusters_md(t, &p.spm, p.stats.ci_level),
         ));
     }
-    let relaxation = figures::relaxation::relaxation_figures(&r.sessions, p);
-    for (name, svg) in figures::study_figures(&r.sessions, &r.curve_tests, p)
-        .into_iter()
-        .chain(relaxation)
-    {
+    for (name, svg) in figures::study_figures(&r.sessions, &r.curve_tests, p) {
         files.push(OutputFile::new(Path::new("figures").join(name), svg));
     }
     files.push(OutputFile::new(

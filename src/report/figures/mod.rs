@@ -516,6 +516,14 @@ fn subject_curves(sessions: &[SessionResult]) -> BTreeMap<CurveKey, Vec<Vec<f64>
     out
 }
 
+/// The loads of the curves (as f64 bits), ascending.
+fn loads_of(curves: &BTreeMap<CurveKey, Vec<Vec<f64>>>) -> Vec<u64> {
+    let mut loads: Vec<u64> = curves.keys().map(|k| k.load_bits).collect();
+    loads.sort_by(|a, b| f64::from_bits(*a).total_cmp(&f64::from_bits(*b)));
+    loads.dedup();
+    loads
+}
+
 /// The variables the figures show: %MVC per muscle, the lumbar angle and
 /// the chain's base joint torque, with title and y label.
 fn figure_variables(p: &Pipeline) -> Vec<(Variable, String, String)> {
@@ -615,16 +623,15 @@ fn shades(inf: &crate::stats::spm::Inference) -> (Vec<Shade>, String) {
 
 /// The study's figures: %MVC per muscle × load, the lumbar angle and the base
 /// joint torque per load, with the phases the first curve test finds shaded,
-/// and beside each its SPM{t} with ± z*. Returns (file name, SVG).
+/// and beside each its SPM{t} with ± z*; then the flexion–relaxation
+/// figures ([`relaxation`]). Returns (file name, SVG).
 pub fn study_figures(
     sessions: &[SessionResult],
     tests: &[CurveTest],
     p: &Pipeline,
 ) -> Vec<(String, String)> {
     let curves = subject_curves(sessions);
-    let mut loads: Vec<u64> = curves.keys().map(|k| k.load_bits).collect();
-    loads.sort_by(|a, b| f64::from_bits(*a).total_cmp(&f64::from_bits(*b)));
-    loads.dedup();
+    let loads = loads_of(&curves);
     let mut out = Vec::new();
     for (var, title, ylab) in &figure_variables(p) {
         for &load in &loads {
@@ -673,6 +680,7 @@ pub fn study_figures(
             }
         }
     }
+    out.extend(relaxation::relaxation_figures(sessions, &curves, p));
     out
 }
 

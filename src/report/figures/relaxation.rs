@@ -13,7 +13,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{Figure, Series, VLine, subject_curves, svg};
+use super::{Figure, Series, VLine, loads_of, svg};
 use crate::model::Variable;
 use crate::outcome::{CurveKey, SessionResult};
 use crate::pipeline::Pipeline;
@@ -49,20 +49,23 @@ fn subject_level_means(sessions: &[SessionResult]) -> Means {
 
 /// One figure per flexion–relaxation muscle and load. Returns (file name,
 /// SVG).
-pub fn relaxation_figures(sessions: &[SessionResult], p: &Pipeline) -> Vec<(String, String)> {
+/// `curves` are the subjects' condition curves ([`super::subject_curves`]),
+/// which the other figures read too.
+pub(super) fn relaxation_figures(
+    sessions: &[SessionResult],
+    curves: &BTreeMap<CurveKey, Vec<Vec<f64>>>,
+    p: &Pipeline,
+) -> Vec<(String, String)> {
     let fr = &p.emg.flexion_relaxation;
     if fr.muscles.is_empty() || !p.angles.contains_key(ANGLE) {
         return Vec::new();
     }
-    let curves = subject_curves(sessions);
     let means = subject_level_means(sessions);
-    let mut loads: Vec<u64> = curves.keys().map(|k| k.load_bits).collect();
-    loads.sort_by(|a, b| f64::from_bits(*a).total_cmp(&f64::from_bits(*b)));
-    loads.dedup();
+    let loads = loads_of(curves);
     let mut out = Vec::new();
     for m in &fr.muscles {
         for &load in &loads {
-            if let Some(fig) = figure(m, load, &curves, &means, p) {
+            if let Some(fig) = figure(m, load, curves, &means, p) {
                 let kg = crate::format::fixed(f64::from_bits(load), 0);
                 out.push((format!("relaxation_{m}_{kg}kg.svg"), svg(&fig)));
             }
