@@ -57,11 +57,20 @@ pub fn render_study(
     p: &Pipeline,
     base: &Path,
 ) -> Result<Vec<OutputFile>, ReportError> {
-    let mut files = Vec::new();
-    for s in &r.sessions {
-        files.extend(render_session(s, p, base)?);
-    }
-    files.extend(render_summary(r, rows, p, base)?);
+    use rayon::prelude::*;
+    // each session's files and the summary are independent: rendered side by
+    // side, collected in the sessions' order
+    let (sessions, summary) = rayon::join(
+        || {
+            r.sessions
+                .par_iter()
+                .map(|s| render_session(s, p, base))
+                .collect::<Result<Vec<_>, _>>()
+        },
+        || render_summary(r, rows, p, base),
+    );
+    let mut files: Vec<OutputFile> = sessions?.into_iter().flatten().collect();
+    files.extend(summary?);
     Ok(files)
 }
 

@@ -270,14 +270,24 @@ pub fn run_study(
     }
     let rows: Vec<MetricRow> = sessions.iter().flat_map(|s| s.metrics().cloned()).collect();
     let in_tables: Vec<MetricRow> = sessions.iter().flat_map(|s| s.table_metrics()).collect();
-    let (mut tables, unmatched) = study_tables(&in_tables, p)?;
+    // the tables, the models and the curve tests read the same sessions and
+    // nothing of each other: side by side on the pool
+    let ((tables, models), curve_tests) = rayon::join(
+        || {
+            rayon::join(
+                || study_tables(&in_tables, p),
+                || study_models(&in_tables, p),
+            )
+        },
+        || analysis::spm::curve_tests(&sessions, &p.spm, p.stats.ci_level),
+    );
+    let (mut tables, unmatched) = tables?;
     let qc = crate::outcome::qc_counts(&sessions);
     analysis::qc::annotate(&mut tables, &qc);
     analysis::sensitivity::annotate(&mut tables, &rows);
     warnings.extend(sessions.iter().flat_map(|s| s.warnings.iter().cloned()));
     warnings.extend(unmatched);
     strict(&warnings, opts)?;
-    let curve_tests = analysis::spm::curve_tests(&sessions, &p.spm, p.stats.ci_level);
     let result = StudyResult {
         sessions,
         failures,
@@ -285,7 +295,7 @@ pub fn run_study(
         warnings,
         qc,
         curve_tests,
-        models: study_models(&in_tables, p),
+        models,
     };
     let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
     let files = report::render_study(&result, &rows, p, &base)?;

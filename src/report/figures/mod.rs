@@ -630,57 +630,79 @@ pub fn study_figures(
     tests: &[CurveTest],
     p: &Pipeline,
 ) -> Vec<(String, String)> {
+    use rayon::prelude::*;
     let curves = subject_curves(sessions);
     let loads = loads_of(&curves);
-    let mut out = Vec::new();
-    for (var, title, ylab) in &figure_variables(p) {
-        for &load in &loads {
-            let kg = crate::format::fixed(f64::from_bits(load), 0);
-            let mut series = Vec::new();
-            for (exo, label, colour) in [
-                (false, "No exoskeleton", "#1f77b4"),
-                (true, "Exoskeleton", "#d62728"),
-            ] {
-                let key = CurveKey {
-                    variable: var.clone(),
-                    load_bits: load,
-                    exo,
-                };
-                if let Some(c) = curves.get(&key) {
-                    let (mean, sd) = ensemble(c);
-                    series.push(Series {
-                        label: label.into(),
-                        colour: colour.into(),
-                        mean,
-                        sd,
-                        n: c.len(),
-                        x: Vec::new(),
-                    });
-                }
-            }
-            if series.is_empty() {
-                continue;
-            }
-            let test = shown_test(tests, var, load);
-            let (shaded, caption) = test.map(shades).unwrap_or_default();
-            let fig = Figure {
-                title: format!("{title}, {kg} kg"),
-                y_label: ylab.clone(),
-                series,
-                shaded: shaded.clone(),
-                caption: caption.clone(),
-                ..Figure::default()
-            };
-            out.push((format!("{var}_{kg}kg.svg"), svg(&fig)));
-            if let Some(inf) = test {
-                out.push((
-                    format!("spm_{var}_{kg}kg.svg"),
-                    spm_figure(title, &kg, inf, shaded, caption),
-                ));
-            }
+    let vars = figure_variables(p);
+    let pairs: Vec<(&(Variable, String, String), u64)> = vars
+        .iter()
+        .flat_map(|v| loads.iter().map(move |&l| (v, l)))
+        .collect();
+    // each (variable, load) pair is drawn on its own; collected in order
+    let mut out: Vec<(String, String)> = pairs
+        .par_iter()
+        .map(|&((var, title, ylab), load)| {
+            condition_figures((var, title, ylab), load, &curves, tests)
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect();
+    out.extend(relaxation::relaxation_figures(sessions, &curves, p));
+    out
+}
+
+/// The mean ± SD figure of one variable at one load (load as f64 bits), and
+/// its SPM{t} figure when a curve test was run on it.
+fn condition_figures(
+    (var, title, ylab): (&Variable, &str, &str),
+    load: u64,
+    curves: &BTreeMap<CurveKey, Vec<Vec<f64>>>,
+    tests: &[CurveTest],
+) -> Vec<(String, String)> {
+    let kg = crate::format::fixed(f64::from_bits(load), 0);
+    let mut series = Vec::new();
+    for (exo, label, colour) in [
+        (false, "No exoskeleton", "#1f77b4"),
+        (true, "Exoskeleton", "#d62728"),
+    ] {
+        let key = CurveKey {
+            variable: var.clone(),
+            load_bits: load,
+            exo,
+        };
+        if let Some(c) = curves.get(&key) {
+            let (mean, sd) = ensemble(c);
+            series.push(Series {
+                label: label.into(),
+                colour: colour.into(),
+                mean,
+                sd,
+                n: c.len(),
+                x: Vec::new(),
+            });
         }
     }
-    out.extend(relaxation::relaxation_figures(sessions, &curves, p));
+    if series.is_empty() {
+        return Vec::new();
+    }
+    let test = shown_test(tests, var, load);
+    let (shaded, caption) = test.map(shades).unwrap_or_default();
+    let fig = Figure {
+        title: format!("{title}, {kg} kg"),
+        y_label: ylab.to_string(),
+        series,
+        shaded: shaded.clone(),
+        caption: caption.clone(),
+        ..Figure::default()
+    };
+    let mut out = vec![(format!("{var}_{kg}kg.svg"), svg(&fig))];
+    if let Some(inf) = test {
+        out.push((
+            format!("spm_{var}_{kg}kg.svg"),
+            spm_figure(title, &kg, inf, shaded, caption),
+        ));
+    }
     out
 }
 
