@@ -185,10 +185,12 @@ struct EmgCli {
     /// Use --fs even where the file's time column or rate says otherwise.
     #[arg(long)]
     force_rate: bool,
-    /// Read a tidy CSV input block by block, in memory bounded whatever the
-    /// recording's length (two passes over the file; the outputs equal the
+    /// Read the input block by block, in memory bounded whatever the
+    /// recording's length: a tidy CSV, a Vicon Nexus CSV (its Devices
+    /// section) or a C3D file (MCAP and Delsys exports are read whole). The
+    /// CSVs are read twice (the rate, then the rows); the outputs equal the
     /// in-memory ones to ~1e-14 of the signal's RMS, not always to the last
-    /// digit).
+    /// digit.
     #[arg(long)]
     stream: bool,
     /// Band-pass edges in Hz.

@@ -1,14 +1,19 @@
-//! `spinelab emg --stream`: the EMG chain on a tidy CSV of any length, in
+//! `spinelab emg --stream`: the EMG chain on an input of any length, in
 //! memory bounded by the block, the filter's settling length and the RMS
-//! window (not by the recording).
+//! window (not by the recording). Inputs: a tidy CSV, a Vicon Nexus CSV (the
+//! device section, [`crate::ingest::vicon_csv::DeviceStream`]) or a C3D file
+//! (its analog channels, [`crate::ingest::c3d::AnalogStream`]); MCAP and the
+//! Delsys exports are refused in one line (read them without `--stream`).
 //!
-//! Two passes over the file. The first reads only the time column's cells,
-//! for the rate the in-memory reader estimates (`(rows − 1) / (last −
+//! A tidy CSV is read twice. The first pass reads only the time column's
+//! cells, for the rate the in-memory reader estimates (`(rows − 1) / (last −
 //! first)`), which `--fs` must agree with unless `--force-rate`; `--fs` is
-//! then the rate, as in memory. The second reads blocks of [`BLOCK`] rows,
+//! then the rate, as in memory. The second reads blocks of [`BLOCK`] rows and
 //! checks every time against the uniform grid of the file's rate (half a
-//! sample, as the in-memory reader; not with `--fs`, as in memory), and
-//! runs [`ZeroPhaseStream`]: the
+//! sample, as the in-memory reader; not with `--fs`, as in memory). A Vicon
+//! export is also read twice (the section headers and the camera rate, then
+//! the device rows), a C3D file once; their rows' times are `start + i /
+//! rate`, as in memory. Every block goes through [`ZeroPhaseStream`]: the
 //! outputs equal the in-memory command's to ~1e-14 of the signal's RMS (its
 //! module docs say how; they are not always the same last digit, so the
 //! in-memory path stays the default). The MVC file of `--mvc` is read whole
@@ -21,7 +26,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::RunError;
-use super::emg_tool::{EmgArgs, OutStage, check_rate, emg_error, picked, references};
+use super::emg_tool::{EmgArgs, OutStage, check_rate, emg_error, no_analog, picked, references};
 use crate::emg::{EmgCfg, EmgDesign, EmgError, EnvelopeDesign};
 use crate::format::{field, push_num};
 use crate::ingest::tidy_csv::{self, TidyOptions, TidyStream};
@@ -139,20 +144,21 @@ fn plan(
     a: &EmgArgs,
     cfg: &EmgCfg,
     stage: OutStage,
-    s: &TidyStream<impl std::io::BufRead>,
+    header: &Signal,
     d: &EmgDesign,
 ) -> Result<Plan, RunError> {
-    let (names, units) = s.channels();
-    let header = header_signal(names, units);
     let columns = match &a.channels {
-        Some(want) => picked(&a.input, &header, want)?,
-        None => (0..names.len()).collect(),
+        Some(want) => picked(&a.input, header, want)?,
+        None => (0..header.channels.len()).collect(),
     };
     if columns.is_empty() {
         let kind = ErrorKind::Other("no channel columns".into());
         return Err(IngestError::file(&a.input, kind).into());
     }
-    let names: Vec<String> = columns.iter().map(|&c| names[c].clone()).collect();
+    let names: Vec<String> = columns
+        .iter()
+        .map(|&c| header.channels[c].name.clone())
+        .collect();
     let EnvelopeDesign::Rms { h } = d.envelope else {
         unreachable!("spinelab emg's envelope is the moving RMS")
     };
@@ -166,7 +172,10 @@ fn plan(
         let refs = references(&names, mvc, a.fs, cfg)?;
         refs.iter().map(|r| 100.0 / r).collect()
     } else {
-        columns.iter().map(|&c| 1.0 / units[c].to_si).collect()
+        columns
+            .iter()
+            .map(|&c| 1.0 / header.channels[c].unit.to_si)
+            .collect()
     };
     Ok(Plan {
         output,
@@ -209,8 +218,166 @@ fn push_rows(text: &mut String, times: &mut VecDeque<f64>, out: &[Vec<f64>], fac
     }
 }
 
-/// Runs the command on a tidy CSV as a stream; returns the rows written.
+/// The filter stream and the staged output: blocks in, final rows out.
+struct Sink<'a> {
+    a: &'a EmgArgs,
+    p: &'a Plan,
+    /// The rate of the filter design, Hz.
+    rate: f64,
+    /// The time of the first sample, s (NaN until known), for the errors.
+    t0: f64,
+    zs: Option<ZeroPhaseStream>,
+    out: Staged,
+    /// The times of the rows not yet written (with a time column or a
+    /// format's own time base).
+    times: VecDeque<f64>,
+    text: String,
+    written: usize,
+}
+
+impl<'a> Sink<'a> {
+    /// Stage the output and write its header (`t` first when `timed`).
+    fn create(
+        a: &'a EmgArgs,
+        p: &'a Plan,
+        d: &EmgDesign,
+        rate: f64,
+        timed: bool,
+    ) -> Result<Self, RunError> {
+        let mut out = Staged::create(&a.out)?;
+        let mut header: Vec<String> = timed.then(|| "t".to_string()).into_iter().collect();
+        header.extend(p.names.iter().map(|n| field(n)));
+        out.write(&(header.join(",") + "\n"))?;
+        Ok(Sink {
+            a,
+            p,
+            rate,
+            t0: f64::NAN,
+            zs: Some(ZeroPhaseStream::new(
+                &d.bandpass,
+                d.pad,
+                p.output,
+                p.columns.len(),
+            )),
+            out,
+            times: VecDeque::new(),
+            text: String::new(),
+            written: 0,
+        })
+    }
+
+    /// Filter a block of every channel of the file (`times`: those of its
+    /// samples) and write the rows that became final.
+    fn push(
+        &mut self,
+        block: &[Vec<f64>],
+        times: impl IntoIterator<Item = f64>,
+    ) -> Result<(), RunError> {
+        self.times.extend(times);
+        let chans: Vec<&[f64]> = self
+            .p
+            .columns
+            .iter()
+            .map(|&c| block[c].as_slice())
+            .collect();
+        let zs = self.zs.as_mut().expect("open until finished");
+        let ready = zs
+            .push(&chans)
+            .map_err(|(c, e)| stream_error(self.a, self.p, c, e, self.rate, self.t0))?;
+        self.write(&ready)
+    }
+
+    fn write(&mut self, rows: &[Vec<f64>]) -> Result<(), RunError> {
+        self.text.clear();
+        push_rows(&mut self.text, &mut self.times, rows, &self.p.factors);
+        self.out.write(&self.text)?;
+        self.written += rows.first().map_or(0, Vec::len);
+        Ok(())
+    }
+
+    /// The end of the signal: its last rows, then the output in place; the
+    /// rows written.
+    fn finish(mut self) -> Result<usize, RunError> {
+        let zs = self.zs.take().expect("open until finished");
+        let rest = zs
+            .finish()
+            .map_err(|(c, e)| stream_error(self.a, self.p, c, e, self.rate, self.t0))?;
+        self.write(&rest)?;
+        let written = self.written;
+        self.out.commit()?;
+        Ok(written)
+    }
+}
+
+/// Runs the command as a stream on a tidy CSV, a Vicon Nexus CSV or a C3D
+/// file; returns the rows written.
 pub fn run(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError> {
+    use crate::ingest::{Format, c3d, vicon_csv};
+    match crate::ingest::detect(&a.input)? {
+        Format::TidyCsv => run_tidy(a, cfg, stage),
+        Format::ViconCsv => {
+            let s = vicon_csv::DeviceStream::open(&a.input, &vicon_csv::ViconOptions::default())?;
+            let mut s = s.ok_or_else(|| no_analog(&a.input))?;
+            let header = s.header();
+            run_timed(a, cfg, stage, &header, || {
+                Ok(s.next_block()?.map(|b| (b, s.start_s())))
+            })
+        }
+        Format::C3d => {
+            let mut s = c3d::AnalogStream::open(&a.input)?.ok_or_else(|| no_analog(&a.input))?;
+            let header = s.header().clone();
+            let start = header.start_s;
+            run_timed(a, cfg, stage, &header, || {
+                Ok(s.next_block()?.map(|b| (b, start)))
+            })
+        }
+        other => Err(RunError::Config(crate::config::ConfigError::invalid(
+            &a.input,
+            "--stream",
+            format!(
+                "reads tidy CSV, Vicon Nexus CSV and C3D files; this {} file is read whole (without --stream)",
+                other.name()
+            ),
+        ))),
+    }
+}
+
+/// A format with its own time base: `next` gives each block of every
+/// channel with the time of the first sample (known by then); the rows'
+/// times are `start + i / rate`, with `--fs` as the rate once it agrees.
+fn run_timed(
+    a: &EmgArgs,
+    cfg: &EmgCfg,
+    stage: OutStage,
+    header: &Signal,
+    mut next: impl FnMut() -> Result<Option<(Vec<Vec<f64>>, f64)>, IngestError>,
+) -> Result<usize, RunError> {
+    let mut rate = header.rate_hz;
+    if let Some(fs) = a.fs {
+        check_rate(&a.input, fs, rate, "analog rate", a.force_rate)?;
+        rate = fs;
+    }
+    let d = EmgDesign::new(cfg, rate).map_err(|e| emg_error(&a.input, e))?;
+    let p = plan(a, cfg, stage, header, &d)?;
+    let mut sink = Sink::create(a, &p, &d, rate, true)?;
+    let mut taken = 0usize;
+    while let Some((block, start_s)) = next()? {
+        let n = block.first().map_or(0, Vec::len);
+        let clock = Signal {
+            rate_hz: rate,
+            start_s,
+            channels: Vec::new(),
+        };
+        sink.t0 = start_s;
+        sink.push(&block, (taken..taken + n).map(|i| clock.time_of(i)))?;
+        taken += n;
+    }
+    sink.finish()
+}
+
+/// A tidy CSV: its time column (when it has one) checked against the grid
+/// and written as the rows' times.
+fn run_tidy(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError> {
     let opts = TidyOptions {
         rate_hz: a.fs,
         ..TidyOptions::default()
@@ -218,50 +385,26 @@ pub fn run(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError
     let rate = rate_of(a, &opts)?;
     let d = EmgDesign::new(cfg, rate).map_err(|e| emg_error(&a.input, e))?;
     let mut s = TidyStream::open(&a.input, &opts)?;
-    let p = plan(a, cfg, stage, &s, &d)?;
+    let (names, units) = s.channels();
+    let p = plan(a, cfg, stage, &header_signal(names, units), &d)?;
     let time_col = s.time_column();
-    let mut zs = ZeroPhaseStream::new(&d.bandpass, d.pad, p.output, p.columns.len());
-    let mut out = Staged::create(&a.out)?;
-    let mut header: Vec<String> = time_col.map(|_| "t".to_string()).into_iter().collect();
-    header.extend(p.names.iter().map(|n| field(n)));
-    out.write(&(header.join(",") + "\n"))?;
-    let (mut times, mut t0, mut taken, mut written) = (VecDeque::new(), f64::NAN, 0usize, 0usize);
-    let mut text = String::new();
+    let mut sink = Sink::create(a, &p, &d, rate, time_col.is_some())?;
+    let mut taken = 0usize;
     while let Some(b) = s.next_block(BLOCK)? {
         if let Some(col) = time_col {
             if taken == 0 {
-                t0 = b.time[0];
+                sink.t0 = b.time[0];
             }
             // the grid is the file's own rate's; with --fs the in-memory
             // reader takes the rate as given and checks no grid
             if a.fs.is_none() {
-                tidy_csv::on_grid_from(&a.input, (t0, taken), &b.time, &b.lines, col, rate)?;
+                tidy_csv::on_grid_from(&a.input, (sink.t0, taken), &b.time, &b.lines, col, rate)?;
             }
-            times.extend(&b.time);
         }
-        let chans: Vec<&[f64]> = p
-            .columns
-            .iter()
-            .map(|&c| b.channels[c].as_slice())
-            .collect();
-        let ready = zs
-            .push(&chans)
-            .map_err(|(c, e)| stream_error(a, &p, c, e, rate, t0))?;
-        taken += chans[0].len();
-        text.clear();
-        push_rows(&mut text, &mut times, &ready, &p.factors);
-        out.write(&text)?;
-        written += ready[0].len();
+        taken += b.channels.first().map_or(0, Vec::len);
+        sink.push(&b.channels, b.time.iter().copied())?;
     }
-    let rest = zs
-        .finish()
-        .map_err(|(c, e)| stream_error(a, &p, c, e, rate, t0))?;
-    text.clear();
-    push_rows(&mut text, &mut times, &rest, &p.factors);
-    out.write(&text)?;
-    written += rest[0].len();
-    out.commit()?;
-    Ok(written)
+    sink.finish()
 }
 
 /// A filter error of channel `c`, named and timed as the in-memory path.

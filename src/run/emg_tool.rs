@@ -197,12 +197,9 @@ fn timed(
     fs: Option<f64>,
     force_rate: bool,
 ) -> Result<Input, RunError> {
-    let mut signal = signal.filter(|s| !s.channels.is_empty()).ok_or_else(|| {
-        RunError::Ingest(IngestError::file(
-            path,
-            ingest::ErrorKind::Other("no analog (EMG) channels in the file".into()),
-        ))
-    })?;
+    let mut signal = signal
+        .filter(|s| !s.channels.is_empty())
+        .ok_or_else(|| no_analog(path))?;
     if let Some(fs) = fs {
         check_rate(path, fs, signal.rate_hz, "analog rate", force_rate)?;
         signal.rate_hz = fs;
@@ -212,6 +209,14 @@ fn timed(
         signal,
         time: Some(time),
     })
+}
+
+/// A file without the analog channels the command reads.
+pub(super) fn no_analog(path: &Path) -> RunError {
+    RunError::Ingest(IngestError::file(
+        path,
+        ingest::ErrorKind::Other("no analog (EMG) channels in the file".into()),
+    ))
 }
 
 /// The channels `names` (full names or components, as a pipeline's EMG
@@ -395,13 +400,6 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
     let cfg = settings(a)?;
     let stage = stage_of(a)?;
     if a.stream {
-        if ingest::detect(&a.input)? != ingest::Format::TidyCsv {
-            return Err(RunError::Config(ConfigError::invalid(
-                &a.input,
-                "--stream",
-                "reads tidy CSV files only; the other formats are read whole",
-            )));
-        }
         return super::emg_stream::run(a, &cfg, stage);
     }
     let Input { signal: s, time } = read(&a.input, a.fs, a.force_rate, a.channels.as_deref())?;

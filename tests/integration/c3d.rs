@@ -701,3 +701,78 @@ fn same_trial_to_f32(
         }
     }
 }
+
+/// The analog channels read a block of frames at a time (`emg --stream`)
+/// are those of the whole-file reader, bit for bit, on every real file
+/// py-c3d reads (Intel, DEC and MIPS; int16, unsigned and float); and a
+/// file cut anywhere gives the stream the whole-file reader's error.
+#[test]
+fn the_analog_stream_gives_the_whole_file_readers_samples_and_errors() {
+    let Some(real) = real_data() else { return };
+    let r = reference("c3d.json");
+    let mut compared = 0;
+    for (rel_path, want) in r["files"].as_object().unwrap() {
+        if want.get("skipped").is_some() {
+            continue;
+        }
+        let path = real.join(rel_path);
+        let whole = read(&real, rel_path).analog;
+        let stream = c3d::AnalogStream::open(&path).unwrap_or_else(|e| panic!("{e}"));
+        let (Some(whole), Some(mut stream)) = (whole, stream) else {
+            continue;
+        };
+        let h = stream.header().clone();
+        assert_eq!(
+            (h.rate_hz, h.start_s),
+            (whole.rate_hz, whole.start_s),
+            "{rel_path}"
+        );
+        let mut data = vec![Vec::new(); h.channels.len()];
+        let mut blocks = 0;
+        while let Some(b) = stream.next_block().unwrap() {
+            for (d, c) in data.iter_mut().zip(b) {
+                d.extend(c);
+            }
+            blocks += 1;
+        }
+        for (w, (s, d)) in whole.channels.iter().zip(h.channels.iter().zip(&data)) {
+            assert_eq!((&w.name, &w.unit), (&s.name, &s.unit), "{rel_path}");
+            let same = w.data.len() == d.len()
+                && w.data
+                    .iter()
+                    .zip(d)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{rel_path}: channel {} ({blocks} blocks)", w.name);
+        }
+        compared += 1;
+    }
+    assert!(compared >= 10, "only {compared} files with analog channels");
+    // cuts of a small file, written out: the stream opens (or reads) with
+    // the error the whole-file reader gives
+    let small = std::fs::read(real.join("ezc3d-testFiles/FP_Type3.c3d")).unwrap();
+    let dir = std::env::temp_dir().join(format!("spinelab-c3d-cuts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cut_file = dir.join("cut.c3d");
+    for cut in (0..small.len()).step_by(97) {
+        std::fs::write(&cut_file, &small[..cut]).unwrap();
+        let whole = c3d::read(&cut_file, false)
+            .map(|_| ())
+            .map_err(|e| e.to_string());
+        let streamed = c3d::AnalogStream::open(&cut_file).and_then(|s| {
+            let Some(mut s) = s else { return Ok(()) };
+            while s.next_block()?.is_some() {}
+            Ok(())
+        });
+        let streamed = streamed.map_err(|e| e.to_string());
+        assert_eq!(
+            whole.is_err(),
+            streamed.is_err(),
+            "cut at {cut}: {whole:?} vs {streamed:?}"
+        );
+        if let (Err(a), Err(b)) = (&whole, &streamed) {
+            assert_eq!(a, b, "cut at {cut}");
+        }
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+    println!("C3D analog stream: {compared} real files bit for bit");
+}

@@ -34,7 +34,10 @@
 
 mod events;
 pub mod params;
+mod stream;
 pub mod write;
+
+pub use stream::AnalogStream;
 
 use std::path::Path;
 
@@ -78,32 +81,66 @@ pub fn read(path: &Path, keep_subject_prefix: bool) -> Result<C3d, IngestError> 
 
 /// [`parse`] with the fault as an error naming `path`.
 pub fn from_bytes(path: &Path, data: &[u8], keep_subject_prefix: bool) -> Result<C3d, IngestError> {
-    parse(data, keep_subject_prefix).map_err(|f| {
-        IngestError::file(
-            path,
-            ErrorKind::C3d {
-                offset: f.offset,
-                size: data.len() as u64,
-                message: f.message,
-            },
-        )
-    })
+    parse(data, keep_subject_prefix).map_err(|f| located(path, data.len() as u64, f))
 }
 
-/// Parse the bytes of a C3D file.
-pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
+/// A fault as an error naming `path` and the file's `size`.
+fn located(path: &Path, size: u64, f: Fault) -> IngestError {
+    IngestError::file(
+        path,
+        ErrorKind::C3d {
+            offset: f.offset,
+            size,
+            message: f.message,
+        },
+    )
+}
+
+/// The header, the parameters and the frames' layout: what a file says
+/// before its data.
+struct Head {
+    enc: Encoding,
+    params: Params,
+    h: Header,
+    /// `POINT:SCALE`, else the header's (negative: float data).
+    scale: f64,
+    lay: DataLayout,
+}
+
+/// Read the header and the parameter section from `data`, the file's first
+/// bytes (at least to the end of its parameter section); `len` is the whole
+/// file's length, which the frames must fit.
+fn head(data: &[u8], len: usize) -> Result<Head, Fault> {
     let pstart = parameter_start(data)?;
     let enc = processor_encoding(data, pstart)?;
     let b = Bytes { data, enc };
     let blocks = b.u8(pstart + 2, "the parameter block count")? as usize;
     let params = parse_params(&b, pstart, blocks)?;
-
     let h = Header::read(&b)?;
     let frames = frame_count(&b, &params, h.first, h.last)?;
     let scale = point_scale(&b, &params, h.scale)?;
-    let float = scale < 0.0;
     let start_block = data_start_block(&b, &params, h.data_start)?;
-    let lay = DataLayout::new(&h, frames, float, (start_block - 1) * 512, data.len())?;
+    let lay = DataLayout::new(&h, frames, scale < 0.0, (start_block - 1) * 512, len)?;
+    Ok(Head {
+        enc,
+        params,
+        h,
+        scale,
+        lay,
+    })
+}
+
+/// Parse the bytes of a C3D file.
+pub fn parse(data: &[u8], keep_subject_prefix: bool) -> Result<C3d, Fault> {
+    let Head {
+        enc,
+        params,
+        h,
+        scale,
+        lay,
+    } = head(data, data.len())?;
+    let b = Bytes { data, enc };
+    let (frames, float) = (lay.frames, lay.float);
 
     let point_unit = params
         .strings(&b, "POINT", "UNITS")
@@ -306,6 +343,7 @@ fn data_start_block(b: &Bytes, params: &Params, header_start: usize) -> Result<u
 }
 
 /// Where the frames are and how one frame is laid out.
+#[derive(Debug, Clone, Copy)]
 struct DataLayout {
     /// Byte offset of the first frame.
     start: usize,
@@ -517,6 +555,37 @@ fn read_analog(
     astart: usize,
     spf: usize,
 ) -> Result<Signal, Fault> {
+    let a = analog_setup(b, params, lay, spf)?;
+    let mut out = a.signal.channels;
+    for c in out.iter_mut() {
+        c.data.reserve(lay.frames * spf);
+    }
+    decode_analog(
+        b, lay, astart, spf, a.unsigned, &a.offset, &a.factor, &mut out,
+    );
+    Ok(Signal {
+        channels: out,
+        ..a.signal
+    })
+}
+
+/// How the analog samples are decoded: the channels (named, in SI units,
+/// without samples), the raw format, and each channel's offset and factor.
+#[derive(Debug)]
+struct AnalogSetup {
+    signal: Signal,
+    unsigned: bool,
+    offset: Vec<f64>,
+    factor: Vec<f64>,
+}
+
+/// The analog channels' names, units, offsets and factors from the parameters.
+fn analog_setup(
+    b: &Bytes,
+    params: &Params,
+    lay: &DataLayout,
+    spf: usize,
+) -> Result<AnalogSetup, Fault> {
     let channels = lay.channels;
     let labels = params.string_list(b, "ANALOG", "LABELS");
     let units = params.string_list(b, "ANALOG", "UNITS");
@@ -527,7 +596,7 @@ fn read_analog(
     let scale = per_channel(b, params, "SCALE", 1.0, channels)?;
     let offset = analog_offsets(b, params, channels, unsigned)?;
     let gen_scale = params.number(b, "ANALOG", "GEN_SCALE").unwrap_or(1.0);
-    let mut out = analog_channels(&labels, &units, channels, lay.frames * spf);
+    let mut out = analog_channels(&labels, &units, channels, 0);
     let all: Vec<usize> = (0..channels).collect();
     for (ch, d) in out
         .iter_mut()
@@ -538,11 +607,15 @@ fn read_analog(
     let factor: Vec<f64> = (0..channels)
         .map(|c| scale[c] * gen_scale * out[c].unit.to_si)
         .collect();
-    decode_analog(b, lay, astart, spf, unsigned, &offset, &factor, &mut out);
-    Ok(Signal {
-        rate_hz: lay.rate_hz * spf as f64,
-        start_s: (lay.first - 1) as f64 / lay.rate_hz,
-        channels: out,
+    Ok(AnalogSetup {
+        signal: Signal {
+            rate_hz: lay.rate_hz * spf as f64,
+            start_s: (lay.first - 1) as f64 / lay.rate_hz,
+            channels: out,
+        },
+        unsigned,
+        offset,
+        factor,
     })
 }
 

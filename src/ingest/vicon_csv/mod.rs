@@ -19,6 +19,10 @@
 //! The reader streams: one line buffer is reused, cells are byte slices, and each
 //! value goes straight into its column.
 
+mod stream;
+
+pub use stream::DeviceStream;
+
 use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufRead, BufReader};
@@ -161,7 +165,22 @@ fn read_section<R: BufRead + Send>(
     name_line: usize,
     size_hint: Option<u64>,
 ) -> Result<Section, IngestError> {
-    let name = section_name(path, &name_cells, name_line)?;
+    let (mut section, width) = section_header(lines, path, opts, d, &name_cells, name_line)?;
+    read_rows(lines, path, d, width, &mut section, size_hint)?;
+    Ok(section)
+}
+
+/// A section's five header rows, checked: the section without data, and
+/// the cells of its header (Frame and Sub Frame included).
+fn section_header<R: BufRead + Send>(
+    lines: &mut LineReader<R>,
+    path: &Path,
+    opts: &ViconOptions,
+    d: u8,
+    name_cells: &[String],
+    name_line: usize,
+) -> Result<(Section, usize), IngestError> {
+    let name = section_name(path, name_cells, name_line)?;
 
     // rate row
     let (rate_line, rate_cells) = header_row(lines, path, d, name_line + 1, "rate row")?;
@@ -199,7 +218,7 @@ fn read_section<R: BufRead + Send>(
     let kind = checked_kind(path, &name, &columns, comp_line)?;
     check_duplicates(path, &columns, kind, names_line)?;
 
-    let mut section = Section {
+    let section = Section {
         name,
         kind,
         rate_hz,
@@ -209,8 +228,7 @@ fn read_section<R: BufRead + Send>(
         columns,
         line: name_line,
     };
-    read_rows(lines, path, d, width, &mut section, size_hint)?;
-    Ok(section)
+    Ok((section, width))
 }
 
 /// The section name (first cell of its first line): not empty, not a number.
@@ -482,6 +500,7 @@ fn check_duplicates(
 }
 
 /// Frame / sub-frame bookkeeping of a section's rows.
+#[derive(Debug)]
 struct FrameCheck {
     rows: usize,
     frame0: i64,
@@ -617,12 +636,7 @@ fn read_rows<R: BufRead + Send>(
     section: &mut Section,
     size_hint: Option<u64>,
 ) -> Result<(), IngestError> {
-    let names: Vec<String> = section
-        .columns
-        .iter()
-        .map(|c| format!("{} {}", c.group, c.component))
-        .collect();
-    let factors: Vec<f64> = section.columns.iter().map(|c| c.unit.to_si).collect();
+    let (names, factors) = column_names_and_factors(section);
     let layout = rows::Layout {
         delim: d,
         width,
@@ -637,6 +651,17 @@ fn read_rows<R: BufRead + Send>(
     section.per_frame = per_frame;
     section.frames = check.rows / per_frame;
     Ok(())
+}
+
+/// The data columns' names (for messages) and factors to SI.
+fn column_names_and_factors(section: &Section) -> (Vec<String>, Vec<f64>) {
+    let names = section
+        .columns
+        .iter()
+        .map(|c| format!("{} {}", c.group, c.component))
+        .collect();
+    let factors = section.columns.iter().map(|c| c.unit.to_si).collect();
+    (names, factors)
 }
 
 /// Read, parse, check and append the rows block by block; the last line read.
@@ -743,21 +768,27 @@ fn check_rates(sections: &[Section], path: &Path) -> Result<(), IngestError> {
         return Ok(());
     };
     for s in sections.iter().filter(|s| s.kind == SectionKind::Analog) {
-        let ratio = s.rate_hz / camera.rate_hz;
-        if s.frames > 1 && (ratio - s.per_frame as f64).abs() > 1e-6 * ratio.max(1.0) {
-            return Err(IngestError::at(
-                path,
-                s.line + 1,
-                1,
-                ErrorKind::SubFrameRate {
-                    section: s.name.clone(),
-                    per_frame: s.per_frame,
-                    device_hz: s.rate_hz,
-                    camera_hz: camera.rate_hz,
-                    ratio,
-                },
-            ));
-        }
+        check_sub_frames(path, s, camera.rate_hz)?;
+    }
+    Ok(())
+}
+
+/// An analog section's sub frames per frame against its rate over the camera rate.
+fn check_sub_frames(path: &Path, s: &Section, camera_hz: f64) -> Result<(), IngestError> {
+    let ratio = s.rate_hz / camera_hz;
+    if s.frames > 1 && (ratio - s.per_frame as f64).abs() > 1e-6 * ratio.max(1.0) {
+        return Err(IngestError::at(
+            path,
+            s.line + 1,
+            1,
+            ErrorKind::SubFrameRate {
+                section: s.name.clone(),
+                per_frame: s.per_frame,
+                device_hz: s.rate_hz,
+                camera_hz,
+                ratio,
+            },
+        ));
     }
     Ok(())
 }
