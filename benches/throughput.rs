@@ -14,10 +14,11 @@
 //!    process) and peak resident memory (each read once in a fresh child
 //!    process, VmHWM).
 //!
-//! 5. `stream` (only when named): `spinelab emg` (stage rms) on tidy CSVs of 8 channels ×
-//!    2000 Hz × 10 min, 1 h and 2 h with a time column, `--stream` and (10 min
-//!    only) in memory, each once in a fresh child process: wall time and peak
-//!    resident memory (VmHWM).
+//! 5. `stream` (only when named): `spinelab emg` (stage rms) on 8 channels ×
+//!    2000 Hz × 10 min, 1 h and 2 h as a tidy CSV with a time column, as a
+//!    Vicon Nexus export, and as C3D and MCAP (converted from the export), `--stream`
+//!    and (10 min only) in memory, each once in a fresh child process: wall
+//!    time and peak resident memory (VmHWM).
 //!
 //! Each is timed as the best of a few repetitions; the result is printed as
 //! `name seconds` lines.
@@ -201,16 +202,54 @@ fn write_tidy(path: &Path, ch: usize, seconds: usize) {
         line.clear();
         let t = i as f64 / FS;
         line.push_str(&format!("{t:.4}"));
-        for c in 0..ch {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            let a = 0.2 + 0.1 * ((t * 0.5 + c as f64).sin() + 1.0);
-            line.push_str(&format!(",{:.5}", 0.2 + a * u));
-        }
+        push_samples(&mut line, &mut s, t, ch);
         line.push('\n');
         f.write_all(line.as_bytes()).unwrap();
+    }
+}
+
+/// One row's samples of the stream benchmark's signal (noise bursts on an
+/// offset, in mV), each after a comma; `s` is the generator's state.
+fn push_samples(line: &mut String, s: &mut u64, t: f64, ch: usize) {
+    for c in 0..ch {
+        *s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let u = (*s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let a = 0.2 + 0.1 * ((t * 0.5 + c as f64).sin() + 1.0);
+        line.push_str(&format!(",{:.5}", 0.2 + a * u));
+    }
+}
+
+/// The same signal as [`write_tidy`] as a Vicon Nexus export (2000 Hz under
+/// a 100 Hz camera, with a one-marker trajectory section), row by row.
+fn write_vicon(path: &Path, ch: usize, seconds: usize) {
+    let mut f = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path).unwrap());
+    let per = 20;
+    write!(f, "Devices\r\n{FS}\r\n,,EMG Device{}", ",".repeat(ch - 1)).unwrap();
+    write!(f, "\r\nFrame,Sub Frame").unwrap();
+    for c in 0..ch {
+        write!(f, ",EMG{c}").unwrap();
+    }
+    write!(f, "\r\n,{}\r\n", ",mV".repeat(ch)).unwrap();
+    let mut s: u64 = 7;
+    let mut line = String::new();
+    let n = seconds * FS as usize;
+    for i in 0..n {
+        line.clear();
+        let t = i as f64 / FS;
+        line.push_str(&format!("{},{}", i / per + 1, i % per));
+        push_samples(&mut line, &mut s, t, ch);
+        line.push_str("\r\n");
+        f.write_all(line.as_bytes()).unwrap();
+    }
+    write!(
+        f,
+        "\r\nTrajectories\r\n100\r\n,,M1,,\r\nFrame,Sub Frame,X,Y,Z\r\n,,mm,mm,mm\r\n"
+    )
+    .unwrap();
+    for fr in 0..n / per {
+        write!(f, "{},0,{:.3},1.000,2.000\r\n", fr + 1, fr as f64 * 0.01).unwrap();
     }
 }
 
@@ -240,39 +279,65 @@ fn emg_child(path: &str, stream: bool, out: &Path) {
 /// The `stream` benchmark (see the module docs).
 fn stream_bench(dir: &Path) {
     for (label, seconds) in [("10min", 600), ("1h", 3600), ("2h", 7200)] {
-        let input = dir.join(format!("tidy_8ch_{label}.csv"));
-        if !input.is_file() {
-            write_tidy(&input, 8, seconds);
+        let tidy = dir.join(format!("tidy_8ch_{label}.csv"));
+        if !tidy.is_file() {
+            write_tidy(&tidy, 8, seconds);
+        }
+        let vicon = dir.join(format!("vicon_8ch_{label}.csv"));
+        if !vicon.is_file() {
+            write_vicon(&vicon, 8, seconds);
+        }
+        let (c3d, mcap) = (
+            dir.join(format!("c3d_8ch_{label}.c3d")),
+            dir.join(format!("mcap_8ch_{label}.mcap")),
+        );
+        for target in [&c3d, &mcap] {
+            if !target.is_file() {
+                let cfg = spinelab::ingest::IngestCfg::default();
+                spinelab::run::convert::convert(&vicon, target, &cfg, false).unwrap();
+            }
         }
         let modes: &[(&str, bool)] = if seconds == 600 {
             &[("stream", true), ("memory", false)]
         } else {
             &[("stream", true)]
         };
-        for &(mode, stream) in modes {
-            let out = std::process::Command::new(std::env::current_exe().unwrap())
-                .env("SPINELAB_BENCH_EMG", &input)
-                .env("SPINELAB_BENCH_EMG_STREAM", if stream { "1" } else { "0" })
-                .env("SPINELAB_BENCH_EMG_OUT", dir.join("emg_out.csv"))
-                .output()
-                .unwrap();
-            let text = String::from_utf8_lossy(&out.stdout);
-            let v: Vec<f64> = text
-                .split_whitespace()
-                .filter_map(|x| x.parse().ok())
-                .collect();
-            let mb = std::fs::metadata(&input).unwrap().len() as f64 / 1e6;
-            println!(
-                "emg_{mode}_{label}_s {:.3}",
-                v.first().copied().unwrap_or(f64::NAN)
-            );
-            println!(
-                "emg_{mode}_{label}_peak_mb {:.1}",
-                v.get(1).copied().unwrap_or(f64::NAN) / 1024.0
-            );
-            println!("emg_{mode}_{label}_file_mb {mb:.1}");
+        // the tidy CSV's lines keep their names of session 10
+        let inputs = [
+            ("", &tidy),
+            ("vicon_", &vicon),
+            ("c3d_", &c3d),
+            ("mcap_", &mcap),
+        ];
+        for (format, input) in inputs {
+            for &(mode, stream) in modes {
+                stream_child(dir, input, stream, &format!("emg_{mode}_{format}{label}"));
+            }
         }
     }
+}
+
+/// One run of `spinelab emg` in a fresh child process: its `_s`, `_peak_mb`
+/// and `_file_mb` lines.
+fn stream_child(dir: &Path, input: &Path, stream: bool, key: &str) {
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .env("SPINELAB_BENCH_EMG", input)
+        .env("SPINELAB_BENCH_EMG_STREAM", if stream { "1" } else { "0" })
+        .env("SPINELAB_BENCH_EMG_OUT", dir.join("emg_out.csv"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    let mb = std::fs::metadata(input).unwrap().len() as f64 / 1e6;
+    println!("{key}_s {:.3}", v.first().copied().unwrap_or(f64::NAN));
+    println!(
+        "{key}_peak_mb {:.1}",
+        v.get(1).copied().unwrap_or(f64::NAN) / 1024.0
+    );
+    println!("{key}_file_mb {mb:.1}");
 }
 
 fn main() {

@@ -187,10 +187,11 @@ struct EmgCli {
     force_rate: bool,
     /// Read the input block by block, in memory bounded whatever the
     /// recording's length: a tidy CSV, a Vicon Nexus CSV (its Devices
-    /// section) or a C3D file (MCAP and Delsys exports are read whole). The
-    /// CSVs are read twice (the rate, then the rows); the outputs equal the
-    /// in-memory ones to ~1e-14 of the signal's RMS, not always to the last
-    /// digit.
+    /// section), a C3D file or an MCAP file (its EMG stream, whose blocks
+    /// must be in time order); Delsys exports are read whole. The CSVs and
+    /// MCAP are read twice (the rate or the time origin first); the outputs
+    /// equal the in-memory ones to ~1e-14 of the signal's RMS, not always to
+    /// the last digit.
     #[arg(long)]
     stream: bool,
     /// Band-pass edges in Hz.

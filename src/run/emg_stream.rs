@@ -1,9 +1,10 @@
 //! `spinelab emg --stream`: the EMG chain on an input of any length, in
 //! memory bounded by the block, the filter's settling length and the RMS
 //! window (not by the recording). Inputs: a tidy CSV, a Vicon Nexus CSV (the
-//! device section, [`crate::ingest::vicon_csv::DeviceStream`]) or a C3D file
-//! (its analog channels, [`crate::ingest::c3d::AnalogStream`]); MCAP and the
-//! Delsys exports are refused in one line (read them without `--stream`).
+//! device section, [`crate::ingest::vicon_csv::DeviceStream`]), a C3D file
+//! (its analog channels, [`crate::ingest::c3d::AnalogStream`]) or an MCAP
+//! file (its EMG stream, [`crate::ingest::mcap::EmgStream`]); the Delsys
+//! exports are refused in one line (read them without `--stream`).
 //!
 //! A tidy CSV is read twice. The first pass reads only the time column's
 //! cells, for the rate the in-memory reader estimates (`(rows − 1) / (last −
@@ -12,8 +13,9 @@
 //! checks every time against the uniform grid of the file's rate (half a
 //! sample, as the in-memory reader; not with `--fs`, as in memory). A Vicon
 //! export is also read twice (the section headers and the camera rate, then
-//! the device rows), a C3D file once; their rows' times are `start + i /
-//! rate`, as in memory. Every block goes through [`ZeroPhaseStream`]: the
+//! the device rows), an MCAP file twice (the time origin, then the EMG
+//! blocks), a C3D file once; their rows' times are `start + i / rate`, as in
+//! memory, and they are read on a thread of their own beside the filter. Every block goes through [`ZeroPhaseStream`]: the
 //! outputs equal the in-memory command's to ~1e-14 of the signal's RMS (its
 //! module docs say how; they are not always the same last digit, so the
 //! in-memory path stays the default). The MVC file of `--mvc` is read whole
@@ -312,45 +314,68 @@ impl<'a> Sink<'a> {
 /// Runs the command as a stream on a tidy CSV, a Vicon Nexus CSV or a C3D
 /// file; returns the rows written.
 pub fn run(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError> {
-    use crate::ingest::{Format, c3d, vicon_csv};
+    use crate::ingest::{Format, c3d, mcap, vicon_csv};
     match crate::ingest::detect(&a.input)? {
         Format::TidyCsv => run_tidy(a, cfg, stage),
         Format::ViconCsv => {
             let s = vicon_csv::DeviceStream::open(&a.input, &vicon_csv::ViconOptions::default())?;
             let mut s = s.ok_or_else(|| no_analog(&a.input))?;
             let header = s.header();
-            run_timed(a, cfg, stage, &header, || {
-                Ok(s.next_block()?.map(|b| (b, s.start_s())))
+            run_timed(a, cfg, stage, &header, |f| {
+                while let Some(b) = s.next_block()? {
+                    f(b, s.start_s())?;
+                }
+                Ok(())
             })
         }
         Format::C3d => {
             let mut s = c3d::AnalogStream::open(&a.input)?.ok_or_else(|| no_analog(&a.input))?;
             let header = s.header().clone();
-            let start = header.start_s;
-            run_timed(a, cfg, stage, &header, || {
-                Ok(s.next_block()?.map(|b| (b, start)))
+            run_timed(a, cfg, stage, &header, |f| {
+                while let Some(b) = s.next_block()? {
+                    f(b, header.start_s)?;
+                }
+                Ok(())
+            })
+        }
+        Format::Mcap => {
+            let s = mcap::EmgStream::open(&a.input)?.ok_or_else(|| no_analog(&a.input))?;
+            let start = s.header().start_s;
+            run_timed(a, cfg, stage, s.header(), |f| {
+                s.for_each_block(|b| f(b, start))
             })
         }
         other => Err(RunError::Config(crate::config::ConfigError::invalid(
             &a.input,
             "--stream",
             format!(
-                "reads tidy CSV, Vicon Nexus CSV and C3D files; this {} file is read whole (without --stream)",
+                "reads tidy CSV, Vicon Nexus CSV, C3D and MCAP files; this {} file is read whole (without --stream)",
                 other.name()
             ),
         ))),
     }
 }
 
-/// A format with its own time base: `next` gives each block of every
-/// channel with the time of the first sample (known by then); the rows'
-/// times are `start + i / rate`, with `--fs` as the rate once it agrees.
+/// A format with its own time base: `feed` hands each block of every
+/// channel, with the time of the first sample (known by then), to the
+/// function it is given; the rows' times are `start + i / rate`, with `--fs`
+/// as the rate once it agrees.
+///
+/// The reading runs on a thread of its own, two blocks ahead at most, while
+/// this one filters, formats and writes; the blocks are gathered to at
+/// least [`BLOCK`] samples before they are filtered, so that the rows are
+/// formatted in parallel chunks however short the file's blocks (an MCAP
+/// block is ~1000 samples). An error of either side stops both; the
+/// filter's comes first (it is about samples the reader had passed).
 fn run_timed(
     a: &EmgArgs,
     cfg: &EmgCfg,
     stage: OutStage,
     header: &Signal,
-    mut next: impl FnMut() -> Result<Option<(Vec<Vec<f64>>, f64)>, IngestError>,
+    feed: impl FnOnce(
+        &mut dyn FnMut(Vec<Vec<f64>>, f64) -> Result<(), RunError>,
+    ) -> Result<(), RunError>
+    + Send,
 ) -> Result<usize, RunError> {
     let mut rate = header.rate_hz;
     if let Some(fs) = a.fs {
@@ -360,19 +385,60 @@ fn run_timed(
     let d = EmgDesign::new(cfg, rate).map_err(|e| emg_error(&a.input, e))?;
     let p = plan(a, cfg, stage, header, &d)?;
     let mut sink = Sink::create(a, &p, &d, rate, true)?;
-    let mut taken = 0usize;
-    while let Some((block, start_s)) = next()? {
-        let n = block.first().map_or(0, Vec::len);
+    let stopped = || {
+        RunError::Ingest(IngestError::file(
+            &a.input,
+            ErrorKind::Other("reading stopped".into()),
+        ))
+    };
+    std::thread::scope(|scope| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<Vec<f64>>, f64)>(2);
+        let producer =
+            scope.spawn(move || feed(&mut |b, start| tx.send((b, start)).map_err(|_| stopped())));
+        let consumed = consume(&mut sink, rx.iter(), rate, header.channels.len());
+        drop(rx);
+        let produced = producer.join().expect("the reading thread panicked");
+        consumed.and(produced)
+    })?;
+    sink.finish()
+}
+
+/// Gather the blocks to at least [`BLOCK`] samples and push them, with
+/// their times, through the sink.
+fn consume(
+    sink: &mut Sink<'_>,
+    blocks: impl Iterator<Item = (Vec<Vec<f64>>, f64)>,
+    rate: f64,
+    channels: usize,
+) -> Result<(), RunError> {
+    let mut gathered: Vec<Vec<f64>> = vec![Vec::new(); channels];
+    let (mut taken, mut start) = (0usize, f64::NAN);
+    let mut flush = |gathered: &mut Vec<Vec<f64>>, start: f64| -> Result<(), RunError> {
+        let n = gathered.first().map_or(0, Vec::len);
         let clock = Signal {
             rate_hz: rate,
-            start_s,
+            start_s: start,
             channels: Vec::new(),
         };
-        sink.t0 = start_s;
-        sink.push(&block, (taken..taken + n).map(|i| clock.time_of(i)))?;
+        sink.t0 = start;
+        sink.push(gathered, (taken..taken + n).map(|i| clock.time_of(i)))?;
         taken += n;
+        gathered.iter_mut().for_each(Vec::clear);
+        Ok(())
+    };
+    for (block, start_s) in blocks {
+        start = start_s;
+        for (g, b) in gathered.iter_mut().zip(block) {
+            g.extend_from_slice(&b);
+        }
+        if gathered.first().map_or(0, Vec::len) >= BLOCK {
+            flush(&mut gathered, start)?;
+        }
     }
-    sink.finish()
+    if gathered.first().is_some_and(|g| !g.is_empty()) {
+        flush(&mut gathered, start)?;
+    }
+    Ok(())
 }
 
 /// A tidy CSV: its time column (when it has one) checked against the grid

@@ -1,5 +1,5 @@
-//! `spinelab emg --stream` (a tidy CSV, a Vicon Nexus CSV or a C3D file
-//! block by block, in bounded memory) against the in-memory command on the
+//! `spinelab emg --stream` (a tidy CSV, a Vicon Nexus CSV, a C3D or an
+//! MCAP file block by block, in bounded memory) against the in-memory command on the
 //! same file: every stage, files longer than two read blocks (so that block
 //! ends fall inside the filter's settling and the RMS window), and the errors
 //! of rows past the first block.
@@ -128,15 +128,23 @@ fn a_bad_row_past_the_first_block_names_its_line_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("TES") && err.contains("60"), "{err}");
-    // a format that is read whole
+    // a format that is read whole (a Delsys export)
+    if let Some(real) = crate::common::real_data() {
+        let delsys = real.join("delsys-namburi/emgworks.csv");
+        let o = emg(&delsys, &out, &["--stream"]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--stream") && err.contains("read whole"),
+            "{err}"
+        );
+    }
+    // an MCAP file without an EMG stream: as in memory
     let mcap = crate::common::root().join("fixtures/mcap/ros2_markers.mcap");
     let o = emg(&mcap, &out, &["--stream"]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("--stream") && err.contains("read whole"),
-        "{err}"
-    );
+    assert!(err.contains("no analog (EMG) channels"), "{err}");
     // nothing half-written, the earlier output as it was
     assert_eq!(
         std::fs::read_to_string(&out).unwrap(),
@@ -267,39 +275,51 @@ fn stream_agrees(input: &Path, d: &Path, extra: &[&str]) -> f64 {
 }
 
 /// A Vicon export longer than two of its read blocks (~4 MB of lines each)
-/// and the same trial as C3D (256 KB blocks of frames): every stage streamed
+/// and the same trial as C3D (4 MB blocks of frames) and as MCAP (blocks of
+/// 1000 samples, decoded in 4 MB batches): every stage streamed
 /// as in memory, times from the first camera frame (frame 7), `--channels`
 /// by component; and the stream's errors: a bad cell past the first block
 /// named by line and column, a last frame cut short, with the earlier output
 /// left as it was.
 #[test]
-fn vicon_and_c3d_stream_as_in_memory() {
+fn vicon_c3d_and_mcap_stream_as_in_memory() {
     let d = dir("formats");
     let (csv, c3d) = (d.join("trial.csv"), d.join("trial.c3d"));
     let frames = 45_000; // 450 000 device rows, ~10 MB: three read blocks
     vicon(&csv, frames, None);
-    let o = Command::new(env!("CARGO_BIN_EXE_spinelab"))
-        .args(["convert"])
-        .arg(&csv)
-        .arg(&c3d)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mcap = d.join("trial.mcap");
+    for target in [&c3d, &mcap] {
+        let o = Command::new(env!("CARGO_BIN_EXE_spinelab"))
+            .args(["convert"])
+            .arg(&csv)
+            .arg(target)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
     let mut worst: f64 = 0.0;
-    let names = [["EMG - LES", "EMG - TES"], ["EMG.LES", "EMG.TES"]];
-    for (input, names) in [&csv, &c3d].into_iter().zip(names) {
+    let names = [
+        ["EMG - LES", "EMG - TES"],
+        ["EMG.LES", "EMG.TES"],
+        ["EMG - LES", "EMG - TES"],
+    ];
+    for (input, names) in [&csv, &c3d, &mcap].into_iter().zip(names) {
         for stage in ["bandpass", "rms"] {
             worst = worst.max(stream_agrees(input, &d, &["--stage", stage]));
         }
         let (h, c) = columns(&d.join("b.csv"));
         assert_eq!(h, ["t", names[0], names[1]]);
-        assert_eq!(c[0][0], 6.0 / 200.0, "frame 7 of a 200 Hz camera");
+        // (MCAP keeps time stamps in ns)
+        assert!(
+            (c[0][0] - 6.0 / 200.0).abs() < 1e-12,
+            "frame 7 of a 200 Hz camera"
+        );
         assert_eq!(c[0].len(), frames * 10);
         worst = worst.max(stream_agrees(input, &d, &["--channels", "TES"]));
         worst = worst.max(stream_agrees(input, &d, &["--fs", "2000"]));
     }
     println!(
-        "--stream vs in memory, Vicon CSV and C3D: largest |difference| {worst:.1e} of the column's RMS"
+        "--stream vs in memory, Vicon CSV, C3D and MCAP: largest |difference| {worst:.1e} of the column's RMS"
     );
 
     let out = d.join("out.csv");

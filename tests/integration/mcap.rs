@@ -813,3 +813,76 @@ fn blocks_and_frames_out_of_time_order_read_as_in_order() {
     }
     std::fs::remove_file(&path).unwrap();
 }
+
+/// Every EMG block of the stream read a block at a time (`emg --stream`),
+/// joined.
+fn streamed(path: &Path) -> Result<Signal, spinelab::ingest::IngestError> {
+    let s = smcap::EmgStream::open(path)?.expect("an EMG stream");
+    let mut h = s.header().clone();
+    s.for_each_block(|b| {
+        for (c, v) in h.channels.iter_mut().zip(b) {
+            c.data.extend(v);
+        }
+        Ok::<(), spinelab::ingest::IngestError>(())
+    })?;
+    Ok(h)
+}
+
+/// The EMG stream read a block at a time gives the whole-file reader's
+/// signal bit for bit (names, units, rate, start), from a file with a
+/// marker stream beside it (blocks of 333 samples) and from one without a
+/// trial record (the origin from the first block); a hole or an overlap is
+/// the whole-file reader's error; blocks out of time order, which the
+/// whole-file reader sorts, are refused with a message that says so.
+#[test]
+fn the_emg_stream_gives_the_whole_file_readers_signal_and_errors() {
+    let (emg, markers) = demo_trial();
+    let written = write_tmp("stream", Some(&emg), Some(&markers), 333);
+    let plain =
+        std::env::temp_dir().join(format!("spinelab-mcap-{}-plain.mcap", std::process::id()));
+    let t = |s: usize| 5_000_000_000 + s as u64 * 500_000;
+    let blocks = [
+        (0, 1000, t(0)),
+        (1000, 2000, t(1000)),
+        (3000, 1000, t(3000)),
+    ];
+    write_emg_blocks(&plain, ::mcap::WriteOptions::new(), &emg, &blocks, "mV");
+    for path in [&written, &plain] {
+        let whole = profile::read(path).unwrap().signal.unwrap();
+        let s = streamed(path).unwrap();
+        assert_eq!((s.rate_hz, s.start_s), (whole.rate_hz, whole.start_s));
+        for (a, b) in whole.channels.iter().zip(&s.channels) {
+            assert_eq!(
+                (&a.name, &a.component, &a.unit),
+                (&b.name, &b.component, &b.unit)
+            );
+            assert!(same_bits(&a.data, &b.data), "{}", a.name);
+        }
+    }
+    std::fs::remove_file(&written).unwrap();
+    // a hole and an overlap: the same error, with the stream's hint
+    for shift in [-0.01, 0.01] {
+        let t1 = ((1.0 + shift) * 1e9) as u64 + 5_000_000_000;
+        write_emg_blocks(
+            &plain,
+            ::mcap::WriteOptions::new(),
+            &emg,
+            &[(0, 2000, t(0)), (2000, 2000, t1)],
+            "V",
+        );
+        let a = profile::read(&plain).unwrap_err().to_string();
+        let b = streamed(&plain).unwrap_err().to_string();
+        assert!(b.starts_with(&a) && b.contains("time order"), "{a}\n{b}");
+    }
+    // out of time order: read whole, refused by the stream
+    let blocks = [
+        (3000, 1000, t(3000)),
+        (0, 1000, t(0)),
+        (1000, 2000, t(1000)),
+    ];
+    write_emg_blocks(&plain, ::mcap::WriteOptions::new(), &emg, &blocks, "V");
+    assert!(profile::read(&plain).is_ok());
+    let e = streamed(&plain).unwrap_err().to_string();
+    assert!(e.contains("time order") && e.contains("overlaps"), "{e}");
+    std::fs::remove_file(&plain).unwrap();
+}

@@ -7,7 +7,7 @@
 //! data runs past the section's declared blocks, as in some real files, has
 //! more of the file read until it parses or the whole-file reader's error is
 //! met); then the data
-//! section is read in blocks of whole frames (~[`super::BLOCK_BYTES`]) and
+//! section is read in blocks of whole frames (~4 MB) and
 //! each block's analog samples are decoded by the whole-file reader's
 //! decoder, with the same offsets, scales and units: the same values, bit
 //! for bit. The points are not decoded.
@@ -22,6 +22,10 @@ use super::{
 };
 use crate::ingest::error::{ErrorKind, IngestError};
 use crate::model::Signal;
+
+/// Bytes of frames read at a time (each decoded in cache-sized parts of
+/// [`BLOCK_BYTES`]).
+const STREAM_BYTES: usize = 16 * BLOCK_BYTES;
 
 /// A C3D file's analog channels, a block of frames at a time.
 #[derive(Debug)]
@@ -127,7 +131,7 @@ impl AnalogStream {
         if left == 0 {
             return Ok(None);
         }
-        let k = (BLOCK_BYTES / self.lay.frame_bytes.max(1)).clamp(1, left);
+        let k = (STREAM_BYTES / self.lay.frame_bytes.max(1)).clamp(1, left);
         self.buf.resize(k * self.lay.frame_bytes, 0);
         self.file
             .read_exact(&mut self.buf)

@@ -274,6 +274,25 @@ pub(super) fn emg_block(b: &[u8]) -> Parsed<RawBlock> {
     Ok(out)
 }
 
+/// An EMG block's `t0_ns` alone: the keys before it are stepped over (the
+/// writer puts it first), the rest of the message is not read.
+pub(super) fn emg_t0(b: &[u8]) -> Parsed<u64> {
+    let mut c = Cursor { b, i: 0 };
+    c.expect(b'{')?;
+    loop {
+        let key = c.key()?;
+        c.expect(b':')?;
+        if key == "t0_ns" {
+            return c.value(&key);
+        }
+        c.skip_value()?;
+        if c.peek() != Some(b',') {
+            return Err("missing field `t0_ns`".into());
+        }
+        c.i += 1;
+    }
+}
+
 /// The fields of a marker frame: frame number, unit, and each marker's
 /// position (`None` for `null`) in the message's order.
 #[derive(Debug, Default, PartialEq)]
@@ -341,6 +360,21 @@ mod tests {
         assert_eq!(b.descriptions.unwrap(), ["d\u{e9}", ""]);
         assert_eq!(b.units, None);
         assert_eq!(b.samples, [vec![1.5, -2e-7], vec![0.1, 3.0]]);
+    }
+
+    #[test]
+    fn the_block_start_alone_wherever_it_stands() {
+        // first (as the writer puts it), after nested values, last; missing
+        let first = br#"{"t0_ns": 5, "samples": [[1]]}"#;
+        let after =
+            br#"{"extra": {"a": [1, "}"]}, "samples": [[1, 2]], "t0_ns" : 1700000000000000000}"#;
+        assert_eq!(emg_t0(first), Ok(5));
+        assert_eq!(emg_t0(after), Ok(1_700_000_000_000_000_000));
+        let whole = br#"{"rate_hz": 2000.0, "unit": "V", "channels": ["A"], "samples": [[0.5]], "t0_ns": 42}"#;
+        assert_eq!(emg_t0(whole), Ok(emg_block(whole).unwrap().t0_ns));
+        assert!(emg_t0(br#"{"rate_hz": 2000}"#).is_err());
+        assert!(emg_t0(br#"{"t0_ns": "x"}"#).is_err());
+        assert!(emg_t0(b"").is_err());
     }
 
     #[test]

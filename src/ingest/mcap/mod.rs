@@ -11,10 +11,13 @@
 //! and distinct schema and channel ids (schemas and channels may be repeated in
 //! the summary section). Unknown topics are listed and skipped by the reader.
 
+mod emg_stream;
 mod json;
 pub mod profile;
 pub mod ros2;
 pub mod scan;
+
+pub use emg_stream::EmgStream;
 
 use std::collections::BTreeMap;
 use std::path::Path;

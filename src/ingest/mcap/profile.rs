@@ -78,14 +78,14 @@ pub struct McapTrial {
 }
 
 /// A decoded EMG block.
-struct EmgBlock {
-    t0_ns: u64,
+pub(super) struct EmgBlock {
+    pub(super) t0_ns: u64,
     rate_hz: f64,
     unit: String,
     channels: Vec<String>,
     /// Per channel, when the block says: (units, file units, descriptions).
     per_channel: PerChannel,
-    samples: Vec<Vec<f64>>,
+    pub(super) samples: Vec<Vec<f64>>,
 }
 
 /// EMG blocks as they arrive: joined into one run while each starts where
@@ -295,7 +295,7 @@ impl MarkerStream {
     }
 }
 
-fn stream_err(path: &Path, topic: &str, time_s: f64, message: String) -> IngestError {
+pub(super) fn stream_err(path: &Path, topic: &str, time_s: f64, message: String) -> IngestError {
     IngestError::file(
         path,
         ErrorKind::McapStream {
@@ -382,7 +382,7 @@ fn stopped(path: &Path) -> IngestError {
 
 /// What [`read_in`] gathers from the records, in file order.
 #[derive(Default)]
-struct Reading {
+pub(super) struct Reading {
     /// Schemas by id.
     schemas: BTreeMap<u16, SchemaDecl>,
     /// Channels by id: role, topic and metadata.
@@ -403,7 +403,7 @@ struct Reading {
 
 impl Reading {
     /// Take in one record.
-    fn record(&mut self, path: &Path, r: Record<'_>) -> Result<(), IngestError> {
+    pub(super) fn record(&mut self, path: &Path, r: Record<'_>) -> Result<(), IngestError> {
         match r {
             Record::Schema { header, data } => remember_schema(&mut self.schemas, header, data),
             Record::Channel(c) => self.channel(path, c)?,
@@ -505,6 +505,32 @@ impl Reading {
         Ok(())
     }
 
+    /// A message of a marker or EMG channel, to decode; `None` for the
+    /// other channels' (skipped).
+    pub(super) fn pending(
+        &self,
+        header: MessageHeader,
+        data: std::borrow::Cow<'_, [u8]>,
+    ) -> Option<Pending> {
+        let (role, topic, _) = self.roles.get(&header.channel_id)?;
+        (*role != Role::Unknown).then(|| Pending {
+            role: *role,
+            topic: topic.clone(),
+            t: header.log_time,
+            data: data.into_owned(),
+        })
+    }
+
+    /// The `spinelab.trial` record's values (empty without one).
+    pub(super) fn metadata(&self) -> &BTreeMap<String, String> {
+        &self.metadata
+    }
+
+    /// The EMG stream's topic (empty without one).
+    pub(super) fn emg_topic(&self) -> &str {
+        &self.emg_topic
+    }
+
     /// Queue a marker or EMG message; decode the queue once it holds [`PENDING_BYTES`].
     fn message(
         &mut self,
@@ -512,19 +538,11 @@ impl Reading {
         header: MessageHeader,
         data: std::borrow::Cow<'_, [u8]>,
     ) -> Result<(), IngestError> {
-        let Some((role, topic, _)) = self.roles.get(&header.channel_id) else {
+        let Some(p) = self.pending(header, data) else {
             return Ok(());
         };
-        if *role == Role::Unknown {
-            return Ok(());
-        }
-        self.pending_bytes += data.len();
-        self.pending.push(Pending {
-            role: *role,
-            topic: topic.clone(),
-            t: header.log_time,
-            data: data.into_owned(),
-        });
+        self.pending_bytes += p.data.len();
+        self.pending.push(p);
         if self.pending_bytes >= PENDING_BYTES {
             apply(
                 path,
@@ -580,6 +598,18 @@ fn time_origin(
     markers: Option<&MarkerStream>,
     emg: &[(u64, EmgBlock)],
 ) -> Result<i128, IngestError> {
+    let m = markers.and_then(MarkerStream::first_time);
+    let e = emg.iter().map(|(t, _)| i128::from(*t)).min();
+    origin_of(path, metadata, m.into_iter().chain(e).min())
+}
+
+/// The trial record's `time_origin_ns`, else `first` (the earliest time
+/// stamp of the streams), else 0.
+pub(super) fn origin_of(
+    path: &Path,
+    metadata: &BTreeMap<String, String>,
+    first: Option<i128>,
+) -> Result<i128, IngestError> {
     Ok(match metadata.get("time_origin_ns") {
         Some(v) => v.trim().parse::<i128>().map_err(|_| {
             IngestError::file(
@@ -589,11 +619,7 @@ fn time_origin(
                 )),
             )
         })?,
-        None => {
-            let m = markers.and_then(MarkerStream::first_time);
-            let e = emg.iter().map(|(t, _)| i128::from(*t)).min();
-            m.into_iter().chain(e).min().unwrap_or(0)
-        }
+        None => first.unwrap_or(0),
     })
 }
 
@@ -616,25 +642,26 @@ pub fn trial_metadata(path: &Path) -> Result<Option<BTreeMap<String, String>>, I
 /// memory held besides the decoded arrays and the current chunk). 4 MB keeps
 /// both cores busy (a batch is ~20 EMG blocks) and the peak of the
 /// benchmark's 10-minute trial at 1.19 times its decoded size (16 MB: 1.46).
-const PENDING_BYTES: usize = 4 << 20;
+pub(super) const PENDING_BYTES: usize = 4 << 20;
 
 /// A message waiting to be decoded.
-struct Pending {
-    role: Role,
+pub(super) struct Pending {
+    pub(super) role: Role,
     topic: String,
-    t: u64,
-    data: Vec<u8>,
+    /// Its log time, ns.
+    pub(super) t: u64,
+    pub(super) data: Vec<u8>,
 }
 
 /// A decoded message.
-enum Decoded {
+pub(super) enum Decoded {
     /// (frame, time, positions in m by marker name)
     Markers(i64, i128, Vec<(String, Option<[f64; 3]>)>),
     Emg(EmgBlock),
 }
 
 /// Decode one message (a pure function: run in parallel).
-fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
+pub(super) fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
     let (topic, t) = (p.topic.as_str(), p.t);
     let bad_msg = |t: u64, e: String| stream_err(path, topic, t as f64 * 1e-9, e);
     match p.role {
@@ -765,7 +792,26 @@ fn assemble_emg(
     origin: i128,
 ) -> Result<Signal, IngestError> {
     blocks.sort_by_key(|(t, _)| *t);
-    let first = &blocks[0].1;
+    let (mut signal, scale) = emg_header(path, topic, &blocks[0].1, origin)?;
+    let at = |t: u64| (i128::from(t) - origin) as f64 * 1e-9;
+    let total: usize = blocks.iter().map(|(_, b)| b.samples[0].len()).sum();
+    check_emg_blocks(path, topic, &blocks, at)?;
+    let data = emg_data(&mut blocks, total, &scale);
+    for (c, d) in signal.channels.iter_mut().zip(data) {
+        c.data = d;
+    }
+    Ok(signal)
+}
+
+/// The EMG signal a stream's first block (in time) describes, without
+/// samples: rate, start on the trial's clock, channels and units; and each
+/// channel's factor to SI.
+pub(super) fn emg_header(
+    path: &Path,
+    topic: &str,
+    first: &EmgBlock,
+    origin: i128,
+) -> Result<(Signal, Vec<f64>), IngestError> {
     let rate = first.rate_hz;
     let at = |t: u64| (i128::from(t) - origin) as f64 * 1e-9;
     if !(rate > 0.0) {
@@ -777,33 +823,30 @@ fn assemble_emg(
         ));
     }
     let units = channel_units(first).map_err(|e| stream_err(path, topic, at(first.t0_ns), e))?;
-    let names = first.channels.clone();
-    let descriptions = first.per_channel.descriptions.clone();
-    let total: usize = blocks.iter().map(|(_, b)| b.samples[0].len()).sum();
-    let start = blocks[0].0;
-    check_emg_blocks(path, topic, &blocks, at)?;
+    let descriptions = &first.per_channel.descriptions;
     let scale: Vec<f64> = units.iter().map(|(k, _)| *k).collect();
-    let data = emg_data(&mut blocks, total, &scale);
-    Ok(Signal {
+    let channels = first
+        .channels
+        .iter()
+        .zip(units)
+        .enumerate()
+        .map(|(c, (name, (_, unit)))| Channel {
+            description: descriptions
+                .as_ref()
+                .map_or_else(String::new, |d| d[c].clone()),
+            // `<device> - <component>` as in Vicon exports
+            component: name.rsplit(" - ").next().unwrap_or(name).to_string(),
+            name: name.clone(),
+            unit,
+            data: Vec::new(),
+        })
+        .collect();
+    let signal = Signal {
         rate_hz: rate,
-        start_s: at(start),
-        channels: names
-            .into_iter()
-            .zip(data)
-            .zip(units)
-            .enumerate()
-            .map(|(c, ((name, data), (_, unit)))| Channel {
-                description: descriptions
-                    .as_ref()
-                    .map_or_else(String::new, |d| d[c].clone()),
-                // `<device> - <component>` as in Vicon exports
-                component: name.rsplit(" - ").next().unwrap_or(&name).to_string(),
-                name,
-                unit,
-                data,
-            })
-            .collect(),
-    })
+        start_s: at(first.t0_ns),
+        channels,
+    };
+    Ok((signal, scale))
 }
 
 /// Per channel of a block: the factor that takes its samples to SI, and the
@@ -852,44 +895,46 @@ fn check_emg_blocks(
     at: impl Fn(u64) -> f64,
 ) -> Result<(), IngestError> {
     let first = &blocks[0].1;
-    let rate = first.rate_hz;
-    let period_ns = 1e9 / rate;
     let start = blocks[0].0;
     let mut done = 0usize;
-    for (t0, b) in blocks {
-        if b.rate_hz != rate
-            || b.channels != first.channels
-            || b.unit != first.unit
-            || b.per_channel != first.per_channel
-        {
-            return Err(stream_err(
-                path,
-                topic,
-                at(*t0),
-                "a block's rate, units, descriptions or channels differ from the first block's"
-                    .into(),
-            ));
-        }
-        // where this block should start: right after the samples so far
-        let expected = start as f64 + done as f64 * period_ns;
-        let off = *t0 as f64 - expected;
-        if off.abs() > 0.5 * period_ns {
-            let what = if off < 0.0 {
-                "overlaps the block before"
-            } else {
-                "leaves a hole after the block before"
-            };
-            return Err(stream_err(
-                path,
-                topic,
-                at(*t0),
-                format!(
-                    "the EMG block {what} by {:.3} samples",
-                    off.abs() / period_ns
-                ),
-            ));
-        }
+    for (_, b) in blocks {
+        follows(first, (start, done), b).map_err(|e| stream_err(path, topic, at(b.t0_ns), e))?;
         done += b.samples[0].len();
+    }
+    Ok(())
+}
+
+/// Whether block `b` has `first`'s header and starts right after the `done`
+/// samples from `start` (within half a sample); else what is wrong.
+pub(super) fn follows(
+    first: &EmgBlock,
+    (start, done): (u64, usize),
+    b: &EmgBlock,
+) -> Result<(), String> {
+    let rate = first.rate_hz;
+    if b.rate_hz != rate
+        || b.channels != first.channels
+        || b.unit != first.unit
+        || b.per_channel != first.per_channel
+    {
+        return Err(
+            "a block's rate, units, descriptions or channels differ from the first block's".into(),
+        );
+    }
+    // where this block should start: right after the samples so far
+    let period_ns = 1e9 / rate;
+    let expected = start as f64 + done as f64 * period_ns;
+    let off = b.t0_ns as f64 - expected;
+    if off.abs() > 0.5 * period_ns {
+        let what = if off < 0.0 {
+            "overlaps the block before"
+        } else {
+            "leaves a hole after the block before"
+        };
+        return Err(format!(
+            "the EMG block {what} by {:.3} samples",
+            off.abs() / period_ns
+        ));
     }
     Ok(())
 }

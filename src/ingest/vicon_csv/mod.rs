@@ -133,18 +133,7 @@ fn read_impl<R: BufRead + Send>(
     let mut lines = LineReader::new(reader);
     let mut sections = Vec::new();
     let mut delim: Option<u8> = None;
-    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
-    while let Some(l) = lines.next_line().map_err(io)? {
-        let line = l.text;
-        let line_no = l.no;
-        if delim.is_none() && is_blank_any(line) {
-            continue;
-        }
-        let d = *delim.get_or_insert_with(|| sniff_delimiter(line));
-        if is_blank(line, d) {
-            continue;
-        }
-        let name_cells = header_cells(line, d);
+    while let Some((name_cells, line_no, d)) = next_section(&mut lines, &mut delim, path)? {
         let section = read_section(&mut lines, path, opts, d, name_cells, line_no, size_hint)?;
         sections.push(section);
     }
@@ -153,6 +142,27 @@ fn read_impl<R: BufRead + Send>(
     }
     check_rates(&sections, path)?;
     Ok(ViconCsv { sections })
+}
+
+/// The next section's first line (blank lines before it skipped): its
+/// cells, its line number and the file's delimiter (sniffed from the
+/// file's first line that is not blank, kept in `delim`); `None` at the end.
+fn next_section<R: BufRead>(
+    lines: &mut LineReader<R>,
+    delim: &mut Option<u8>,
+    path: &Path,
+) -> Result<Option<(Vec<String>, usize, u8)>, IngestError> {
+    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    while let Some(l) = lines.next_line().map_err(io)? {
+        if delim.is_none() && is_blank_any(l.text) {
+            continue;
+        }
+        let d = *delim.get_or_insert_with(|| sniff_delimiter(l.text));
+        if !is_blank(l.text, d) {
+            return Ok(Some((header_cells(l.text, d), l.no, d)));
+        }
+    }
+    Ok(None)
 }
 
 /// Read one section: its five header rows, then its data rows.

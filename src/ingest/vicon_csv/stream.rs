@@ -25,10 +25,10 @@ use std::path::{Path, PathBuf};
 
 use super::{
     FrameCheck, Section, SectionKind, ViconOptions, append_rows, check_sub_frames,
-    column_names_and_factors, section_header, section_to_signal,
+    column_names_and_factors, next_section, section_header, section_to_signal,
 };
 use crate::ingest::error::{ErrorKind, IngestError};
-use crate::ingest::lines::{LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter};
+use crate::ingest::lines::{LineReader, header_cells};
 use crate::ingest::rows;
 use crate::model::Signal;
 
@@ -222,16 +222,7 @@ fn section_heads<R: BufRead + Send>(
     let mut heads = Vec::new();
     let mut delim: Option<u8> = None;
     let mut skip = rows::Block::default();
-    while let Some(l) = lines.next_line().map_err(io(path))? {
-        let (line, no) = (l.text, l.no);
-        if delim.is_none() && is_blank_any(line) {
-            continue;
-        }
-        let d = *delim.get_or_insert_with(|| sniff_delimiter(line));
-        if is_blank(line, d) {
-            continue;
-        }
-        let cells = header_cells(line, d);
+    while let Some((cells, no, d)) = next_section(&mut lines, &mut delim, path)? {
         let (section, _) = section_header(&mut lines, path, opts, d, &cells, no)?;
         heads.push(section);
         // step over the data rows, to the blank line that ends the section

@@ -1,0 +1,209 @@
+//! The EMG stream of an MCAP file (spinelab JSON profile) read a block at a
+//! time, so that a recording of any length is processed in bounded memory
+//! (`spinelab emg --stream`).
+//!
+//! Two streaming passes over the records, each holding one chunk and one
+//! batch of messages at a time:
+//! 1. [`EmgStream::open`] finds the schemas, the channels (refused as the
+//!    whole-file reader refuses them), the `spinelab.trial` record and the
+//!    earliest time stamp of the streams: the time origin, as the whole-file
+//!    reader sets it. Only the EMG blocks' `t0_ns` fields and the ROS 2
+//!    marker stamps are read; the first EMG block is decoded whole, for the
+//!    signal's channels and units.
+//! 2. [`EmgStream::for_each_block`] decodes the EMG blocks in parallel
+//!    batches of ~4 MB and hands them on in file order, each checked to
+//!    follow the one before (same rate, channels and units; starting within
+//!    half a sample of where the last ended).
+//!
+//! The values are those of the whole-file reader, bit for bit (the same
+//! decoder and the same factor to SI). What the stream asks beyond it: the
+//! blocks in time order in the file, as a recorder writes them (the
+//! whole-file reader sorts them first), else an error that says so. What it
+//! does not check: the marker frames (their order and jitter), which the
+//! EMG does not need.
+
+use std::path::{Path, PathBuf};
+
+use ::mcap::records::Record;
+
+use super::profile::{self, Decoded, EmgBlock, Pending, Reading};
+use super::{Role, scan};
+use crate::ingest::error::{ErrorKind, IngestError};
+use crate::model::Signal;
+
+/// An MCAP file's EMG stream after the first pass.
+pub struct EmgStream {
+    path: PathBuf,
+    reading: Reading,
+    /// The first block in the file, without samples.
+    first: EmgBlock,
+    origin: i128,
+    header: Signal,
+    scale: Vec<f64>,
+}
+
+impl std::fmt::Debug for EmgStream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EmgStream")
+            .field("path", &self.path)
+            .field("origin", &self.origin)
+            .field("header", &self.header)
+            .finish_non_exhaustive()
+    }
+}
+
+/// What the first pass finds of the messages.
+#[derive(Default)]
+struct Survey {
+    first_ns: Option<i128>,
+    first_emg: Option<EmgBlock>,
+}
+
+impl Survey {
+    fn time(&mut self, t: i128) {
+        self.first_ns = Some(self.first_ns.map_or(t, |f| f.min(t)));
+    }
+
+    /// A message of a marker or EMG channel: its time stamp.
+    fn message(&mut self, path: &Path, p: Pending) -> Result<(), IngestError> {
+        match p.role {
+            Role::Markers => self.time(i128::from(p.t)),
+            Role::Emg if self.first_emg.is_some() => match super::json::emg_t0(&p.data) {
+                Ok(t0) => self.time(i128::from(t0)),
+                // the full decoder names what is wrong, as in memory
+                Err(_) => return profile::decode(path, &p).map(|_| ()),
+            },
+            _ => match profile::decode(path, &p)? {
+                Decoded::Markers(_, t, _) => self.time(t),
+                Decoded::Emg(mut b) => {
+                    self.time(i128::from(b.t0_ns));
+                    b.samples.iter_mut().for_each(Vec::clear);
+                    self.first_emg = Some(b);
+                }
+            },
+        }
+        Ok(())
+    }
+}
+
+impl EmgStream {
+    /// The first pass over `path`; `None` when it has no EMG stream.
+    pub fn open(path: &Path) -> Result<Option<EmgStream>, IngestError> {
+        let mut reading = Reading::default();
+        let mut survey = Survey::default();
+        scan::for_each_record(path, |r| match r {
+            Record::Message { header, data } => match reading.pending(header, data) {
+                Some(p) => survey.message(path, p),
+                None => Ok(()),
+            },
+            other => reading.record(path, other),
+        })?;
+        let Some(first) = survey.first_emg else {
+            return Ok(None);
+        };
+        let origin = profile::origin_of(path, reading.metadata(), survey.first_ns)?;
+        let (header, scale) = profile::emg_header(path, reading.emg_topic(), &first, origin)?;
+        Ok(Some(EmgStream {
+            path: path.to_path_buf(),
+            reading,
+            first,
+            origin,
+            header,
+            scale,
+        }))
+    }
+
+    /// The channels without samples, their rate and start time.
+    pub fn header(&self) -> &Signal {
+        &self.header
+    }
+
+    /// The second pass: `f` gets every block's samples per channel, SI, in
+    /// time order. An error of `f` stops the pass and is returned.
+    pub fn for_each_block<E: From<IngestError>>(
+        &self,
+        mut f: impl FnMut(Vec<Vec<f64>>) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let path = self.path.as_path();
+        let mut done = 0usize;
+        let mut batch: Vec<Pending> = Vec::new();
+        let mut bytes = 0usize;
+        let mut failed: Option<E> = None;
+        let mut take = |batch: Vec<Pending>, failed: &mut Option<E>| -> Result<(), IngestError> {
+            for b in self.decode(batch)? {
+                self.check(&b, done)?;
+                done += b.samples.first().map_or(0, Vec::len);
+                if let Err(e) = f(self.scaled(b)) {
+                    *failed = Some(e);
+                    return Err(IngestError::file(path, ErrorKind::Other("stopped".into())));
+                }
+            }
+            Ok(())
+        };
+        let scanned = scan::for_each_record(path, |r| {
+            let Record::Message { header, data } = r else {
+                return Ok(());
+            };
+            let Some(p) = self
+                .reading
+                .pending(header, data)
+                .filter(|p| p.role == Role::Emg)
+            else {
+                return Ok(());
+            };
+            bytes += p.data.len();
+            batch.push(p);
+            if bytes >= profile::PENDING_BYTES {
+                bytes = 0;
+                take(std::mem::take(&mut batch), &mut failed)?;
+            }
+            Ok(())
+        })
+        .and_then(|_| take(batch, &mut failed));
+        match (failed, scanned) {
+            (Some(e), _) => Err(e),
+            (None, r) => r.map_err(E::from),
+        }
+    }
+
+    /// Decode a batch of EMG messages in parallel, in file order.
+    fn decode(&self, batch: Vec<Pending>) -> Result<Vec<EmgBlock>, IngestError> {
+        use rayon::prelude::*;
+        let decoded: Vec<Result<Decoded, IngestError>> = batch
+            .par_iter()
+            .map(|p| profile::decode(&self.path, p))
+            .collect();
+        decoded
+            .into_iter()
+            .map(|d| match d? {
+                Decoded::Emg(b) => Ok(b),
+                Decoded::Markers(..) => unreachable!("only EMG messages are queued"),
+            })
+            .collect()
+    }
+
+    /// A block that does not follow the last is an error at its time.
+    fn check(&self, b: &EmgBlock, done: usize) -> Result<(), IngestError> {
+        let start = self.first.t0_ns;
+        profile::follows(&self.first, (start, done), b).map_err(|e| {
+            let time_s = (i128::from(b.t0_ns) - self.origin) as f64 * 1e-9;
+            let message =
+                format!("{e} (--stream reads the blocks in file order, which must be time order)");
+            profile::stream_err(&self.path, self.reading.emg_topic(), time_s, message)
+        })
+    }
+
+    /// A block's samples, each channel times its factor to SI.
+    fn scaled(&self, b: EmgBlock) -> Vec<Vec<f64>> {
+        b.samples
+            .into_iter()
+            .zip(&self.scale)
+            .map(|(mut d, &k)| {
+                if k != 1.0 {
+                    d.iter_mut().for_each(|v| *v *= k);
+                }
+                d
+            })
+            .collect()
+    }
+}
