@@ -23,6 +23,8 @@ def functions(path):
         depth, started, j = 0, False, i
         while j < len(lines):
             code = re.sub(r'"(\\.|[^"\\])*"', '""', lines[j].split("//")[0])
+            # char literals (`b'{'`) are not braces either
+            code = re.sub(r"'(\\.|[^'\\])'", "''", code)
             depth += code.count("{") - code.count("}")
             started = started or "{" in code
             if started and depth <= 0:

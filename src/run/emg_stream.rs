@@ -311,8 +311,8 @@ impl<'a> Sink<'a> {
     }
 }
 
-/// Runs the command as a stream on a tidy CSV, a Vicon Nexus CSV or a C3D
-/// file; returns the rows written.
+/// Runs the command as a stream on a tidy CSV, a Vicon Nexus CSV, a C3D or
+/// an MCAP file; returns the rows written.
 pub fn run(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError> {
     use crate::ingest::{Format, c3d, mcap, vicon_csv};
     match crate::ingest::detect(&a.input)? {
