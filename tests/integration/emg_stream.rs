@@ -318,6 +318,15 @@ fn vicon_c3d_and_mcap_stream_as_in_memory() {
         worst = worst.max(stream_agrees(input, &d, &["--channels", "TES"]));
         worst = worst.max(stream_agrees(input, &d, &["--fs", "2000"]));
     }
+    // real files: a Nexus export and its C3D (38 analog channels, force
+    // plates among them)
+    if let Some(real) = crate::common::real_data() {
+        for f in ["pyomeca/analogs.csv", "pyomeca/markers_analogs.c3d"] {
+            for stage in ["bandpass", "rms"] {
+                worst = worst.max(stream_agrees(&real.join(f), &d, &["--stage", stage]));
+            }
+        }
+    }
     println!(
         "--stream vs in memory, Vicon CSV, C3D and MCAP: largest |difference| {worst:.1e} of the column's RMS"
     );
