@@ -289,6 +289,23 @@ fn write_emg_blocks(
     blocks: &[(usize, usize, u64)],
     unit: &str,
 ) {
+    write_emg_blocks_between(path, opts, emg, blocks, unit, [None, None]);
+}
+
+/// [`write_emg_blocks`] with a `spinelab.trial` record of `time_origin_ns`
+/// before the messages and one after them (each when given).
+fn write_emg_blocks_between(
+    path: &Path,
+    opts: ::mcap::WriteOptions,
+    emg: &Signal,
+    blocks: &[(usize, usize, u64)],
+    unit: &str,
+    origins: [Option<u64>; 2],
+) {
+    let trial = |origin: u64| ::mcap::records::Metadata {
+        name: profile::TRIAL_METADATA.into(),
+        metadata: BTreeMap::from([("time_origin_ns".to_string(), origin.to_string())]),
+    };
     let mut w = opts
         .create(std::io::BufWriter::new(
             std::fs::File::create(path).unwrap(),
@@ -300,6 +317,9 @@ fn write_emg_blocks(
     let ch = w
         .add_channel(schema, "/emg", "json", &BTreeMap::new())
         .unwrap();
+    if let Some(o) = origins[0] {
+        w.write_metadata(&trial(o)).unwrap();
+    }
     for (k, &(start, len, t0)) in blocks.iter().enumerate() {
         let samples: Vec<&[f64]> = emg
             .channels
@@ -315,6 +335,9 @@ fn write_emg_blocks(
         };
         w.write_to_known_channel(&h, &serde_json::to_vec(&body).unwrap())
             .unwrap();
+    }
+    if let Some(o) = origins[1] {
+        w.write_metadata(&trial(o)).unwrap();
     }
     w.finish().unwrap();
 }
@@ -884,5 +907,29 @@ fn the_emg_stream_gives_the_whole_file_readers_signal_and_errors() {
     assert!(profile::read(&plain).is_ok());
     let e = streamed(&plain).unwrap_err().to_string();
     assert!(e.contains("time order") && e.contains("overlaps"), "{e}");
+    // the trial record before the messages (the first pass ends at the
+    // first block), alone or moved by a second one after them (the whole
+    // reader takes the last)
+    let blocks = [(0, 2000, t(0)), (2000, 2000, t(2000))];
+    let o = ::mcap::WriteOptions::new();
+    write_emg_blocks_between(
+        &plain,
+        o.clone(),
+        &emg,
+        &blocks,
+        "V",
+        [Some(4_000_000_000), None],
+    );
+    let (a, b) = (
+        profile::read(&plain).unwrap().signal.unwrap(),
+        streamed(&plain).unwrap(),
+    );
+    assert_eq!((a.start_s, b.start_s), (1.0, 1.0));
+    assert!(same_bits(&a.channels[2].data, &b.channels[2].data));
+    let later = [Some(4_000_000_000), Some(3_000_000_000)];
+    write_emg_blocks_between(&plain, o, &emg, &blocks, "V", later);
+    assert_eq!(profile::read(&plain).unwrap().signal.unwrap().start_s, 2.0);
+    let e = streamed(&plain).unwrap_err().to_string();
+    assert!(e.contains("moves the time origin"), "{e}");
     std::fs::remove_file(&plain).unwrap();
 }

@@ -4,16 +4,19 @@
 //!
 //! Two streaming passes over the records, each holding one chunk and one
 //! batch of messages at a time:
-//! 1. [`EmgStream::open`] finds the schemas, the channels (refused as the
-//!    whole-file reader refuses them), the `spinelab.trial` record and the
-//!    earliest time stamp of the streams: the time origin, as the whole-file
-//!    reader sets it. Only the EMG blocks' `t0_ns` fields and the ROS 2
-//!    marker stamps are read; the first EMG block is decoded whole, for the
-//!    signal's channels and units.
-//! 2. [`EmgStream::for_each_block`] decodes the EMG blocks in parallel
-//!    batches of ~4 MB and hands them on in file order, each checked to
-//!    follow the one before (same rate, channels and units; starting within
-//!    half a sample of where the last ended).
+//! 1. [`EmgStream::open`] finds the time origin as the whole-file reader
+//!    sets it: the `spinelab.trial` record's `time_origin_ns`, else the
+//!    earliest time stamp of the streams (only the EMG blocks' `t0_ns`
+//!    fields and the ROS 2 marker stamps are read for it); and the first
+//!    EMG block, decoded whole, for the signal's channels and units. With
+//!    the trial record before the messages, as spinelab writes it, the pass
+//!    ends at the first EMG block; else it reads the whole file.
+//! 2. [`EmgStream::for_each_block`] takes in the schemas and channels again
+//!    (refused as the whole-file reader refuses them), decodes the EMG blocks
+//!    in parallel batches of ~4 MB and hands them on in file order, each
+//!    checked to follow the one before (same rate, channels and units;
+//!    starting within half a sample of where the last ended). A later trial
+//!    record that moves the origin is an error at the end.
 //!
 //! The values are those of the whole-file reader, bit for bit (the same
 //! decoder and the same factor to SI). What the stream asks beyond it: the
@@ -34,7 +37,8 @@ use crate::model::Signal;
 /// An MCAP file's EMG stream after the first pass.
 pub struct EmgStream {
     path: PathBuf,
-    reading: Reading,
+    /// The EMG stream's topic.
+    topic: String,
     /// The first block in the file, without samples.
     first: EmgBlock,
     origin: i128,
@@ -51,6 +55,9 @@ impl std::fmt::Debug for EmgStream {
             .finish_non_exhaustive()
     }
 }
+
+/// How the first pass stops once it knows enough (never shown).
+const SURVEYED: &str = "surveyed";
 
 /// What the first pass finds of the messages.
 #[derive(Default)]
@@ -87,17 +94,33 @@ impl Survey {
 }
 
 impl EmgStream {
-    /// The first pass over `path`; `None` when it has no EMG stream.
+    /// The first pass over `path`; `None` when it has no EMG stream. It ends
+    /// early once the trial record has given the time origin and the first
+    /// EMG block has been read (the order spinelab writes).
     pub fn open(path: &Path) -> Result<Option<EmgStream>, IngestError> {
         let mut reading = Reading::default();
         let mut survey = Survey::default();
-        scan::for_each_record(path, |r| match r {
-            Record::Message { header, data } => match reading.pending(header, data) {
-                Some(p) => survey.message(path, p),
-                None => Ok(()),
-            },
-            other => reading.record(path, other),
-        })?;
+        let enough = |r: &Reading, s: &Survey| {
+            s.first_emg.is_some() && r.metadata().contains_key("time_origin_ns")
+        };
+        let scanned = scan::for_each_record(path, |r| {
+            match r {
+                Record::Message { header, data } => {
+                    if let Some(p) = reading.pending(header, data) {
+                        survey.message(path, p)?;
+                    }
+                }
+                other => reading.record(path, other)?,
+            }
+            if enough(&reading, &survey) {
+                return Err(IngestError::file(path, ErrorKind::Other(SURVEYED.into())));
+            }
+            Ok(())
+        });
+        match scanned {
+            Err(e) if !enough(&reading, &survey) => return Err(e),
+            _ => {}
+        }
         let Some(first) = survey.first_emg else {
             return Ok(None);
         };
@@ -105,7 +128,7 @@ impl EmgStream {
         let (header, scale) = profile::emg_header(path, reading.emg_topic(), &first, origin)?;
         Ok(Some(EmgStream {
             path: path.to_path_buf(),
-            reading,
+            topic: reading.emg_topic().to_string(),
             first,
             origin,
             header,
@@ -140,12 +163,14 @@ impl EmgStream {
             }
             Ok(())
         };
+        // the records are taken in again (the first pass may have stopped
+        // early): every channel checked, every trial record seen
+        let mut reading = Reading::default();
         let scanned = scan::for_each_record(path, |r| {
             let Record::Message { header, data } = r else {
-                return Ok(());
+                return reading.record(path, r);
             };
-            let Some(p) = self
-                .reading
+            let Some(p) = reading
                 .pending(header, data)
                 .filter(|p| p.role == Role::Emg)
             else {
@@ -159,11 +184,31 @@ impl EmgStream {
             }
             Ok(())
         })
-        .and_then(|_| take(batch, &mut failed));
+        .and_then(|_| take(batch, &mut failed))
+        .and_then(|_| self.same_origin(&reading));
         match (failed, scanned) {
             (Some(e), _) => Err(e),
             (None, r) => r.map_err(E::from),
         }
+    }
+
+    /// The time origin of the whole file is the one the first pass took (a
+    /// second trial record further on would move it; then the rows' times
+    /// written are wrong, and this is the error).
+    fn same_origin(&self, whole: &Reading) -> Result<(), IngestError> {
+        if !whole.metadata().contains_key("time_origin_ns") {
+            return Ok(());
+        }
+        let origin = profile::origin_of(&self.path, whole.metadata(), None)?;
+        if origin == self.origin {
+            return Ok(());
+        }
+        let why = format!(
+            "a later `{}` record moves the time origin from {} to {origin} ns: read the file without --stream",
+            profile::TRIAL_METADATA,
+            self.origin
+        );
+        Err(IngestError::file(&self.path, ErrorKind::Other(why)))
     }
 
     /// Decode a batch of EMG messages in parallel, in file order.
@@ -189,7 +234,7 @@ impl EmgStream {
             let time_s = (i128::from(b.t0_ns) - self.origin) as f64 * 1e-9;
             let message =
                 format!("{e} (--stream reads the blocks in file order, which must be time order)");
-            profile::stream_err(&self.path, self.reading.emg_topic(), time_s, message)
+            profile::stream_err(&self.path, &self.topic, time_s, message)
         })
     }
 

@@ -1170,7 +1170,8 @@ fn duplicate_marker(m: &Markers) -> Option<WriteError> {
 }
 
 /// Write a trial in the JSON profile: chunked, zstd, with summary and message
-/// indexes. Times are `WRITER_ORIGIN_NS + t`. Markers that share a name are
+/// indexes; the `spinelab.trial` record before the messages. Times are
+/// `WRITER_ORIGIN_NS + t`. Markers that share a name are
 /// refused ([`WriteError::DuplicateMarker`]) before anything is written.
 pub fn write<W: Write + Seek>(
     w: W,
@@ -1186,6 +1187,14 @@ pub fn write<W: Write + Seek>(
         .profile("spinelab")
         .library(concat!("spinelab ", env!("CARGO_PKG_VERSION")))
         .create(w)?;
+    // the trial record first: a reader that streams the file then knows the
+    // time origin before the first message
+    let mut trial = meta.trial.clone();
+    trial.insert("time_origin_ns".into(), WRITER_ORIGIN_NS.to_string());
+    out.write_metadata(&Metadata {
+        name: TRIAL_METADATA.into(),
+        metadata: trial,
+    })?;
     let mut buf: Vec<u8> = Vec::new();
     if let Some(m) = markers {
         write_markers(&mut out, m, &mut buf)?;
@@ -1193,12 +1202,6 @@ pub fn write<W: Write + Seek>(
     if let Some(s) = signal {
         write_emg(&mut out, s, meta.block.max(1), &mut buf)?;
     }
-    let mut trial = meta.trial.clone();
-    trial.insert("time_origin_ns".into(), WRITER_ORIGIN_NS.to_string());
-    out.write_metadata(&Metadata {
-        name: TRIAL_METADATA.into(),
-        metadata: trial,
-    })?;
     out.finish()?;
     Ok(())
 }
