@@ -18,7 +18,9 @@
 //!    2000 Hz × 10 min, 1 h and 2 h as a tidy CSV with a time column, as a
 //!    Vicon Nexus export, and as C3D and MCAP (converted from the export), `--stream`
 //!    and (10 min only) in memory, each once in a fresh child process: wall
-//!    time and peak resident memory (VmHWM).
+//!    time and peak resident memory (VmHWM). Then `spinelab convert` of the
+//!    tidy CSV (analog channels only) to MCAP, `--stream` and (10 min) in
+//!    memory, timed the same way.
 //!
 //! Each is timed as the best of a few repetitions; the result is printed as
 //! `name seconds` lines.
@@ -311,19 +313,43 @@ fn stream_bench(dir: &Path) {
         ];
         for (format, input) in inputs {
             for &(mode, stream) in modes {
-                stream_child(dir, input, stream, &format!("emg_{mode}_{format}{label}"));
+                let key = format!("emg_{mode}_{format}{label}");
+                child(dir, input, stream, ("SPINELAB_BENCH_EMG", &key));
             }
+        }
+        for &(mode, stream) in modes {
+            let key = format!("convert_{mode}_tidy_{label}");
+            child(dir, &tidy, stream, ("SPINELAB_BENCH_CONVERT", &key));
         }
     }
 }
 
-/// One run of `spinelab emg` in a fresh child process: its `_s`, `_peak_mb`
-/// and `_file_mb` lines.
-fn stream_child(dir: &Path, input: &Path, stream: bool, key: &str) {
+/// Child mode of the `stream` benchmark: `spinelab convert` of `path` to
+/// MCAP once, then the wall time and the peak memory (kB).
+fn convert_child(path: &str, stream: bool, out: &Path) {
+    let (input, cfg) = (Path::new(path), spinelab::ingest::IngestCfg::default());
+    let t = Instant::now();
+    if stream {
+        spinelab::run::convert::convert_stream(input, out, &cfg, true).unwrap();
+    } else {
+        spinelab::run::convert::convert(input, out, &cfg, true).unwrap();
+    }
+    println!("{} {}", t.elapsed().as_secs_f64(), peak_kb());
+}
+
+/// One run of the child mode `mode` (`SPINELAB_BENCH_EMG` or
+/// `SPINELAB_BENCH_CONVERT`) on `input` in a fresh process: its `_s`,
+/// `_peak_mb` and `_file_mb` lines under `key`.
+fn child(dir: &Path, input: &Path, stream: bool, (mode, key): (&str, &str)) {
+    let out_name = if mode == "SPINELAB_BENCH_EMG" {
+        "emg_out.csv"
+    } else {
+        "convert_out.mcap"
+    };
     let out = std::process::Command::new(std::env::current_exe().unwrap())
-        .env("SPINELAB_BENCH_EMG", input)
+        .env(mode, input)
         .env("SPINELAB_BENCH_EMG_STREAM", if stream { "1" } else { "0" })
-        .env("SPINELAB_BENCH_EMG_OUT", dir.join("emg_out.csv"))
+        .env("SPINELAB_BENCH_EMG_OUT", dir.join(out_name))
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
@@ -346,6 +372,12 @@ fn main() {
         let stream = std::env::var("SPINELAB_BENCH_EMG_STREAM").as_deref() == Ok("1");
         let out = PathBuf::from(std::env::var("SPINELAB_BENCH_EMG_OUT").unwrap());
         emg_child(&path, stream, &out);
+        return;
+    }
+    if let Ok(path) = std::env::var("SPINELAB_BENCH_CONVERT") {
+        let stream = std::env::var("SPINELAB_BENCH_EMG_STREAM").as_deref() == Ok("1");
+        let out = PathBuf::from(std::env::var("SPINELAB_BENCH_EMG_OUT").unwrap());
+        convert_child(&path, stream, &out);
         return;
     }
     // child mode of the `mcap` benchmark: read one file, report the peak memory

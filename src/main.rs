@@ -97,6 +97,12 @@ enum Command {
         /// Replace OUTPUT if it exists.
         #[arg(long)]
         force: bool,
+        /// Read and write a block at a time, in memory bounded whatever the
+        /// recording's length: the analog channels only (a file that also
+        /// holds markers is refused); the same bytes as without --stream.
+        /// Tidy CSV, Vicon Nexus CSV, C3D and MCAP inputs (not Delsys).
+        #[arg(long)]
+        stream: bool,
     },
     /// Write a synthetic study with known truth (truth.json).
     Synth(SynthArgs),
@@ -303,7 +309,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             output,
             keep_prefix,
             force,
-        } => cmd_convert(&input, &output, keep_prefix, force),
+            stream,
+        } => cmd_convert(&input, &output, keep_prefix, force, stream),
         Command::Synth(a) => cmd_synth(a),
         Command::Demo {
             dir,
@@ -451,8 +458,19 @@ fn cmd_inspect(file: &Path, json: bool, keep_prefix: bool) -> anyhow::Result<()>
     Ok(())
 }
 
-fn cmd_convert(input: &Path, output: &Path, keep_prefix: bool, force: bool) -> anyhow::Result<()> {
-    let c = run::convert::convert(input, output, &ingest_cfg(keep_prefix), force)?;
+fn cmd_convert(
+    input: &Path,
+    output: &Path,
+    keep_prefix: bool,
+    force: bool,
+    stream: bool,
+) -> anyhow::Result<()> {
+    let cfg = ingest_cfg(keep_prefix);
+    let c = if stream {
+        run::convert::convert_stream(input, output, &cfg, force)?
+    } else {
+        run::convert::convert(input, output, &cfg, force)?
+    };
     let part = |what: &str, p: Option<(usize, usize)>, unit: &str| {
         p.map(|(n, k)| format!("{n} {what} x {k} {unit}"))
     };

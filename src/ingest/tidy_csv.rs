@@ -208,6 +208,12 @@ impl<R: BufRead> TidyStream<R> {
         (&self.layout.channel_names, &self.layout.channel_units)
     }
 
+    /// The markers' names (of the `_x/_y/_z` columns), which the stream
+    /// reads but does not give ([`TidyBlock`] holds the channels only).
+    pub fn marker_names(&self) -> &[String] {
+        &self.layout.marker_names
+    }
+
     /// Whether the file has a time column, and its 1-based column.
     pub fn time_column(&self) -> Option<usize> {
         let j = self

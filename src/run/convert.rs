@@ -1,16 +1,18 @@
 //! `spinelab convert IN OUT.mcap|OUT.c3d`: any trial spinelab reads, written as
 //! the spinelab JSON profile of MCAP (`ingest::mcap::profile`) or as C3D
 //! (`ingest::c3d::write`), and the same conversions for a synthetic study's
-//! files (`synth --format mcap|c3d`).
+//! files (`synth --format mcap|c3d`). `convert --stream` ([`convert_stream`])
+//! writes the analog channels of a recording of any length.
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
-use super::{RunError, write_atomic};
+use super::{RunError, sources, write_atomic};
 use crate::ingest::IngestCfg;
-use crate::ingest::c3d::write as c3d_write;
-use crate::ingest::mcap::profile::{self, WriteMeta};
+use crate::ingest::c3d::write::{self as c3d_write, AnalogWriter};
+use crate::ingest::mcap::profile;
+use crate::ingest::mcap::write::{self as mcap_write, EmgWriter, WriteMeta};
 use crate::ingest::session;
 use crate::ingest::vicon_csv::{self, ViconOptions};
 use crate::ingest::{self, ErrorKind, IngestError};
@@ -34,13 +36,13 @@ pub fn to_mcap(
     signal: Option<&Signal>,
     markers: Option<&Markers>,
     trial: BTreeMap<String, String>,
-) -> Result<Vec<u8>, profile::WriteError> {
+) -> Result<Vec<u8>, mcap_write::WriteError> {
     let mut out = Cursor::new(Vec::new());
     let meta = WriteMeta {
         trial,
         block: EMG_BLOCK,
     };
-    profile::write(&mut out, signal, markers, &meta)?;
+    mcap_write::write(&mut out, signal, markers, &meta)?;
     Ok(out.into_inner())
 }
 
@@ -109,10 +111,7 @@ pub fn convert(
     super::files::check_output_file(output, Some(input), force)?;
     refuse_several_rates(input)?;
     let (signal, markers) = ingest::read_parts(input, cfg)?;
-    let source = input
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let source = source_name(input);
     let bytes = if target == Target::C3d {
         c3d_write::to_c3d(signal.as_ref(), markers.as_ref()).map_err(|e| {
             RunError::Ingest(IngestError::file(
@@ -138,6 +137,114 @@ pub fn convert(
         emg: signal.map(|s| (s.channels.len(), s.len())),
         markers: markers.map(|m| (m.names.len(), m.frames())),
     })
+}
+
+/// [`convert`] a block at a time, for recordings of any length: the analog
+/// channels of a tidy CSV, a Vicon Nexus CSV, a C3D or an MCAP file
+/// ([`super::sources`]) written as MCAP ([`EmgWriter`]) or C3D
+/// ([`AnalogWriter`]) in memory bounded by a block (and the MCAP chunk),
+/// the file the same bytes as [`convert`] writes for the same channels. A
+/// file that also holds markers is refused (the stream reads the analog
+/// channels only; [`convert`] keeps both). The output is staged beside its
+/// name and renamed over it at the end; an error removes it.
+pub fn convert_stream(
+    input: &Path,
+    output: &Path,
+    cfg: &IngestCfg,
+    force: bool,
+) -> Result<Converted, RunError> {
+    let target = Target::of(output)?;
+    super::files::check_output_file(output, Some(input), force)?;
+    let tidy = ingest::tidy_options(cfg, None);
+    let source = sources::open(input, &tidy, sources::Others::Refuse)?;
+    let (header, feed) = (source.header, source.feed);
+    let meta = WriteMeta {
+        trial: BTreeMap::from([("source".to_string(), source_name(input))]),
+        block: EMG_BLOCK,
+    };
+    let mut staged = super::files::Staged::create(output)?;
+    let at = (input, output);
+    // the start is the first block's (a Vicon export's comes with its rows)
+    let samples = sources::pipe(input, feed, |blocks| {
+        let first = blocks.next();
+        let start_s = first.as_ref().map_or(header.start_s, |b| b.1);
+        let h = Signal {
+            start_s,
+            ..header.clone()
+        };
+        let out = staged.file();
+        let mut w = match target {
+            Target::Mcap => Blocks::Mcap(Box::new(
+                EmgWriter::create(out, &h, &meta).map_err(mcap_err(at))?,
+            )),
+            Target::C3d => Blocks::C3d(AnalogWriter::create(out, &h).map_err(c3d_err(at))?),
+        };
+        for (b, _) in first.into_iter().chain(blocks) {
+            w.push(&b, at)?;
+        }
+        w.finish(at)
+    })?;
+    staged.commit()?;
+    Ok(Converted {
+        emg: Some((header.channels.len(), samples)),
+        markers: None,
+    })
+}
+
+/// The streamed output's writer.
+enum Blocks<W: std::io::Write + std::io::Seek> {
+    Mcap(Box<EmgWriter<W>>),
+    C3d(AnalogWriter<W>),
+}
+
+/// The input and output paths, for errors.
+type At<'a> = (&'a Path, &'a Path);
+
+impl<W: std::io::Write + std::io::Seek> Blocks<W> {
+    fn push(&mut self, b: &[Vec<f64>], at: At<'_>) -> Result<(), RunError> {
+        match self {
+            Blocks::Mcap(w) => w.push(b).map_err(mcap_err(at)),
+            Blocks::C3d(w) => w.push(b).map_err(c3d_err(at)),
+        }
+    }
+
+    /// The samples written per channel.
+    fn finish(self, at: At<'_>) -> Result<usize, RunError> {
+        match self {
+            Blocks::Mcap(w) => w.finish().map_err(mcap_err(at)),
+            Blocks::C3d(w) => w.finish().map_err(c3d_err(at)),
+        }
+    }
+}
+
+/// A writer's error: the output's when it failed, else what the format
+/// cannot hold, on the input (as [`convert`] names it).
+fn mcap_err((input, output): At<'_>) -> impl Fn(mcap_write::WriteError) -> RunError + '_ {
+    move |e| match e {
+        mcap_write::WriteError::Mcap(::mcap::McapError::Io(source)) => RunError::Io {
+            path: output.to_path_buf(),
+            source,
+        },
+        e => other(input, format!("as MCAP: {e}")),
+    }
+}
+
+fn c3d_err((input, output): At<'_>) -> impl Fn(c3d_write::StreamError) -> RunError + '_ {
+    move |e| match e {
+        c3d_write::StreamError::Io(source) => RunError::Io {
+            path: output.to_path_buf(),
+            source,
+        },
+        c3d_write::StreamError::Format(e) => other(input, format!("as C3D: {e}")),
+    }
+}
+
+/// The input's file name, for the trial record's `source`.
+fn source_name(input: &Path) -> String {
+    input
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// A synthetic study's files with every Vicon CSV trial turned into MCAP

@@ -24,11 +24,10 @@
 //! and leaves any earlier output as it was.
 
 use std::collections::VecDeque;
-use std::io::Write;
-use std::path::{Path, PathBuf};
 
-use super::RunError;
-use super::emg_tool::{EmgArgs, OutStage, check_rate, emg_error, no_analog, picked, references};
+use super::emg_tool::{EmgArgs, OutStage, check_rate, emg_error, picked, references};
+use super::files::Staged;
+use super::{RunError, sources};
 use crate::emg::{EmgCfg, EmgDesign, EmgError, EnvelopeDesign};
 use crate::format::{field, push_num};
 use crate::ingest::tidy_csv::{self, TidyOptions, TidyStream};
@@ -39,64 +38,8 @@ use crate::signal::stream::{StreamOutput, ZeroPhaseStream};
 /// Rows read per block.
 pub const BLOCK: usize = 1 << 16;
 
-/// A temporary output beside `path`, renamed over it by [`Staged::commit`],
-/// removed when dropped uncommitted.
-struct Staged {
-    path: PathBuf,
-    tmp: PathBuf,
-    file: Option<std::io::BufWriter<std::fs::File>>,
-}
-
-impl Staged {
-    fn create(path: &Path) -> Result<Staged, RunError> {
-        let io = |source| RunError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent).map_err(io)?;
-        }
-        let tmp = super::files::staging_path(path);
-        let file = std::fs::File::create(&tmp).map_err(io)?;
-        Ok(Staged {
-            path: path.to_path_buf(),
-            tmp,
-            file: Some(std::io::BufWriter::with_capacity(1 << 20, file)),
-        })
-    }
-
-    fn write(&mut self, text: &str) -> Result<(), RunError> {
-        let f = self.file.as_mut().expect("open until committed");
-        f.write_all(text.as_bytes()).map_err(|source| RunError::Io {
-            path: self.path.clone(),
-            source,
-        })
-    }
-
-    fn commit(mut self) -> Result<(), RunError> {
-        let io = |source| RunError::Io {
-            path: self.path.clone(),
-            source,
-        };
-        let f = self.file.take().expect("open until committed");
-        f.into_inner()
-            .map_err(|e| io(e.into_error()))?
-            .sync_all()
-            .map_err(io)?;
-        std::fs::rename(&self.tmp, &self.path).map_err(io)
-    }
-}
-
-impl Drop for Staged {
-    fn drop(&mut self) {
-        if self.file.is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
-}
-
 /// The header's channels as a signal without samples (for `--channels`).
-fn header_signal(names: &[String], units: &[crate::units::Unit]) -> Signal {
+pub(super) fn header_signal(names: &[String], units: &[crate::units::Unit]) -> Signal {
     let channels = names
         .iter()
         .zip(units)
@@ -314,91 +257,40 @@ impl<'a> Sink<'a> {
 /// Runs the command as a stream on a tidy CSV, a Vicon Nexus CSV, a C3D or
 /// an MCAP file; returns the rows written.
 pub fn run(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError> {
-    use crate::ingest::{Format, c3d, mcap, vicon_csv};
-    match crate::ingest::detect(&a.input)? {
-        Format::TidyCsv => run_tidy(a, cfg, stage),
-        Format::ViconCsv => {
-            let s = vicon_csv::DeviceStream::open(&a.input, &vicon_csv::ViconOptions::default())?;
-            let mut s = s.ok_or_else(|| no_analog(&a.input))?;
-            let header = s.header();
-            run_timed(a, cfg, stage, &header, |f| {
-                while let Some(b) = s.next_block()? {
-                    f(b, s.start_s())?;
-                }
-                Ok(())
-            })
-        }
-        Format::C3d => {
-            let mut s = c3d::AnalogStream::open(&a.input)?.ok_or_else(|| no_analog(&a.input))?;
-            let header = s.header().clone();
-            run_timed(a, cfg, stage, &header, |f| {
-                while let Some(b) = s.next_block()? {
-                    f(b, header.start_s)?;
-                }
-                Ok(())
-            })
-        }
-        Format::Mcap => {
-            let s = mcap::EmgStream::open(&a.input)?.ok_or_else(|| no_analog(&a.input))?;
-            let start = s.header().start_s;
-            run_timed(a, cfg, stage, s.header(), |f| {
-                s.for_each_block(|b| f(b, start))
-            })
-        }
-        other => Err(RunError::Config(crate::config::ConfigError::invalid(
-            &a.input,
-            "--stream",
-            format!(
-                "reads tidy CSV, Vicon Nexus CSV, C3D and MCAP files; this {} file is read whole (without --stream)",
-                other.name()
-            ),
-        ))),
+    if crate::ingest::detect(&a.input)? == crate::ingest::Format::TidyCsv {
+        return run_tidy(a, cfg, stage);
     }
+    let tidy = TidyOptions::default();
+    let source = sources::open(&a.input, &tidy, sources::Others::Skip)?;
+    run_timed(a, cfg, stage, source)
 }
 
-/// A format with its own time base: `feed` hands each block of every
-/// channel, with the time of the first sample (known by then), to the
-/// function it is given; the rows' times are `start + i / rate`, with `--fs`
-/// as the rate once it agrees.
+/// A format with its own time base: the rows' times are `start + i /
+/// rate`, with `--fs` as the rate once it agrees.
 ///
-/// The reading runs on a thread of its own, two blocks ahead at most, while
-/// this one filters, formats and writes; the blocks are gathered to at
-/// least [`BLOCK`] samples before they are filtered, so that the rows are
+/// The reading runs on a thread of its own ([`sources::pipe`]) while this
+/// one filters, formats and writes; the blocks are gathered to at least
+/// [`BLOCK`] samples before they are filtered, so that the rows are
 /// formatted in parallel chunks however short the file's blocks (an MCAP
-/// block is ~1000 samples). An error of either side stops both; the
-/// filter's comes first (it is about samples the reader had passed).
+/// block is ~1000 samples).
 fn run_timed(
     a: &EmgArgs,
     cfg: &EmgCfg,
     stage: OutStage,
-    header: &Signal,
-    feed: impl FnOnce(
-        &mut dyn FnMut(Vec<Vec<f64>>, f64) -> Result<(), RunError>,
-    ) -> Result<(), RunError>
-    + Send,
+    source: sources::Source,
 ) -> Result<usize, RunError> {
+    let header = source.header;
     let mut rate = header.rate_hz;
     if let Some(fs) = a.fs {
         check_rate(&a.input, fs, rate, "analog rate", a.force_rate)?;
         rate = fs;
     }
     let d = EmgDesign::new(cfg, rate).map_err(|e| emg_error(&a.input, e))?;
-    let p = plan(a, cfg, stage, header, &d)?;
+    let p = plan(a, cfg, stage, &header, &d)?;
     let mut sink = Sink::create(a, &p, &d, rate, true)?;
-    let stopped = || {
-        RunError::Ingest(IngestError::file(
-            &a.input,
-            ErrorKind::Other("reading stopped".into()),
-        ))
-    };
-    std::thread::scope(|scope| {
-        let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<Vec<f64>>, f64)>(2);
-        let producer =
-            scope.spawn(move || feed(&mut |b, start| tx.send((b, start)).map_err(|_| stopped())));
-        let consumed = consume(&mut sink, rx.iter(), rate, header.channels.len());
-        drop(rx);
-        let produced = producer.join().expect("the reading thread panicked");
-        consumed.and(produced)
+    let channels = header.channels.len();
+    sources::pipe(&a.input, source.feed, |blocks| {
+        consume(&mut sink, blocks, rate, channels)
     })?;
     sink.finish()
 }
@@ -407,7 +299,7 @@ fn run_timed(
 /// their times, through the sink.
 fn consume(
     sink: &mut Sink<'_>,
-    blocks: impl Iterator<Item = (Vec<Vec<f64>>, f64)>,
+    blocks: &mut dyn Iterator<Item = (Vec<Vec<f64>>, f64)>,
     rate: f64,
     channels: usize,
 ) -> Result<(), RunError> {

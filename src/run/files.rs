@@ -3,6 +3,7 @@
 //! file and a rename.
 
 use std::collections::BTreeMap;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
 
@@ -232,6 +233,67 @@ pub fn write_files(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), RunEr
         write_atomic(&dir.join(path), bytes)?;
     }
     Ok(())
+}
+
+/// A temporary output beside `path`, renamed over it by [`Staged::commit`],
+/// removed when dropped uncommitted.
+pub(super) struct Staged {
+    path: PathBuf,
+    tmp: PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl Staged {
+    pub(super) fn create(path: &Path) -> Result<Staged, RunError> {
+        let io = |source| RunError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(io)?;
+        }
+        let tmp = staging_path(path);
+        let file = std::fs::File::create(&tmp).map_err(io)?;
+        Ok(Staged {
+            path: path.to_path_buf(),
+            tmp,
+            file: Some(std::io::BufWriter::with_capacity(1 << 20, file)),
+        })
+    }
+
+    pub(super) fn write(&mut self, text: &str) -> Result<(), RunError> {
+        let f = self.file.as_mut().expect("open until committed");
+        f.write_all(text.as_bytes()).map_err(|source| RunError::Io {
+            path: self.path.clone(),
+            source,
+        })
+    }
+
+    /// The file being written.
+    pub(super) fn file(&mut self) -> &mut std::io::BufWriter<std::fs::File> {
+        self.file.as_mut().expect("open until committed")
+    }
+
+    pub(super) fn commit(mut self) -> Result<(), RunError> {
+        let io = |source| RunError::Io {
+            path: self.path.clone(),
+            source,
+        };
+        let f = self.file.take().expect("open until committed");
+        f.into_inner()
+            .map_err(|e| io(e.into_error()))?
+            .sync_all()
+            .map_err(io)?;
+        std::fs::rename(&self.tmp, &self.path).map_err(io)
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if self.file.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 #[cfg(test)]

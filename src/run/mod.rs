@@ -26,6 +26,7 @@ pub mod emg_tool;
 pub mod files;
 pub mod plan;
 pub mod readback;
+mod sources;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

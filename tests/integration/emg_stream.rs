@@ -10,7 +10,7 @@ use std::process::{Command, Output};
 /// Rows of the test file: more than two blocks of `emg_stream::BLOCK`.
 const ROWS: usize = 150_000;
 
-fn dir(tag: &str) -> PathBuf {
+pub(crate) fn dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("spinelab-stream-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -19,7 +19,7 @@ fn dir(tag: &str) -> PathBuf {
 /// A tidy CSV at 2000 Hz with a time column and two mV channels: noise
 /// bursts on an offset, one channel nearly silent for a stretch (the RMS's
 /// small values). `bad` replaces one row's text.
-fn tidy(path: &Path, rows: usize, bad: Option<(usize, &str)>) {
+pub(crate) fn tidy(path: &Path, rows: usize, bad: Option<(usize, &str)>) {
     let mut text = String::from("time,LES [mV],TES [mV]\n");
     let mut s: u64 = 11;
     for i in 0..rows {
@@ -223,7 +223,7 @@ fn the_rate_and_the_channels_come_as_in_memory() {
 /// A Vicon Nexus export at 2000 Hz (10 sub frames of a 200 Hz camera, from
 /// frame 7: the time origin is not 0) with two mV channels and one marker;
 /// `bad` replaces one device row's text (0-based device row).
-fn vicon(path: &Path, frames: usize, bad: Option<(usize, &str)>) {
+pub(crate) fn vicon(path: &Path, frames: usize, bad: Option<(usize, &str)>) {
     let mut text = String::from("Devices\n2000\n,,EMG,\nFrame,Sub Frame,LES,TES\n,,mV,mV\n");
     let mut s: u64 = 5;
     let mut u = || {

@@ -9,10 +9,12 @@
 //! - `no_silent`: skipped inputs, stale outputs and overwrites are never silent.
 //! - `layers`: the one-way imports of ARCHITECTURE.md, read off the source.
 //! - `emg_stream`: `spinelab emg --stream` against the in-memory command.
+//! - `convert_stream`: `spinelab convert --stream` against `convert`.
 
 mod bad_input;
 mod c3d;
 mod common;
+mod convert_stream;
 mod dynamics;
 mod emg_stream;
 mod handmade_stats;

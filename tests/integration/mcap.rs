@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 use spinelab::ingest::ErrorKind;
-use spinelab::ingest::mcap::{self as smcap, Role, profile};
+use spinelab::ingest::mcap::{self as smcap, Role, profile, write as mcap_write};
 use spinelab::model::{Channel, Markers, Signal};
 use spinelab::units::Unit;
 
@@ -346,11 +346,11 @@ fn write_tmp(name: &str, s: Option<&Signal>, m: Option<&Markers>, block: usize) 
     let path =
         std::env::temp_dir().join(format!("spinelab-mcap-{}-{name}.mcap", std::process::id()));
     let f = std::fs::File::create(&path).unwrap();
-    let meta = profile::WriteMeta {
+    let meta = mcap_write::WriteMeta {
         trial: BTreeMap::from([("subject".into(), "S01".into())]),
         block,
     };
-    profile::write(std::io::BufWriter::new(f), s, m, &meta).unwrap();
+    mcap_write::write(std::io::BufWriter::new(f), s, m, &meta).unwrap();
     path
 }
 
@@ -721,7 +721,7 @@ fn a_marker_named_twice_is_refused_both_ways() {
     let (emg, mut markers) = demo_trial();
     markers.names[1] = markers.names[0].clone();
     let mut buf = std::io::Cursor::new(Vec::new());
-    let e = profile::write(&mut buf, Some(&emg), Some(&markers), &Default::default())
+    let e = mcap_write::write(&mut buf, Some(&emg), Some(&markers), &Default::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("markers 1 and 2 are both named"), "{e}");

@@ -125,6 +125,11 @@ impl AnalogStream {
         &self.setup.signal
     }
 
+    /// The points (markers) each frame holds, which the stream skips.
+    pub fn points(&self) -> usize {
+        self.n_points
+    }
+
     /// The next block's samples per channel, SI; `None` after the last frame.
     pub fn next_block(&mut self) -> Result<Option<Vec<Vec<f64>>>, IngestError> {
         let left = self.lay.frames - self.read;

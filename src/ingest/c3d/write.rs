@@ -197,17 +197,129 @@ pub fn to_c3d(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Vec<
     let markers = markers.filter(|m| !m.names.is_empty());
     let shape = shape(signal, markers)?;
     check_limits(&shape, signal, markers)?;
-    let labels = analog_labels(signal);
-    if let Some(l) = labels.iter().find(|l| l.len() > 255) {
-        return Err(limit("an analog label's length", l.len(), "255 bytes"));
-    }
-    let (params, data_block) = parameters(&shape, signal, markers, labels)?;
-    let mut out = header(&shape, data_block);
-    out.extend_from_slice(&params);
+    let mut out = head(&shape, signal, markers)?;
     write_frames(&mut out, &shape, signal, markers);
     let len = out.len().div_ceil(512) * 512;
     out.resize(len, 0);
     Ok(out)
+}
+
+/// The header block and the parameter section.
+fn head(
+    shape: &Shape,
+    signal: Option<&Signal>,
+    markers: Option<&Markers>,
+) -> Result<Vec<u8>, WriteError> {
+    let labels = analog_labels(signal);
+    if let Some(l) = labels.iter().find(|l| l.len() > 255) {
+        return Err(limit("an analog label's length", l.len(), "255 bytes"));
+    }
+    let (params, data_block) = parameters(shape, signal, markers, labels)?;
+    let mut out = header(shape, data_block);
+    out.extend_from_slice(&params);
+    Ok(out)
+}
+
+/// Why a streamed C3D cannot be written.
+#[derive(Debug, thiserror::Error)]
+pub enum StreamError {
+    /// What C3D cannot hold.
+    #[error(transparent)]
+    Format(#[from] WriteError),
+    /// The output failed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+/// Analog channels alone written as C3D a block at a time
+/// (`convert --stream`): the head first with no frames, the frames as they
+/// come, then the head again with their count over the first (its length
+/// does not depend on the count: the 16-bit frame words are capped and
+/// `TRIAL:ACTUAL_END_FIELD` holds the last frame in two words). The file
+/// has the bytes [`to_c3d`] gives for the same signal.
+#[derive(Debug)]
+pub struct AnalogWriter<W: std::io::Write + std::io::Seek> {
+    out: W,
+    /// The channels without samples, rate, start time.
+    header: Signal,
+    frames: usize,
+    head_len: usize,
+    buf: Vec<u8>,
+}
+
+impl<W: std::io::Write + std::io::Seek> AnalogWriter<W> {
+    /// Write the head of `header`'s channels, rate and start (its samples
+    /// are not read); what C3D cannot hold is refused first.
+    pub fn create(mut out: W, header: &Signal) -> Result<Self, StreamError> {
+        let header = Signal {
+            channels: header
+                .channels
+                .iter()
+                .map(|c| crate::model::Channel {
+                    data: Vec::new(),
+                    ..c.clone()
+                })
+                .collect(),
+            ..header.clone()
+        };
+        if header.channels.is_empty() {
+            return Err(WriteError::Empty.into());
+        }
+        let shape = analog_shape(&header, 0);
+        check_limits(&shape, Some(&header), None)?;
+        let head = head(&shape, Some(&header), None)?;
+        out.write_all(&head)?;
+        Ok(AnalogWriter {
+            out,
+            header,
+            frames: 0,
+            head_len: head.len(),
+            buf: Vec::new(),
+        })
+    }
+
+    /// The next samples, one column per channel (columns of equal length;
+    /// a block of other channels is a bug of the caller and panics).
+    pub fn push(&mut self, columns: &[Vec<f64>]) -> Result<(), StreamError> {
+        assert_eq!(
+            columns.len(),
+            self.header.channels.len(),
+            "a block per channel"
+        );
+        let n = columns.first().map_or(0, Vec::len);
+        self.buf.clear();
+        for i in 0..n {
+            for (col, c) in columns.iter().zip(&self.header.channels) {
+                // back in the unit the channel was declared in, as to_c3d
+                let v = (col[i] / c.unit.to_si) as f32;
+                self.buf.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        self.out.write_all(&self.buf)?;
+        self.frames += n;
+        Ok(())
+    }
+
+    /// The last block's padding and the head with the frame count; the
+    /// frames written.
+    pub fn finish(mut self) -> Result<usize, StreamError> {
+        let shape = analog_shape(&self.header, self.frames);
+        check_limits(&shape, Some(&self.header), None)?;
+        let head = head(&shape, Some(&self.header), None)?;
+        assert_eq!(
+            head.len(),
+            self.head_len,
+            "the head does not grow with frames"
+        );
+        let data = 4 * self.frames * self.header.channels.len();
+        let end = self.head_len + data;
+        self.out
+            .write_all(&vec![0; end.div_ceil(512) * 512 - end])?;
+        self.out.seek(std::io::SeekFrom::Start(0))?;
+        self.out.write_all(&head)?;
+        self.out.flush()?;
+        Ok(self.frames)
+    }
 }
 
 /// The frame layout: the markers' rate and frames, the analogs an integer
@@ -222,12 +334,7 @@ fn shape(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Shape, Wr
             };
             (m.rate_hz, m.frames(), m.first_frame, spf)
         }
-        (None, Some(s)) => (
-            s.rate_hz,
-            s.len(),
-            1 + (s.start_s * s.rate_hz).round() as i64,
-            1,
-        ),
+        (None, Some(s)) => return Ok(analog_shape(s, s.len())),
     };
     Ok(Shape {
         rate,
@@ -238,6 +345,21 @@ fn shape(signal: Option<&Signal>, markers: Option<&Markers>) -> Result<Shape, Wr
         n_points: markers.map_or(0, |m| m.names.len()),
         channels: signal.map_or(0, |s| s.channels.len()),
     })
+}
+
+/// The layout of analog channels alone, `frames` samples of `s`'s rate
+/// and channels: one sample per frame.
+fn analog_shape(s: &Signal, frames: usize) -> Shape {
+    let first = 1 + (s.start_s * s.rate_hz).round() as i64;
+    Shape {
+        rate: s.rate_hz,
+        frames,
+        first,
+        last: first + frames as i64 - 1,
+        spf: 1,
+        n_points: 0,
+        channels: s.channels.len(),
+    }
 }
 
 fn samples_per_frame(s: &Signal, m: &Markers) -> Result<usize, WriteError> {
@@ -490,6 +612,39 @@ mod tests {
         let got: Vec<(&str, f64)> = e.iter().map(|e| (e.label.as_str(), e.time_s)).collect();
         assert_eq!(got, [("RHS", 0.75), ("LTO", 1.5)]);
         assert!(e.iter().all(|e| e.context.is_empty()));
+    }
+
+    #[test]
+    fn analog_channels_streamed_are_the_whole_file_written() {
+        let (_, s) = trial(0, 3, 1_003, 1);
+        for cut in [1usize, 100, 1_003, 5_000] {
+            let mut out = std::io::Cursor::new(Vec::new());
+            let mut w = AnalogWriter::create(&mut out, &s).unwrap();
+            for at in (0..s.len()).step_by(cut) {
+                let end = (at + cut).min(s.len());
+                let cols: Vec<Vec<f64>> = s
+                    .channels
+                    .iter()
+                    .map(|c| c.data[at..end].to_vec())
+                    .collect();
+                w.push(&cols).unwrap();
+            }
+            assert_eq!(w.finish().unwrap(), s.len());
+            assert!(
+                out.into_inner() == to_c3d(Some(&s), None).unwrap(),
+                "blocks of {cut}"
+            );
+        }
+        // more frames than the 16-bit words hold: the head keeps its length
+        let (_, long) = trial(0, 1, 70_000, 1);
+        let mut out = std::io::Cursor::new(Vec::new());
+        let mut w = AnalogWriter::create(&mut out, &long).unwrap();
+        let cols: Vec<Vec<f64>> = long.channels.iter().map(|c| c.data.clone()).collect();
+        w.push(&cols).unwrap();
+        w.finish().unwrap();
+        let bytes = out.into_inner();
+        assert!(bytes == to_c3d(Some(&long), None).unwrap());
+        assert_eq!(parse(&bytes, false).unwrap().analog.unwrap().len(), 70_000);
     }
 
     #[test]

@@ -44,6 +44,8 @@ pub struct EmgStream {
     origin: i128,
     header: Signal,
     scale: Vec<f64>,
+    /// The marker stream's topic, when the first pass saw it declared.
+    markers: Option<String>,
 }
 
 impl std::fmt::Debug for EmgStream {
@@ -133,6 +135,7 @@ impl EmgStream {
             origin,
             header,
             scale,
+            markers: reading.marker_topic().map(str::to_string),
         }))
     }
 
@@ -141,12 +144,20 @@ impl EmgStream {
         &self.header
     }
 
+    /// The topic of the marker stream the first pass saw declared (the
+    /// stream does not read it; [`EmgStream::for_each_block`] tells the
+    /// whole file's).
+    pub fn marker_topic(&self) -> Option<&str> {
+        self.markers.as_deref()
+    }
+
     /// The second pass: `f` gets every block's samples per channel, SI, in
-    /// time order. An error of `f` stops the pass and is returned.
+    /// time order. An error of `f` stops the pass and is returned. Gives the
+    /// topic of the file's marker stream, which it reads past.
     pub fn for_each_block<E: From<IngestError>>(
         &self,
         mut f: impl FnMut(Vec<Vec<f64>>) -> Result<(), E>,
-    ) -> Result<(), E> {
+    ) -> Result<Option<String>, E> {
         let path = self.path.as_path();
         let mut done = 0usize;
         let mut batch: Vec<Pending> = Vec::new();
@@ -188,7 +199,9 @@ impl EmgStream {
         .and_then(|_| self.same_origin(&reading));
         match (failed, scanned) {
             (Some(e), _) => Err(e),
-            (None, r) => r.map_err(E::from),
+            (None, r) => r
+                .map(|_| reading.marker_topic().map(str::to_string))
+                .map_err(E::from),
         }
     }
 

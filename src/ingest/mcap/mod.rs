@@ -16,6 +16,7 @@ mod json;
 pub mod profile;
 pub mod ros2;
 pub mod scan;
+pub mod write;
 
 pub use emg_stream::EmgStream;
 

@@ -1,5 +1,5 @@
-//! The spinelab JSON profile: reading a trial (also from ROS 2 Markers) and
-//! writing one.
+//! The spinelab JSON profile: reading a trial (also from ROS 2 Markers);
+//! [`super::write`] writes one.
 //!
 //! The writer stores SI values (`unit` `m` for markers, `V` for EMG) with
 //! the shortest decimal that reads back to the same `f64`, so a trial written
@@ -19,10 +19,9 @@
 //!   `{"context", "label", "time_s"}` on the trial's clock (C3D events).
 
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
 use std::path::Path;
 
-use ::mcap::records::{MessageHeader, Metadata, Record};
+use ::mcap::records::{MessageHeader, Record};
 
 use super::{Role, SchemaDecl, remember_schema, role_of, ros2, scan};
 use crate::ingest::error::{ErrorKind, IngestError};
@@ -38,8 +37,8 @@ pub const TRIAL_METADATA: &str = "spinelab.trial";
 /// Time origin the writer uses (2023-11-14 22:13:20 UTC, in ns).
 pub const WRITER_ORIGIN_NS: u64 = 1_700_000_000_000_000_000;
 
-const MARKERS_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.Markers","type":"object","required":["frame","unit","markers"],"properties":{"frame":{"type":"integer"},"unit":{"type":"string"},"markers":{"type":"object","additionalProperties":{"oneOf":[{"type":"null"},{"type":"array","items":{"type":"number"},"minItems":3,"maxItems":3}]}}}}"#;
-const EMG_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.EmgBlock","type":"object","required":["t0_ns","rate_hz","unit","channels","samples"],"properties":{"t0_ns":{"type":"integer"},"rate_hz":{"type":"number"},"unit":{"type":"string"},"channels":{"type":"array","items":{"type":"string"}},"units":{"type":"array","items":{"type":"string"}},"file_units":{"type":"array","items":{"type":"string"}},"descriptions":{"type":"array","items":{"type":"string"}},"samples":{"type":"array","items":{"type":"array","items":{"type":"number"}}}}}"#;
+pub(super) const MARKERS_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.Markers","type":"object","required":["frame","unit","markers"],"properties":{"frame":{"type":"integer"},"unit":{"type":"string"},"markers":{"type":"object","additionalProperties":{"oneOf":[{"type":"null"},{"type":"array","items":{"type":"number"},"minItems":3,"maxItems":3}]}}}}"#;
+pub(super) const EMG_JSON_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"spinelab.EmgBlock","type":"object","required":["t0_ns","rate_hz","unit","channels","samples"],"properties":{"t0_ns":{"type":"integer"},"rate_hz":{"type":"number"},"unit":{"type":"string"},"channels":{"type":"array","items":{"type":"string"}},"units":{"type":"array","items":{"type":"string"}},"file_units":{"type":"array","items":{"type":"string"}},"descriptions":{"type":"array","items":{"type":"string"}},"samples":{"type":"array","items":{"type":"array","items":{"type":"number"}}}}}"#;
 
 /// A channel's metadata entry `key` read as JSON (`None` when absent); an
 /// entry that is not `what` is an error naming the channel.
@@ -527,6 +526,11 @@ impl Reading {
     }
 
     /// The EMG stream's topic (empty without one).
+    /// The marker stream's topic, once its channel is declared.
+    pub(super) fn marker_topic(&self) -> Option<&str> {
+        self.markers.as_ref().map(|m| m.topic.as_str())
+    }
+
     pub(super) fn emg_topic(&self) -> &str {
         &self.emg_topic
     }
@@ -1121,211 +1125,6 @@ pub fn trial_record(t: &crate::model::TrialMeta) -> BTreeMap<String, String> {
         }
     }
     m
-}
-
-/// What the writer needs besides the data.
-#[derive(Debug, Clone, Default)]
-pub struct WriteMeta {
-    /// The `spinelab.trial` record (`time_origin_ns` is added).
-    pub trial: BTreeMap<String, String>,
-    /// Samples per EMG block.
-    pub block: usize,
-}
-
-/// Why a trial cannot be written in the profile.
-#[derive(Debug, thiserror::Error)]
-pub enum WriteError {
-    /// Two markers share a name: the marker message is an object keyed by
-    /// name, so one of them would be lost.
-    #[error(
-        "markers {first} and {second} are both named `{name}`; the marker message keys markers by name, so one would be lost (rename one)"
-    )]
-    DuplicateMarker {
-        /// The name.
-        name: String,
-        /// Its first marker (1-based).
-        first: usize,
-        /// The second (1-based).
-        second: usize,
-    },
-    /// The MCAP writer failed.
-    #[error(transparent)]
-    Mcap(#[from] ::mcap::McapError),
-}
-
-/// The first marker name used twice, as a [`WriteError`].
-fn duplicate_marker(m: &Markers) -> Option<WriteError> {
-    let mut first: BTreeMap<&str, usize> = BTreeMap::new();
-    for (i, n) in m.names.iter().enumerate() {
-        if let Some(&j) = first.get(n.as_str()) {
-            return Some(WriteError::DuplicateMarker {
-                name: n.clone(),
-                first: j + 1,
-                second: i + 1,
-            });
-        }
-        first.insert(n, i);
-    }
-    None
-}
-
-/// Write a trial in the JSON profile: chunked, zstd, with summary and message
-/// indexes; the `spinelab.trial` record before the messages. Times are
-/// `WRITER_ORIGIN_NS + t`. Markers that share a name are
-/// refused ([`WriteError::DuplicateMarker`]) before anything is written.
-pub fn write<W: Write + Seek>(
-    w: W,
-    signal: Option<&Signal>,
-    markers: Option<&Markers>,
-    meta: &WriteMeta,
-) -> Result<(), WriteError> {
-    if let Some(e) = markers.and_then(duplicate_marker) {
-        return Err(e);
-    }
-    let mut out = ::mcap::WriteOptions::new()
-        .compression(Some(::mcap::Compression::Zstd))
-        .profile("spinelab")
-        .library(concat!("spinelab ", env!("CARGO_PKG_VERSION")))
-        .create(w)?;
-    // the trial record first: a reader that streams the file then knows the
-    // time origin before the first message
-    let mut trial = meta.trial.clone();
-    trial.insert("time_origin_ns".into(), WRITER_ORIGIN_NS.to_string());
-    out.write_metadata(&Metadata {
-        name: TRIAL_METADATA.into(),
-        metadata: trial,
-    })?;
-    let mut buf: Vec<u8> = Vec::new();
-    if let Some(m) = markers {
-        write_markers(&mut out, m, &mut buf)?;
-    }
-    if let Some(s) = signal {
-        write_emg(&mut out, s, meta.block.max(1), &mut buf)?;
-    }
-    out.finish()?;
-    Ok(())
-}
-
-/// The writer's time stamp of `t` seconds: `WRITER_ORIGIN_NS + t`, in ns.
-fn writer_ns(t: f64) -> u64 {
-    WRITER_ORIGIN_NS.wrapping_add_signed((t * 1e9).round() as i64)
-}
-
-/// Write the `/markers` channel: one message per frame (`buf` is reused).
-fn write_markers<W: Write + Seek>(
-    out: &mut ::mcap::Writer<W>,
-    m: &Markers,
-    buf: &mut Vec<u8>,
-) -> Result<(), ::mcap::McapError> {
-    let schema = out.add_schema(MARKERS_SCHEMA, "jsonschema", MARKERS_JSON_SCHEMA.as_bytes())?;
-    let mut md = BTreeMap::new();
-    md.insert("rate_hz".to_string(), format!("{:?}", m.rate_hz));
-    md.insert("up_axis".to_string(), "z".to_string());
-    if m.descriptions.len() == m.names.len() && m.descriptions.iter().any(|d| !d.is_empty()) {
-        let d: BTreeMap<&str, &str> = m
-            .names
-            .iter()
-            .zip(&m.descriptions)
-            .map(|(n, d)| (n.as_str(), d.as_str()))
-            .collect();
-        md.insert(
-            "descriptions".to_string(),
-            serde_json::to_string(&d).map_err(json_err)?,
-        );
-    }
-    if !m.events.is_empty() {
-        md.insert(
-            "events".to_string(),
-            serde_json::to_string(&m.events).map_err(json_err)?,
-        );
-    }
-    let ch = out.add_channel(schema, "/markers", "json", &md)?;
-    for f in 0..m.frames() {
-        buf.clear();
-        // the markers object in the model's order
-        buf.extend_from_slice(
-            format!(
-                "{{\"frame\":{},\"unit\":\"m\",\"markers\":{{",
-                m.first_frame + f as i64
-            )
-            .as_bytes(),
-        );
-        for (k, name) in m.names.iter().enumerate() {
-            if k > 0 {
-                buf.push(b',');
-            }
-            serde_json::to_writer(&mut *buf, name).map_err(json_err)?;
-            buf.push(b':');
-            let p = m.positions[k][f];
-            if p.iter().any(|v| v.is_nan()) {
-                buf.extend_from_slice(b"null");
-            } else {
-                serde_json::to_writer(&mut *buf, &p).map_err(json_err)?;
-            }
-        }
-        buf.extend_from_slice(b"}}");
-        let t = writer_ns(m.time_of(f));
-        out.write_to_known_channel(
-            &MessageHeader {
-                channel_id: ch,
-                sequence: f as u32,
-                log_time: t,
-                publish_time: t,
-            },
-            buf,
-        )?;
-    }
-    Ok(())
-}
-
-/// Write the `/emg` channel: one message per `block` samples (`buf` is reused).
-fn write_emg<W: Write + Seek>(
-    out: &mut ::mcap::Writer<W>,
-    s: &Signal,
-    block: usize,
-    buf: &mut Vec<u8>,
-) -> Result<(), ::mcap::McapError> {
-    let schema = out.add_schema(EMG_SCHEMA, "jsonschema", EMG_JSON_SCHEMA.as_bytes())?;
-    let mut md = BTreeMap::new();
-    md.insert("rate_hz".to_string(), format!("{:?}", s.rate_hz));
-    let ch = out.add_channel(schema, "/emg", "json", &md)?;
-    let names: Vec<&str> = s.channels.iter().map(|c| c.name.as_str()).collect();
-    // the samples are SI; the unit each came from and its description travel too
-    let units: Vec<&str> = s.channels.iter().map(|c| c.unit.si_name()).collect();
-    let file_units: Vec<&str> = s
-        .channels
-        .iter()
-        .map(|c| c.unit.declared.as_str())
-        .collect();
-    let descriptions: Vec<&str> = s.channels.iter().map(|c| c.description.as_str()).collect();
-    let unit = units.first().copied().unwrap_or("V");
-    for (k, start) in (0..s.len()).step_by(block).enumerate() {
-        let end = (start + block).min(s.len());
-        let t0 = writer_ns(s.time_of(start));
-        let samples: Vec<&[f64]> = s.channels.iter().map(|c| &c.data[start..end]).collect();
-        buf.clear();
-        serde_json::to_writer(
-            &mut *buf,
-            &serde_json::json!({"t0_ns": t0, "rate_hz": s.rate_hz, "unit": unit, "channels": names,
-                "units": units, "file_units": file_units, "descriptions": descriptions,
-                "samples": samples}),
-        )
-        .map_err(json_err)?;
-        out.write_to_known_channel(
-            &MessageHeader {
-                channel_id: ch,
-                sequence: k as u32,
-                log_time: t0,
-                publish_time: t0,
-            },
-            buf,
-        )?;
-    }
-    Ok(())
-}
-
-fn json_err(e: serde_json::Error) -> ::mcap::McapError {
-    ::mcap::McapError::Io(std::io::Error::other(e))
 }
 
 #[cfg(test)]

@@ -133,6 +133,12 @@ impl<R: BufRead + Send> DeviceStream<R> {
         section_to_signal(s, self.camera_hz)
     }
 
+    /// Whether the file has a trajectories (marker) section, which the
+    /// stream does not read.
+    pub fn has_trajectories(&self) -> bool {
+        self.camera_hz.is_some()
+    }
+
     /// The time of the first sample, s: the first camera frame's (frame − 1)
     /// over the camera rate. Meaningful once a block has been read.
     pub fn start_s(&self) -> f64 {
