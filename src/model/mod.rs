@@ -72,6 +72,19 @@ impl Signal {
         self.start_s + i as f64 / self.rate_hz
     }
 
+    /// The samples in blocks of `len` (the last one shorter), each block
+    /// one column per channel, as the streamed readers give them.
+    pub fn blocks(&self, len: usize) -> impl Iterator<Item = Vec<Vec<f64>>> + '_ {
+        let len = len.max(1);
+        (0..self.len()).step_by(len).map(move |at| {
+            let end = (at + len).min(self.len());
+            self.channels
+                .iter()
+                .map(|c| c.data[at..end].to_vec())
+                .collect()
+        })
+    }
+
     /// Resolve a channel label once: an exact full name wins; otherwise the label
     /// must match exactly one channel's component (or the text after the last
     /// ` - `). Returns the index, or why it could not be resolved.

@@ -620,13 +620,7 @@ mod tests {
         for cut in [1usize, 100, 1_003, 5_000] {
             let mut out = std::io::Cursor::new(Vec::new());
             let mut w = AnalogWriter::create(&mut out, &s).unwrap();
-            for at in (0..s.len()).step_by(cut) {
-                let end = (at + cut).min(s.len());
-                let cols: Vec<Vec<f64>> = s
-                    .channels
-                    .iter()
-                    .map(|c| c.data[at..end].to_vec())
-                    .collect();
+            for cols in s.blocks(cut) {
                 w.push(&cols).unwrap();
             }
             assert_eq!(w.finish().unwrap(), s.len());

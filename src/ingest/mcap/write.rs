@@ -406,17 +406,9 @@ mod tests {
         for cut in [1usize, 37, 100, 999, 2_537, 10_000] {
             let mut out = std::io::Cursor::new(Vec::new());
             let mut w = EmgWriter::create(&mut out, &s, &meta).unwrap();
-            let mut at = 0;
-            while at < s.len() {
-                let end = (at + cut).min(s.len());
-                let cols: Vec<Vec<f64>> = s
-                    .channels
-                    .iter()
-                    .map(|c| c.data[at..end].to_vec())
-                    .collect();
+            for cols in s.blocks(cut) {
                 w.push(&cols).unwrap();
                 w.push(&[Vec::new(), Vec::new()]).unwrap();
-                at = end;
             }
             assert_eq!(w.finish().unwrap(), s.len());
             assert!(out.into_inner() == expected, "blocks of {cut}");
