@@ -18,7 +18,8 @@ use std::path::Path;
 
 use super::error::{ErrorKind, IngestError};
 use super::lines::{
-    LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, trim, width_without_padding,
+    Line, LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, trim,
+    width_without_padding,
 };
 use super::number::parse_f64;
 use crate::model::{Channel, Markers, Signal};
@@ -229,21 +230,69 @@ impl<R: BufRead> TidyStream<R> {
         self.header_line
     }
 
-    /// Up to `max` rows into `cols`; the number read (0 at the end).
+    /// Up to `max` rows into `cols`; the number read (0 at the end). The
+    /// lines are gathered [`GATHER_BYTES`] at a time and parsed in parallel
+    /// chunks, appended in file order (an error is the first bad line's).
     fn fill(&mut self, cols: &mut Columns, max: usize) -> Result<usize, IngestError> {
-        let path = self.path.clone();
-        let io = |e: std::io::Error| IngestError::file(&path, ErrorKind::Io(e));
+        let mut g = Gathered::default();
         let mut n = 0;
         while n < max {
-            let Some(l) = self.lines.next_line().map_err(io)? else {
+            g.clear();
+            let more = self.gather(&mut g, max - n)?;
+            self.parse(&g, cols)?;
+            n += g.spans.len();
+            if !more {
                 break;
-            };
-            if !is_blank(l.text, self.delimiter) {
-                cols.row(&l, self.delimiter, &self.layout, &self.header, &path)?;
-                n += 1;
             }
         }
         Ok(n)
+    }
+
+    /// Up to `max` lines that are not blank, or [`GATHER_BYTES`] of them,
+    /// into `g`; false once the file has ended.
+    fn gather(&mut self, g: &mut Gathered, max: usize) -> Result<bool, IngestError> {
+        let io = |e: std::io::Error| IngestError::file(&self.path, ErrorKind::Io(e));
+        while g.spans.len() < max && g.bytes.len() < GATHER_BYTES {
+            let start = g.bytes.len();
+            let Some((no, has_newline, _)) = self.lines.append_line(&mut g.bytes).map_err(io)?
+            else {
+                return Ok(false);
+            };
+            if is_blank(&g.bytes[start..], self.delimiter) {
+                g.bytes.truncate(start);
+                continue;
+            }
+            g.spans.push((start, g.bytes.len(), no, has_newline));
+        }
+        Ok(true)
+    }
+
+    /// The gathered lines parsed in chunks of [`CHUNK_LINES`] in parallel,
+    /// appended to `cols` in order.
+    fn parse(&self, g: &Gathered, cols: &mut Columns) -> Result<(), IngestError> {
+        use rayon::prelude::*;
+        let (d, layout, header, path) = (self.delimiter, &self.layout, &self.header, &self.path);
+        let parsed: Vec<Result<Columns, IngestError>> = g
+            .spans
+            .par_chunks(CHUNK_LINES)
+            .map(|spans| {
+                let mut c = Columns::new(layout);
+                for &(start, end, no, has_newline) in spans {
+                    let text = &g.bytes[start..end];
+                    let l = Line {
+                        text,
+                        no,
+                        has_newline,
+                    };
+                    c.row(&l, d, layout, header, path)?;
+                }
+                Ok(c)
+            })
+            .collect();
+        for c in parsed {
+            cols.append(c?);
+        }
+        Ok(())
     }
 
     /// The next block of up to `max` rows, `None` at the end.
@@ -452,7 +501,40 @@ struct Columns {
     marks: Vec<Vec<[f64; 3]>>,
 }
 
+/// Bytes of lines gathered before they are parsed: 4 MB, as the Vicon
+/// reader's blocks (`ingest::rows`).
+const GATHER_BYTES: usize = 4 << 20;
+/// Lines per parallel chunk.
+const CHUNK_LINES: usize = 1024;
+
+/// Lines waiting to be parsed: their bytes, and each line's (start, end,
+/// line number, whether it had a line end).
+#[derive(Default)]
+struct Gathered {
+    bytes: Vec<u8>,
+    spans: Vec<(usize, usize, usize, bool)>,
+}
+
+impl Gathered {
+    fn clear(&mut self) {
+        self.bytes.clear();
+        self.spans.clear();
+    }
+}
+
 impl Columns {
+    /// The rows of `c` after these.
+    fn append(&mut self, c: Columns) {
+        self.time.extend(c.time);
+        self.time_lines.extend(c.time_lines);
+        for (a, b) in self.chans.iter_mut().zip(c.chans) {
+            a.extend(b);
+        }
+        for (a, b) in self.marks.iter_mut().zip(c.marks) {
+            a.extend(b);
+        }
+    }
+
     fn new(l: &Layout) -> Columns {
         Columns {
             time: Vec::new(),
@@ -669,6 +751,57 @@ mod tests {
 
     fn parse(text: &str) -> Result<Tidy, IngestError> {
         read_from(text.as_bytes(), Path::new("t.csv"), &TidyOptions::default())
+    }
+
+    /// A file of `rows` rows (two channels in mV, one marker in mm) with
+    /// a blank line every 997 rows; row `i`'s values are known by formula.
+    fn long_file(rows: usize, bad: &[usize]) -> (String, Vec<usize>) {
+        let mut text = String::from("time,A [mV],B [mV],M_x,M_y,M_z\n");
+        let mut lines = Vec::new();
+        let mut line = 1;
+        for i in 0..rows {
+            if i % 997 == 500 {
+                text.push_str(",,,,,\n");
+                line += 1;
+            }
+            line += 1;
+            lines.push(line);
+            let b = if bad.contains(&i) {
+                "x".to_string()
+            } else {
+                format!("{}", value(i))
+            };
+            let t = i as f64 / 2000.0;
+            text.push_str(&format!("{t},{},{b},{},2,3\n", -value(i), value(i) * 10.0));
+        }
+        (text, lines)
+    }
+
+    fn value(i: usize) -> f64 {
+        ((i * 7919) % 10007) as f64 / 1234.5
+    }
+
+    /// Rows gathered past several 4 MB blocks and 1024-line chunks, parsed
+    /// in parallel: every value where the formula puts it, blank lines
+    /// skipped, and of two bad cells the one earlier in the file reported
+    /// (at its line), whichever chunk meets it first.
+    #[test]
+    fn rows_parsed_in_parallel_chunks_keep_file_order() {
+        let rows = 250_000; // ~14 MB: four gathered blocks
+        let (text, _) = long_file(rows, &[]);
+        assert!(text.len() > 3 * GATHER_BYTES);
+        let t = parse(&text).unwrap();
+        let s = t.signal.unwrap();
+        let m = t.markers.unwrap();
+        assert_eq!(s.len(), rows);
+        for i in (0..rows).step_by(131).chain([rows - 1]) {
+            assert_eq!(s.channels[0].data[i], -value(i) * 1e-3, "row {i}");
+            assert_eq!(s.channels[1].data[i], value(i) * 1e-3, "row {i}");
+            assert_eq!(m.positions[0][i][0], value(i) * 10.0 * 1e-3, "row {i}");
+        }
+        let (text, lines) = long_file(rows, &[200_001, 150_000]);
+        let e = parse(&text).unwrap_err().to_string();
+        assert!(e.contains(&format!("t.csv:{}:3", lines[150_000])), "{e}");
     }
 
     #[test]
