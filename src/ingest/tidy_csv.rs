@@ -10,6 +10,8 @@
 //! - A unit comes from the header suffix `[unit]` or `(unit)`, else from the
 //!   defaults in [`TidyOptions`] (the pipeline's `[ingest]` section).
 //! - Empty cells are gaps (NaN). Delimiter `,` or `;`.
+//! - Rows are gathered 4 MB at a time and parsed in parallel chunks,
+//!   appended in file order; an error is the first bad cell in the file.
 
 use std::collections::BTreeMap;
 use std::fs::File;
