@@ -13,9 +13,11 @@
 //! checks every time against the uniform grid of the file's rate (half a
 //! sample, as the in-memory reader; not with `--fs`, as in memory). A Vicon
 //! export is also read twice (the section headers and the camera rate, then
-//! the device rows), an MCAP file twice (the time origin, then the EMG
-//! blocks), a C3D file once; their rows' times are `start + i / rate`, as in
-//! memory, and they are read on a thread of their own beside the filter. Every block goes through [`ZeroPhaseStream`]: the
+//! the device rows), an MCAP file twice (the time origin, a pass that ends
+//! at the first EMG block of a file spinelab wrote, then the EMG blocks), a
+//! C3D file once; their rows' times are `start + i / rate`, as in memory,
+//! and they are read on a thread of their own beside the filter
+//! ([`super::sources`]). Every block goes through [`ZeroPhaseStream`]: the
 //! outputs equal the in-memory command's to ~1e-14 of the signal's RMS (its
 //! module docs say how; they are not always the same last digit, so the
 //! in-memory path stays the default). The MVC file of `--mvc` is read whole
