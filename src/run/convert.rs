@@ -156,7 +156,8 @@ pub fn convert_stream(
     let target = Target::of(output)?;
     super::files::check_output_file(output, Some(input), force)?;
     let tidy = ingest::tidy_options(cfg, None);
-    let source = sources::open(input, &tidy, sources::Others::Refuse)?;
+    let format = ingest::detect(input)?;
+    let source = sources::open(input, format, &tidy, sources::Others::Refuse)?;
     let (header, feed) = (source.header, source.feed);
     let meta = WriteMeta {
         trial: BTreeMap::from([("source".to_string(), source_name(input))]),

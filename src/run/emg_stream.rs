@@ -32,7 +32,7 @@ use super::files::Staged;
 use super::{RunError, sources};
 use crate::emg::{EmgCfg, EmgDesign, EmgError, EnvelopeDesign};
 use crate::format::{field, push_num};
-use crate::ingest::tidy_csv::{self, TidyOptions, TidyStream};
+use crate::ingest::tidy_csv::{TidyOptions, TidyStream};
 use crate::ingest::{ErrorKind, IngestError};
 use crate::model::{Channel, Signal};
 use crate::signal::stream::{StreamOutput, ZeroPhaseStream};
@@ -62,10 +62,8 @@ pub(super) fn header_signal(names: &[String], units: &[crate::units::Unit]) -> S
 
 /// The rate: the time column's (checked against `--fs`), else `--fs`.
 fn rate_of(a: &EmgArgs, opts: &TidyOptions) -> Result<f64, RunError> {
-    let span = TidyStream::open(&a.input, opts)?.time_span()?;
-    match (span, a.fs) {
-        (Some(span), fs) => {
-            let file = span.rate(&a.input)?;
+    match (sources::time_column_rate(&a.input, opts)?, a.fs) {
+        (Some(file), fs) => {
             if let Some(fs) = fs {
                 check_rate(&a.input, fs, file, "time column", a.force_rate)?;
             }
@@ -259,11 +257,12 @@ impl<'a> Sink<'a> {
 /// Runs the command as a stream on a tidy CSV, a Vicon Nexus CSV, a C3D or
 /// an MCAP file; returns the rows written.
 pub fn run(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunError> {
-    if crate::ingest::detect(&a.input)? == crate::ingest::Format::TidyCsv {
+    let format = crate::ingest::detect(&a.input)?;
+    if format == crate::ingest::Format::TidyCsv {
         return run_tidy(a, cfg, stage);
     }
     let tidy = TidyOptions::default();
-    let source = sources::open(&a.input, &tidy, sources::Others::Skip)?;
+    let source = sources::open(&a.input, format, &tidy, sources::Others::Skip)?;
     run_timed(a, cfg, stage, source)
 }
 
@@ -347,21 +346,15 @@ fn run_tidy(a: &EmgArgs, cfg: &EmgCfg, stage: OutStage) -> Result<usize, RunErro
     let mut s = TidyStream::open(&a.input, &opts)?;
     let (names, units) = s.channels();
     let p = plan(a, cfg, stage, &header_signal(names, units), &d)?;
-    let time_col = s.time_column();
-    let mut sink = Sink::create(a, &p, &d, rate, time_col.is_some())?;
-    let mut taken = 0usize;
+    let mut sink = Sink::create(a, &p, &d, rate, s.time_column().is_some())?;
+    // the grid is the file's own rate's; with --fs the in-memory reader
+    // takes the rate as given and checks no grid
+    let mut clock = sources::TidyClock::new(&s, a.fs.is_none().then_some(rate));
     while let Some(b) = s.next_block(BLOCK)? {
-        if let Some(col) = time_col {
-            if taken == 0 {
-                sink.t0 = b.time[0];
-            }
-            // the grid is the file's own rate's; with --fs the in-memory
-            // reader takes the rate as given and checks no grid
-            if a.fs.is_none() {
-                tidy_csv::on_grid_from(&a.input, (sink.t0, taken), &b.time, &b.lines, col, rate)?;
-            }
+        clock.check(&a.input, &b)?;
+        if s.time_column().is_some() {
+            sink.t0 = clock.t0;
         }
-        taken += b.channels.first().map_or(0, Vec::len);
         sink.push(&b.channels, b.time.iter().copied())?;
     }
     sink.finish()

@@ -15,7 +15,7 @@ use std::path::Path;
 
 use super::RunError;
 use super::emg_tool::no_analog;
-use crate::ingest::tidy_csv::{self, TidyOptions, TidyStream};
+use crate::ingest::tidy_csv::{self, TidyBlock, TidyOptions, TidyStream};
 use crate::ingest::{ErrorKind, Format, IngestError, c3d, mcap, vicon_csv};
 use crate::model::Signal;
 
@@ -55,12 +55,18 @@ fn count(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
 
-/// Open `path` for streaming; `tidy` are the options of a tidy CSV (the
-/// rate is then estimated from the time column as in memory, or taken from
-/// `rate_hz`). The Delsys exports are refused in one line.
-pub(super) fn open(path: &Path, tidy: &TidyOptions, others: Others) -> Result<Source, RunError> {
+/// Open `path`, of the detected `format`, for streaming; `tidy` are the
+/// options of a tidy CSV (the rate is then estimated from the time column
+/// as in memory, or taken from `rate_hz`). The Delsys exports are refused
+/// in one line.
+pub(super) fn open(
+    path: &Path,
+    format: Format,
+    tidy: &TidyOptions,
+    others: Others,
+) -> Result<Source, RunError> {
     let refuse = others == Others::Refuse;
-    match crate::ingest::detect(path)? {
+    match format {
         Format::TidyCsv => open_tidy(path, tidy, refuse),
         Format::ViconCsv => {
             let s = vicon_csv::DeviceStream::open(path, &vicon_csv::ViconOptions::default())?;
@@ -124,15 +130,60 @@ fn open_mcap(path: &Path, refuse: bool) -> Result<Source, RunError> {
     Ok(Source { header, feed })
 }
 
+/// The rate a tidy CSV's time column gives, as the in-memory reader
+/// estimates it ([`tidy_csv::TimeSpan::rate`], a pass over the time cells);
+/// `None` without a time column.
+pub(super) fn time_column_rate(path: &Path, opts: &TidyOptions) -> Result<Option<f64>, RunError> {
+    let span = TidyStream::open(path, opts)?.time_span()?;
+    Ok(span.map(|s| s.rate(path)).transpose()?)
+}
+
 /// The rate of a tidy CSV as the in-memory reader takes it: `rate_hz` when
 /// given (the grid is then not checked, as in memory), else estimated from
-/// the time column ([`tidy_csv::TimeSpan::rate`]).
-pub(super) fn tidy_rate(path: &Path, opts: &TidyOptions) -> Result<f64, RunError> {
-    let span = TidyStream::open(path, opts)?.time_span()?;
-    match (span, opts.rate_hz) {
-        (_, Some(fs)) => Ok(fs),
-        (Some(span), None) => Ok(span.rate(path)?),
-        (None, None) => Err(IngestError::file(path, ErrorKind::NoTime).into()),
+/// the time column.
+fn tidy_rate(path: &Path, opts: &TidyOptions) -> Result<f64, RunError> {
+    match opts.rate_hz {
+        Some(fs) => Ok(fs),
+        None => time_column_rate(path, opts)?
+            .ok_or_else(|| IngestError::file(path, ErrorKind::NoTime).into()),
+    }
+}
+
+/// A tidy CSV's time column checked block by block: each time within half a
+/// sample of the grid that starts at the first one, as in memory (no grid
+/// when the rate is given: the in-memory reader takes it as it is).
+pub(super) struct TidyClock {
+    column: Option<usize>,
+    /// The rate of the grid, when it is checked.
+    grid_hz: Option<f64>,
+    /// The first time (0 without a time column), s.
+    pub t0: f64,
+    taken: usize,
+}
+
+impl TidyClock {
+    /// The clock of `s`'s time column; `grid_hz` the rate to check against.
+    pub(super) fn new<R: std::io::BufRead>(s: &TidyStream<R>, grid_hz: Option<f64>) -> TidyClock {
+        TidyClock {
+            column: s.time_column(),
+            grid_hz,
+            t0: 0.0,
+            taken: 0,
+        }
+    }
+
+    /// Check the next block's times.
+    pub(super) fn check(&mut self, path: &Path, b: &TidyBlock) -> Result<(), IngestError> {
+        if let Some(col) = self.column {
+            if self.taken == 0 {
+                self.t0 = b.time[0];
+            }
+            if let Some(hz) = self.grid_hz {
+                tidy_csv::on_grid_from(path, (self.t0, self.taken), &b.time, &b.lines, col, hz)?;
+            }
+        }
+        self.taken += b.channels.first().map_or(0, Vec::len);
+        Ok(())
     }
 }
 
@@ -152,21 +203,12 @@ fn open_tidy(path: &Path, opts: &TidyOptions, refuse: bool) -> Result<Source, Ru
     }
     let mut header = super::emg_stream::header_signal(names, units);
     header.rate_hz = rate;
-    let (time_col, grid) = (s.time_column(), opts.rate_hz.is_none());
+    let mut clock = TidyClock::new(&s, opts.rate_hz.is_none().then_some(rate));
     let path = path.to_path_buf();
     let feed: Feed = Box::new(move |f: Blocks<'_>| {
-        let (mut taken, mut t0) = (0usize, 0.0);
         while let Some(b) = s.next_block(super::emg_stream::BLOCK)? {
-            if let Some(col) = time_col {
-                if taken == 0 {
-                    t0 = b.time[0];
-                }
-                if grid {
-                    tidy_csv::on_grid_from(&path, (t0, taken), &b.time, &b.lines, col, rate)?;
-                }
-            }
-            taken += b.channels.first().map_or(0, Vec::len);
-            f(b.channels, t0)?;
+            clock.check(&path, &b)?;
+            f(b.channels, clock.t0)?;
         }
         Ok(())
     });

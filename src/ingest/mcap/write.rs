@@ -333,6 +333,14 @@ impl<W: Write + Seek> EmgWriter<W> {
         let n = columns.first().map_or(0, Vec::len);
         let mut at = 0;
         while at < n {
+            // a whole message straight from the columns, when none is held
+            if self.held[0].is_empty() && n - at >= self.block {
+                let samples: Vec<&[f64]> =
+                    columns.iter().map(|c| &c[at..at + self.block]).collect();
+                self.emg.message(&mut self.out, &samples, &mut self.buf)?;
+                at += self.block;
+                continue;
+            }
             let take = (self.block - self.held[0].len()).min(n - at);
             for (h, c) in self.held.iter_mut().zip(columns) {
                 h.extend_from_slice(&c[at..at + take]);
