@@ -15,11 +15,22 @@ pub fn num(v: f64) -> String {
 
 /// Append the text of [`num`] to `out`, with no allocation of its own: the
 /// writers of large files format every cell through this into one buffer.
-/// The shortest round-trip digits are the standard library's `{:e}` (written
-/// into a stack buffer); only the layout is ours, because polars' notation is
-/// not Rust's. (`ryu` is not used: where two 17-digit texts both round-trip
-/// it can pick the other one, e.g. 1658206780088562.2 for Rust's …562.3, and
-/// every golden file would move.)
+///
+/// The digits are the shortest that read back as `v` and, of those, the
+/// closest to `v`: the standard library's `{:e}` digits, which every golden
+/// file holds. `zmij` finds the same digits at twice ryu's speed on this
+/// project's machine (15 against 30 ns a value; ryu was ~4x the standard
+/// formatter), and is used wherever it cannot differ: the two differ only
+/// when `v` lies exactly halfway between two shortest candidates (zmij
+/// rounds such a tie to even, Rust up:
+/// 1658206780088562.25 is …562.2 to zmij, …562.3 to Rust), and a tie needs
+/// `v`'s exact decimal expansion to end after at most 18 significant digits
+/// ([`tie_is_impossible`] proves it longer). Values with short expansions
+/// (integers, halves, quarters, …) take the standard formatter, written into
+/// a stack buffer, laid out here because Rust's notation is not polars'.
+/// zmij's own text is polars' notation already: fixed for the decimal
+/// exponents −5..15 (`0.00001`, `123.0`, `1000000000000000.0`), else
+/// scientific with a signed exponent (`1e-7`, `1e+16`).
 pub fn push_num(out: &mut String, v: f64) {
     if v.is_nan() {
         return out.push_str("NaN");
@@ -29,6 +40,9 @@ pub fn push_num(out: &mut String, v: f64) {
     }
     if v == 0.0 {
         return out.push_str(if v.is_sign_negative() { "-0.0" } else { "0.0" });
+    }
+    if tie_is_impossible(v) {
+        return out.push_str(zmij::Buffer::new().format_finite(v));
     }
     let mut buf = StackText::default();
     std::fmt::Write::write_fmt(&mut buf, format_args!("{v:e}")).expect("32 bytes hold any f64");
@@ -42,6 +56,25 @@ pub fn push_num(out: &mut String, v: f64) {
         out.push('-');
     }
     lay_out(out, &digits[..n], exp);
+}
+
+/// Whether `v`'s exact decimal expansion has at least 19 significant digits,
+/// so that no two shortest round-trip texts (at most 17 digits) are equally
+/// close to it. With `v = m·2^q`, `m` odd, and `q < 0`, the expansion is
+/// `m·5^-q · 10^q`, and `m·5^-q` is odd, so its digits are all significant:
+/// at `-q >= 26` it is at least 5^26 ≈ 1.5e18, 19 digits. (Measured values
+/// nearly always qualify: the `f64` nearest 0.0123 is exactly a decimal of
+/// 58 significant digits.)
+fn tie_is_impossible(v: f64) -> bool {
+    let bits = v.to_bits();
+    let field = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1u64 << 52) - 1);
+    let (m, q) = if field == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), field - 1075)
+    };
+    m != 0 && q + (m.trailing_zeros() as i32) <= -26
 }
 
 /// A formatter's output on the stack (an `f64` in `{:e}` is at most 24 bytes).
@@ -128,37 +161,74 @@ fn lay_out(out: &mut String, digits: &[u8], exp: i32) {
 }
 
 /// A CSV of numeric columns of equal length under `header` (a CSV line of
-/// its own, without the line end): rows are formatted in parallel chunks,
-/// each straight into one buffer ([`push_num`]), then joined in order.
+/// its own, without the line end): every part of [`NumericCsv`] joined.
 pub fn numeric_csv(header: &str, columns: &[&[f64]]) -> String {
     use rayon::prelude::*;
-    const ROWS: usize = 16 * 1024;
-    let n = columns.first().map_or(0, |c| c.len());
-    let chunks: Vec<String> = (0..n.div_ceil(ROWS))
+    let csv = NumericCsv { header, columns };
+    let parts: Vec<String> = (0..csv.parts())
         .into_par_iter()
-        .map(|c| {
-            let mut s = String::with_capacity(ROWS * columns.len() * 12);
-            for i in c * ROWS..((c + 1) * ROWS).min(n) {
-                for (k, col) in columns.iter().enumerate() {
-                    if k > 0 {
-                        s.push(',');
-                    }
-                    push_num(&mut s, col[i]);
-                }
-                s.push('\n');
-            }
-            s
-        })
+        .map(|i| csv.part(i))
         .collect();
-    let mut text =
-        String::with_capacity(header.len() + 1 + chunks.iter().map(String::len).sum::<usize>());
-    text.push_str(header);
-    text.push('\n');
-    for c in chunks {
-        text.push_str(&c);
-    }
-    text
+    parts.concat()
 }
+
+/// A CSV of numeric columns of equal length under a header line, as
+/// consecutive parts made independently (so in parallel, and written as they
+/// are made): the header line, then chunks of [`NumericCsv::ROWS`] rows, each
+/// formatted straight into one buffer ([`push_num`]).
+#[derive(Debug, Clone, Copy)]
+pub struct NumericCsv<'a> {
+    /// The header, a CSV line without its line end.
+    pub header: &'a str,
+    /// The columns, of equal length.
+    pub columns: &'a [&'a [f64]],
+}
+
+impl NumericCsv<'_> {
+    /// Rows per part.
+    pub const ROWS: usize = 4 * 1024;
+
+    /// How many parts: the header and the row chunks.
+    pub fn parts(&self) -> usize {
+        1 + self.rows().div_ceil(Self::ROWS)
+    }
+
+    fn rows(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.len())
+    }
+
+    /// Part `i` (`0` is the header line).
+    pub fn part(&self, i: usize) -> String {
+        let mut s = String::new();
+        self.push_part(i, &mut s);
+        s
+    }
+
+    /// Append part `i` to `out` (a buffer the writer fills again for each
+    /// part it makes).
+    pub fn push_part(&self, i: usize, out: &mut String) {
+        let Some(c) = i.checked_sub(1) else {
+            out.push_str(self.header);
+            return out.push('\n');
+        };
+        let rows = c * Self::ROWS..((c + 1) * Self::ROWS).min(self.rows());
+        // room for the longest cells, so the buffer is never copied to grow
+        // (only the pages written are ever touched)
+        out.reserve(rows.len() * (self.columns.len() * (LONGEST + 1) + 1));
+        for r in rows {
+            for (k, col) in self.columns.iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                push_num(out, col[r]);
+            }
+            out.push('\n');
+        }
+    }
+}
+
+/// The longest text [`push_num`] writes: `-2.2250738585072014e-308`.
+const LONGEST: usize = 24;
 
 /// A CSV field: quoted (with doubled quotes) when it holds a comma, quote or
 /// line break.
@@ -312,10 +382,22 @@ mod tests {
 
     #[test]
     fn numeric_csv_is_the_row_by_row_text() {
-        // more rows than one chunk, so the parallel join is exercised
-        let a: Vec<f64> = (0..40_000).map(|i| i as f64 / 7.0).collect();
-        let b: Vec<f64> = (0..40_000).map(|i| (i as f64).sqrt() * -1e-9).collect();
+        // two whole chunks and a partial one, so the parallel join is exercised
+        let rows = 2 * NumericCsv::ROWS + 1234;
+        let a: Vec<f64> = (0..rows).map(|i| i as f64 / 7.0).collect();
+        let b: Vec<f64> = (0..rows).map(|i| (i as f64).sqrt() * -1e-9).collect();
         let got = numeric_csv("a,b", &[&a, &b]);
+        let csv = NumericCsv {
+            header: "a,b",
+            columns: &[&a, &b],
+        };
+        assert_eq!((csv.parts(), csv.part(0).as_str()), (4, "a,b\n"));
+        assert_eq!(csv.part(3).lines().count(), 1234);
+        // a part appended to a buffer that held another is the part alone
+        let mut reused = csv.part(1);
+        reused.clear();
+        csv.push_part(2, &mut reused);
+        assert_eq!(reused, csv.part(2));
         let mut want = String::from("a,b\n");
         for (x, y) in a.iter().zip(&b) {
             want.push_str(&format!("{},{}\n", num_plain(*x), num_plain(*y)));
@@ -361,6 +443,34 @@ mod tests {
             buf.clear();
             push_num(&mut buf, v);
             assert_eq!(buf, num_plain(v), "{v:e}");
+        }
+    }
+
+    #[test]
+    fn ties_take_the_standard_formatter() {
+        // 2^-26 = 1.490116119384765625e-8 (19 digits) cannot tie; 2^-25
+        // (18 digits) and every quarter or integer might
+        assert!(tie_is_impossible(2f64.powi(-26)) && tie_is_impossible(0.1));
+        assert!(tie_is_impossible(5e-324) && tie_is_impossible(-0.0123));
+        assert!(!tie_is_impossible(2f64.powi(-25)) && !tie_is_impossible(0.5));
+        assert!(!tie_is_impossible(1e300) && !tie_is_impossible(-3.0));
+        // an exact tie between two 17-digit texts: zmij rounds it to even
+        let tie = 1_658_206_780_088_562.0 + 0.25; // exact: f64 steps are 1/4 here
+        assert!(!tie_is_impossible(tie));
+        assert_eq!(zmij::Buffer::new().format(tie), "1658206780088562.2");
+        // the longest texts fit the room a part reserves per cell
+        assert_eq!(num(-2.2250738585072014e-308).len(), LONGEST);
+        assert_eq!(num(-1.2345678901234567e-5).len(), LONGEST);
+        assert_eq!(num(tie), "1658206780088562.3");
+        assert_eq!(num(tie), num_plain(tie));
+        // sample times and measured-looking values take zmij, with Rust's digits
+        let mut buf = String::new();
+        for i in 0..100_000 {
+            for v in [i as f64 / 2000.0, (i as f64 * 0.37).sin() * 1e-3] {
+                buf.clear();
+                push_num(&mut buf, v);
+                assert_eq!(buf, num_plain(v), "{v:e}");
+            }
         }
     }
 

@@ -131,6 +131,33 @@ pub(crate) fn staging_path(path: &Path) -> std::path::PathBuf {
 
 /// Write `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    staged(path, |f| {
+        use std::io::Write;
+        f.write_all(bytes)
+    })
+}
+
+/// Write the `n` parts that `fill(i, buffer)` appends to an empty buffer,
+/// one after the other, to `path` through a temporary file and a rename
+/// (removed on a failed write). The parts are made on the pool a window at
+/// a time while the window before is written, so a large table is neither
+/// joined into one buffer nor waited for whole; the buffers of two windows
+/// are kept and filled again, so the memory touched is theirs, not the
+/// table's (on a virtual machine every first touch of a page is a fault
+/// that costs microseconds).
+pub fn write_atomic_made<F>(path: &Path, n: usize, fill: F) -> Result<(), RunError>
+where
+    F: Fn(usize, &mut String) + Sync,
+{
+    staged(path, |f| write_made(f, n, &fill))
+}
+
+/// `write` into the staging file of `path`, then renamed over `path`; the
+/// staging file is removed when either fails.
+fn staged<W>(path: &Path, write: W) -> Result<(), RunError>
+where
+    W: FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+{
     let io = |source| RunError::Io {
         path: path.to_path_buf(),
         source,
@@ -139,14 +166,41 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
         std::fs::create_dir_all(parent).map_err(io)?;
     }
     let tmp = staging_path(path);
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        RunError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
-    })
+    let written = std::fs::File::create(&tmp).and_then(|mut f| write(&mut f));
+    written
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|source| {
+            let _ = std::fs::remove_file(&tmp);
+            io(source)
+        })
+}
+
+/// [`write_atomic_made`]'s loop: window `w + 1` made while window `w` is
+/// written, into the buffers window `w - 1` was made in.
+fn write_made<F>(f: &mut std::fs::File, n: usize, fill: &F) -> std::io::Result<()>
+where
+    F: Fn(usize, &mut String) + Sync,
+{
+    use rayon::prelude::*;
+    use std::io::Write;
+    let window = 2 * rayon::current_num_threads();
+    let make = |w: usize, bufs: &mut Vec<String>| {
+        let parts = (w * window).min(n)..((w + 1) * window).min(n);
+        bufs.resize_with(parts.len(), String::new);
+        bufs.par_iter_mut().zip(parts).for_each(|(b, i)| {
+            b.clear();
+            fill(i, b);
+        });
+    };
+    let (mut ready, mut next) = (Vec::new(), Vec::new());
+    make(0, &mut ready);
+    for w in 1..=n.div_ceil(window) {
+        let write = || ready.iter().try_for_each(|p| f.write_all(p.as_bytes()));
+        let ((), written) = rayon::join(|| make(w, &mut next), write);
+        written?;
+        std::mem::swap(&mut ready, &mut next);
+    }
+    f.flush()
 }
 
 /// What an output folder of `spinelab run` may hold; a folder with anything
@@ -299,6 +353,26 @@ impl Drop for Staged {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Parts made a window at a time land in order, for counts below, at
+    /// and past the window; a write that cannot land leaves no staging file.
+    #[test]
+    fn made_parts_are_written_in_order() {
+        let dir = std::env::temp_dir().join(format!("spinelab-made-{}", std::process::id()));
+        let window = 2 * rayon::current_num_threads();
+        for n in [0, 1, window - 1, window, 5 * window + 3] {
+            let path = dir.join(format!("{n}.txt"));
+            write_atomic_made(&path, n, |i, s| s.push_str(&format!("{i};"))).unwrap();
+            let want: String = (0..n).map(|i| format!("{i};")).collect();
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), want);
+        }
+        // a folder where the file should go: the rename fails
+        let blocked = dir.join("blocked");
+        std::fs::create_dir_all(blocked.join("inside")).unwrap();
+        assert!(write_atomic_made(&blocked, 3, |_, s| s.push('x')).is_err());
+        assert!(!staging_path(&blocked).exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn sha256_of_known_text() {

@@ -33,7 +33,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-pub use files::{write_atomic, write_files};
+pub use files::{write_atomic, write_atomic_made, write_files};
 pub use plan::{load_study, read_pipeline, resolve_pipeline, session_dirs};
 
 use crate::analysis::{self, Planner};
