@@ -85,10 +85,11 @@ impl<R: BufRead> LineReader<R> {
     }
 
     /// Append whole lines from the reader's buffer to `dst` in one copy, as
-    /// long as `dst` is shorter than `limit` bytes: each line's `(start, end,
-    /// number)` in `dst` (line end excluded from the range, kept in `dst`) goes
-    /// to `rows`. Stops after a line of nothing but `delim` and white space,
-    /// which is consumed and not recorded. `Bulk::Partial` when the buffer
+    /// long as `dst` is shorter than `limit` bytes and `rows` shorter than
+    /// `max_rows`: each line's `(start, end, number)` in `dst` (line end
+    /// excluded from the range, kept in `dst`) goes to `rows`. Stops after a
+    /// line of nothing but `delim` and white space, which is consumed and not
+    /// recorded. `Bulk::Partial` when the buffer
     /// holds no whole line (a line across the buffer's end, or the file's last
     /// line without a line end): read that one with [`Self::append_line`].
     pub fn append_lines(
@@ -96,6 +97,7 @@ impl<R: BufRead> LineReader<R> {
         dst: &mut Vec<u8>,
         delim: u8,
         limit: usize,
+        max_rows: usize,
         rows: &mut Vec<(usize, usize, usize, bool)>,
     ) -> std::io::Result<Bulk> {
         let buf = self.inner.fill_buf()?;
@@ -120,7 +122,7 @@ impl<R: BufRead> LineReader<R> {
             rows.push((base + start, base + end, self.line_no, true));
             kept = taken;
             result = Bulk::Lines;
-            if base + kept >= limit {
+            if base + kept >= limit || rows.len() >= max_rows {
                 break;
             }
         }

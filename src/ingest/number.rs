@@ -3,9 +3,10 @@
 //! Exports write short decimals (`-2.61E-05`, `752.445`). For those, Clinger's fast
 //! path is exact: when the decimal significand fits in 2^53 and the power of ten is
 //! at most 22, `m * 10^e` (or `m / 10^-e`) is a single correctly rounded IEEE
-//! operation on two exactly representable numbers. Everything else goes to the
-//! standard library parser, which is correctly rounded too. So the result always
-//! equals `str::parse::<f64>`; the fast path only saves time.
+//! operation on two exactly representable numbers. Everything else (a lossless
+//! export's 17-digit values) goes to fast-float2, the standard library's
+//! algorithm on bytes, which is correctly rounded too. So the result always
+//! equals `str::parse::<f64>`; the fast paths only save time.
 
 /// Exactly representable powers of ten.
 const POW10: [f64; 23] = [
@@ -15,20 +16,15 @@ const POW10: [f64; 23] = [
 
 /// Parse a trimmed, non-empty cell as `f64`. `decimal_comma` accepts `,` as the
 /// decimal separator (files written with `;` as delimiter). Returns `None` when the
-/// cell is not a number.
+/// cell is not a number. The cell's end is known, so what the short-decimal
+/// scanner leaves goes straight to [`slow_path`] (the general scanner is for
+/// cells whose end is not known yet: [`scan_cell`]).
 pub fn parse_f64(cell: &[u8], decimal_comma: bool) -> Option<f64> {
-    if let Some(v) = fast_path(cell, decimal_comma) {
-        return Some(v);
-    }
-    slow_path(cell, decimal_comma)
-}
-
-fn fast_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
     // a whole cell is a cell that ends at the end of the slice (no delimiter
     // byte 0 occurs in text)
-    match scan_cell(s, 0, 0, decimal_comma) {
-        Some((v, end)) if end == s.len() && !s.is_empty() => Some(v),
-        _ => None,
+    match short_decimal(cell, 0, 0, decimal_comma) {
+        Some((v, end)) if end == cell.len() => Some(v),
+        _ => slow_path(cell, decimal_comma),
     }
 }
 
@@ -125,6 +121,26 @@ pub fn scan_cell(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
         return Some(r);
     }
     scan_general(line, pos, d, decimal_comma)
+}
+
+/// The number cell starting at `pos` of `line`, parsed in place when it is
+/// written plainly (no spaces, a decimal point): `Some((value, end))` with
+/// `end` the index of the delimiter `d` or the line's end, the value of
+/// [`parse_f64`] on the cell. Short decimals take [`short_decimal`], longer
+/// ones (a lossless export's 17 digits) fast-float2, which reads as far as
+/// the number goes, so the cell is not split off and scanned again. `None`
+/// for anything else (an empty cell, spaces, not a number), which the caller
+/// splits off and gives to [`parse_f64`].
+#[inline]
+pub fn scan_plain_cell(line: &[u8], pos: usize, d: u8) -> Option<(f64, usize)> {
+    if let Some(r) = short_decimal(line, pos, d, false) {
+        return Some(r);
+    }
+    let (v, n) = fast_float2::parse_partial::<f64, _>(line.get(pos..)?).ok()?;
+    let end = pos + n;
+    let at_end = line.get(end).is_none_or(|&c| c == d);
+    // `inf`/`nan` spelled out are not data values (as in `slow_path`)
+    (at_end && v.is_finite()).then_some((v, end))
 }
 
 /// The shape nearly every cell of an export has, `[-]D.DDDD[E[-]DD]` with 1-7
@@ -284,12 +300,20 @@ fn scan_general(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<(
     Some((clinger(mant, exp - frac as i32, neg)?, i))
 }
 
+/// Cells the scanners leave (more than 15 significant digits, as a
+/// lossless export's 17-digit values, or a power of ten beyond 22): parsed by
+/// fast-float2 straight from the bytes, the algorithm (Eisel-Lemire with a
+/// big-number fallback) and the correctly rounded result of `str::parse`
+/// without its UTF-8 pass; a decimal comma is swapped for a point first.
 fn slow_path(s: &[u8], decimal_comma: bool) -> Option<f64> {
-    let text = std::str::from_utf8(s).ok()?;
-    let parsed = if decimal_comma && text.contains(',') {
-        text.replacen(',', ".", 1).parse::<f64>()
-    } else {
-        text.parse::<f64>()
+    let comma = || s.iter().position(|&b| b == b',');
+    let parsed = match decimal_comma.then(comma).flatten() {
+        Some(at) => {
+            let mut text = s.to_vec();
+            text[at] = b'.';
+            fast_float2::parse::<f64, _>(&text)
+        }
+        _ => fast_float2::parse::<f64, _>(s),
     };
     match parsed {
         // `inf`/`nan` spelled out are not data values in an export.
@@ -348,6 +372,42 @@ mod tests {
         assert_eq!(scan_cell(line, 15, b',', false), None);
         assert_eq!(scan_cell(line, 19, b',', false), Some((7.0, 20)));
         assert_eq!(scan_cell(b"1,5;2", 0, b';', true), Some((1.5, 3)));
+    }
+
+    #[test]
+    fn plain_cells_are_read_in_place_and_the_rest_handed_back() {
+        // what it reads is what parse_f64 reads of the cell split off; what
+        // it leaves (spaces, empty, words, infinities, trailing text, decimal
+        // commas) the caller splits off and parses as before
+        let read = [
+            "0.00012839175462391946",
+            "-5.6155629519350826e-05",
+            "1.2345678901234567890123",
+            "752.445",
+            "+5",
+            ".5",
+            "1.e5",
+            "1e-300",
+            "4.",
+        ];
+        let left = [
+            "", " 1.5", "1.5 ", "1e400", "inf", "NaN", "1e5x", "0x10", "-", "e5",
+        ];
+        for cell in read.iter().chain(&left) {
+            for (line, pos) in [
+                (format!("{cell},0.1,0.2"), 0),
+                (format!("0,{cell},7"), 2),
+                (format!("0,{cell}"), 2),
+            ] {
+                let got = scan_plain_cell(line.as_bytes(), pos, b',');
+                if read.contains(cell) {
+                    let want = parse_f64(cell.as_bytes(), false).map(|v| (v, pos + cell.len()));
+                    assert_eq!(got, want, "{line}");
+                } else {
+                    assert_eq!(got, None, "{line}");
+                }
+            }
+        }
     }
 
     #[test]
@@ -414,6 +474,52 @@ mod tests {
         assert_eq!(swar_digits(w(b"99999999")), (8, 99_999_999));
     }
 
+    #[test]
+    fn the_slow_path_reads_what_std_reads() {
+        let cells = [
+            "1e",
+            "e5",
+            "1.e5",
+            ".e5",
+            "+.5",
+            "-.5",
+            "1e+5",
+            "1E-5",
+            " 1",
+            "1 ",
+            "0x10",
+            "1_0",
+            "inf",
+            "-inf",
+            "NaN",
+            "infinity",
+            "1e400",
+            "1e-400",
+            "00012",
+            "1.5e0005",
+            "--1",
+            "+-1",
+            "1.5.",
+            "1e5.",
+            "4.9406564584124654e-324",
+            "2.2250738585072011e-308",
+            "9007199254740993",
+            "0.30000000000000004441",
+            "1.7976931348623157e308",
+            "-0.000123456789012345678",
+            "123456789012345678901234567890e-40",
+            "",
+        ];
+        for c in cells {
+            let want = c.parse::<f64>().ok().filter(|v| v.is_finite());
+            assert_eq!(slow_path(c.as_bytes(), false), want, "{c:?}");
+            assert_eq!(parse_f64(c.as_bytes(), false), want, "{c:?}");
+        }
+        assert_eq!(slow_path(b"-1,25000000000000000001", true), Some(-1.25));
+        assert_eq!(slow_path(b"1,2,5", true), None);
+        assert_eq!(slow_path(b"1,25", false), None);
+    }
+
     proptest! {
         /// Cells of 1 to 22 digits, with leading zeros, a point anywhere, an
         /// exponent, in the middle of a line: every value the fast path gives
@@ -465,6 +571,16 @@ mod tests {
             for text in [format!("{v:.prec$e}"), format!("{v}"), format!("{:.6}", v / 1e300)] {
                 let want: f64 = text.parse().unwrap();
                 prop_assert_eq!(parse_f64(text.as_bytes(), false), Some(want), "{}", text);
+            }
+        }
+
+        #[test]
+        fn plain_cells_in_a_line_equal_std_parse(v in proptest::num::f64::NORMAL, prec in 1usize..17) {
+            for text in [format!("{v:.prec$e}"), format!("{v}"), format!("{v:?}")] {
+                let want: f64 = text.parse().unwrap();
+                let line = format!("0.5,{text},-1");
+                let got = scan_plain_cell(line.as_bytes(), 4, b',');
+                prop_assert_eq!(got, Some((want, 4 + text.len())), "{}", text);
             }
         }
 

@@ -106,7 +106,13 @@ impl Block {
         use super::lines::Bulk;
         while !self.is_full() {
             let before = self.bytes.len();
-            let bulk = lines.append_lines(&mut self.bytes, delim, BLOCK_BYTES, &mut self.lines)?;
+            let bulk = lines.append_lines(
+                &mut self.bytes,
+                delim,
+                BLOCK_BYTES,
+                usize::MAX,
+                &mut self.lines,
+            )?;
             self.taken += self.bytes.len() - before;
             match bulk {
                 Bulk::Lines => {}

@@ -12,6 +12,9 @@
 //! - Empty cells are gaps (NaN). Delimiter `,` or `;`.
 //! - Rows are gathered 4 MB at a time and parsed in parallel chunks,
 //!   appended in file order; an error is the first bad cell in the file.
+//!   A plainly written number is read where it stands in the line; any other
+//!   cell (spaces, empty, a decimal comma, not a number) is split off and
+//!   parsed on its own, with the same value or error.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -23,7 +26,7 @@ use super::lines::{
     Line, LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, trim,
     width_without_padding,
 };
-use super::number::parse_f64;
+use super::number::{parse_f64, scan_plain_cell};
 use crate::model::{Channel, Markers, Signal};
 use crate::units::{Quantity, Unit, parse_unit};
 
@@ -234,67 +237,44 @@ impl<R: BufRead> TidyStream<R> {
 
     /// Up to `max` rows into `cols`; the number read (0 at the end). The
     /// lines are gathered [`GATHER_BYTES`] at a time and parsed in parallel
-    /// chunks, appended in file order (an error is the first bad line's).
+    /// chunks, appended in file order (an error is the first bad line's);
+    /// the next block is gathered on this thread while the last one is
+    /// parsed on the pool.
     fn fill(&mut self, cols: &mut Columns, max: usize) -> Result<usize, IngestError> {
-        let mut g = Gathered::default();
-        let mut n = 0;
-        while n < max {
-            g.clear();
-            let more = self.gather(&mut g, max - n)?;
-            self.parse(&g, cols)?;
-            n += g.spans.len();
-            if !more {
-                break;
-            }
+        let TidyStream {
+            lines,
+            delimiter,
+            header,
+            layout,
+            path,
+            ..
+        } = self;
+        let rows = RowParser {
+            d: *delimiter,
+            layout,
+            header,
+            path,
+        };
+        let (mut g, mut next) = (Gathered::default(), Gathered::default());
+        let mut more = gather(lines, rows.d, path, &mut g, max)?;
+        let mut n = g.spans.len();
+        while more && n < max {
+            next.clear();
+            let (parsed, gathered) = std::thread::scope(|s| {
+                let parser = s.spawn(|| rows.parse(&g, cols));
+                let gathered = gather(lines, rows.d, path, &mut next, max - n);
+                let parsed = parser
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
+                (parsed, gathered)
+            });
+            parsed?;
+            more = gathered?;
+            n += next.spans.len();
+            std::mem::swap(&mut g, &mut next);
         }
+        rows.parse(&g, cols)?;
         Ok(n)
-    }
-
-    /// Up to `max` lines that are not blank, or [`GATHER_BYTES`] of them,
-    /// into `g`; false once the file has ended.
-    fn gather(&mut self, g: &mut Gathered, max: usize) -> Result<bool, IngestError> {
-        let io = |e: std::io::Error| IngestError::file(&self.path, ErrorKind::Io(e));
-        while g.spans.len() < max && g.bytes.len() < GATHER_BYTES {
-            let start = g.bytes.len();
-            let Some((no, has_newline, _)) = self.lines.append_line(&mut g.bytes).map_err(io)?
-            else {
-                return Ok(false);
-            };
-            if is_blank(&g.bytes[start..], self.delimiter) {
-                g.bytes.truncate(start);
-                continue;
-            }
-            g.spans.push((start, g.bytes.len(), no, has_newline));
-        }
-        Ok(true)
-    }
-
-    /// The gathered lines parsed in chunks of [`CHUNK_LINES`] in parallel,
-    /// appended to `cols` in order.
-    fn parse(&self, g: &Gathered, cols: &mut Columns) -> Result<(), IngestError> {
-        use rayon::prelude::*;
-        let (d, layout, header, path) = (self.delimiter, &self.layout, &self.header, &self.path);
-        let parsed: Vec<Result<Columns, IngestError>> = g
-            .spans
-            .par_chunks(CHUNK_LINES)
-            .map(|spans| {
-                let mut c = Columns::new(layout);
-                for &(start, end, no, has_newline) in spans {
-                    let text = &g.bytes[start..end];
-                    let l = Line {
-                        text,
-                        no,
-                        has_newline,
-                    };
-                    c.row(&l, d, layout, header, path)?;
-                }
-                Ok(c)
-            })
-            .collect();
-        for c in parsed {
-            cols.append(c?);
-        }
-        Ok(())
     }
 
     /// The next block of up to `max` rows, `None` at the end.
@@ -503,6 +483,80 @@ struct Columns {
     marks: Vec<Vec<[f64; 3]>>,
 }
 
+/// Up to `max` lines that are not blank, or [`GATHER_BYTES`] of them, into
+/// `g`; false once the file has ended. Whole lines are taken from the
+/// reader's buffer in one copy; a line across its end, one at a time.
+fn gather<R: BufRead>(
+    lines: &mut LineReader<R>,
+    d: u8,
+    path: &Path,
+    g: &mut Gathered,
+    max: usize,
+) -> Result<bool, IngestError> {
+    use crate::ingest::lines::Bulk;
+    let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
+    while g.spans.len() < max && g.bytes.len() < GATHER_BYTES {
+        let bulk = lines
+            .append_lines(&mut g.bytes, d, GATHER_BYTES, max, &mut g.spans)
+            .map_err(io)?;
+        match bulk {
+            // a blank line is skipped, as below
+            Bulk::Lines | Bulk::Blank => continue,
+            Bulk::End => return Ok(false),
+            Bulk::Partial => {}
+        }
+        let start = g.bytes.len();
+        let Some((no, has_newline, _)) = lines.append_line(&mut g.bytes).map_err(io)? else {
+            return Ok(false);
+        };
+        if is_blank(&g.bytes[start..], d) {
+            g.bytes.truncate(start);
+            continue;
+        }
+        g.spans.push((start, g.bytes.len(), no, has_newline));
+    }
+    Ok(true)
+}
+
+/// What a data row is parsed with: the stream's delimiter, layout, header
+/// and path (for messages), borrowed apart from its line reader.
+struct RowParser<'a> {
+    d: u8,
+    layout: &'a Layout,
+    header: &'a [String],
+    path: &'a Path,
+}
+
+impl RowParser<'_> {
+    /// The gathered lines parsed in chunks of [`CHUNK_LINES`] in parallel,
+    /// appended to `cols` in order.
+    fn parse(&self, g: &Gathered, cols: &mut Columns) -> Result<(), IngestError> {
+        use rayon::prelude::*;
+        let (d, layout, header, path) = (self.d, self.layout, self.header, self.path);
+        let parsed: Vec<Result<Columns, IngestError>> = g
+            .spans
+            .par_chunks(CHUNK_LINES)
+            .map(|spans| {
+                let mut c = Columns::with_rows(layout, spans.len());
+                for &(start, end, no, has_newline) in spans {
+                    let text = &g.bytes[start..end];
+                    let l = Line {
+                        text,
+                        no,
+                        has_newline,
+                    };
+                    c.row(&l, d, layout, header, path)?;
+                }
+                Ok(c)
+            })
+            .collect();
+        for c in parsed {
+            cols.append(c?);
+        }
+        Ok(())
+    }
+}
+
 /// Bytes of lines gathered before they are parsed: 4 MB, as the Vicon
 /// reader's blocks (`ingest::rows`).
 const GATHER_BYTES: usize = 4 << 20;
@@ -538,16 +592,28 @@ impl Columns {
     }
 
     fn new(l: &Layout) -> Columns {
+        Columns::with_rows(l, 0)
+    }
+
+    /// Empty columns with room for `rows` rows (a parallel chunk's).
+    fn with_rows(l: &Layout, rows: usize) -> Columns {
+        let time_rows = if l.has_time { rows } else { 0 };
         Columns {
-            time: Vec::new(),
-            time_lines: Vec::new(),
-            chans: vec![Vec::new(); l.channel_names.len()],
-            marks: vec![Vec::new(); l.marker_names.len()],
+            time: Vec::with_capacity(time_rows),
+            time_lines: Vec::with_capacity(time_rows),
+            chans: (0..l.channel_names.len())
+                .map(|_| Vec::with_capacity(rows))
+                .collect(),
+            marks: (0..l.marker_names.len())
+                .map(|_| Vec::with_capacity(rows))
+                .collect(),
         }
     }
 
     /// One data row: every cell parsed into its column (an empty cell is a
     /// gap, NaN, except in the time column), no cell beyond the header.
+    /// Plainly written numbers are read in place ([`scan_plain_cell`]); any
+    /// other cell is split off, trimmed and parsed on its own.
     fn row(
         &mut self,
         l: &crate::ingest::lines::Line<'_>,
@@ -556,31 +622,50 @@ impl Columns {
         header: &[String],
         path: &Path,
     ) -> Result<(), IngestError> {
-        let (line_no, width) = (l.no, layout.width);
-        let mut col = 0usize;
+        let (line_no, width, text) = (l.no, layout.width, l.text);
         for m in self.marks.iter_mut() {
             m.push([f64::NAN; 3]);
         }
-        for raw in l.text.split(|&b| b == d) {
-            let cell = trim(raw);
-            if col >= width {
-                if !cell.is_empty() {
-                    return Err(IngestError::too_wide(path, line_no, col + 1, width, cell));
+        let decimal_comma = d == b';';
+        let (mut pos, mut col) = (0usize, 0usize);
+        loop {
+            let plain = (col < width && !decimal_comma)
+                .then(|| scan_plain_cell(text, pos, d))
+                .flatten();
+            let (v, end) = match plain {
+                Some((v, end)) => (Some(v), end),
+                None => {
+                    let end = memchr::memchr(d, &text[pos..]).map_or(text.len(), |k| pos + k);
+                    let cell = trim(&text[pos..end]);
+                    if col >= width && !cell.is_empty() {
+                        return Err(IngestError::too_wide(path, line_no, col + 1, width, cell));
+                    }
+                    let v = match (col < width, cell.is_empty()) {
+                        (false, _) => None,
+                        (true, true) => Some(f64::NAN),
+                        (true, false) => Some(parse_f64(cell, decimal_comma).ok_or_else(|| {
+                            IngestError::non_numeric(
+                                path,
+                                line_no,
+                                col + 1,
+                                cell,
+                                header[col].clone(),
+                            )
+                        })?),
+                    };
+                    (v, end)
                 }
-                col += 1;
-                continue;
-            }
-            let v = if cell.is_empty() {
-                f64::NAN
-            } else {
-                parse_f64(cell, d == b';').ok_or_else(|| {
-                    IngestError::non_numeric(path, line_no, col + 1, cell, header[col].clone())
-                })?
             };
-            self.put(layout.roles[col], v, line_no).map_err(|kind| {
-                IngestError::at(path, line_no, col + 1, kind(header[col].clone()))
-            })?;
+            if let Some(v) = v {
+                self.put(layout.roles[col], v, line_no).map_err(|kind| {
+                    IngestError::at(path, line_no, col + 1, kind(header[col].clone()))
+                })?;
+            }
             col += 1;
+            if end >= text.len() {
+                break;
+            }
+            pos = end + 1;
         }
         if col < width {
             return Err(IngestError::too_short(
@@ -781,6 +866,47 @@ mod tests {
 
     fn value(i: usize) -> f64 {
         ((i * 7919) % 10007) as f64 / 1234.5
+    }
+
+    /// Lines across the reader's buffer ends (a 61-byte buffer), CRLF line
+    /// ends, blank lines and a last line without a line end, read in blocks
+    /// of at most 7 rows and whole: every row, value and line number is the
+    /// file's.
+    #[test]
+    fn gathered_lines_across_buffer_ends_keep_rows_and_line_numbers() {
+        let mut text = String::from("time,A [mV]\n");
+        let mut want = Vec::new();
+        let mut line = 1;
+        for i in 0..200 {
+            match i % 13 {
+                3 => text.push_str(",\n"),
+                7 => text.push_str("  \r\n"),
+                _ => line -= 1,
+            }
+            line += 2;
+            let (t, a) = (i as f64 / 2000.0, value(i));
+            let end = match i {
+                199 => "",
+                _ if i % 5 == 0 => "\r\n",
+                _ => "\n",
+            };
+            text.push_str(&format!("{t},{a}{end}"));
+            want.push((line, t, a * 1e-3));
+        }
+        let opts = TidyOptions::default();
+        let reader = || std::io::BufReader::with_capacity(61, text.as_bytes());
+        let mut s = TidyStream::from_reader(reader(), Path::new("t.csv"), &opts).unwrap();
+        let mut got = Vec::new();
+        while let Some(b) = s.next_block(7).unwrap() {
+            assert!((1..=7).contains(&b.time.len()));
+            for k in 0..b.time.len() {
+                got.push((b.lines[k], b.time[k], b.channels[0][k]));
+            }
+        }
+        assert_eq!(got, want);
+        let whole = read_from(reader(), Path::new("t.csv"), &opts).unwrap();
+        let a: Vec<f64> = want.iter().map(|w| w.2).collect();
+        assert_eq!(whole.signal.unwrap().channels[0].data, a);
     }
 
     /// Rows gathered past several 4 MB blocks and 1024-line chunks, parsed
