@@ -38,7 +38,7 @@ pub use config::{EmgCfg, EnvelopeKind, MvcCfg, MvcMethod, SpectrumWindow};
 
 use crate::model::{Channel, Resolve, Signal};
 use crate::signal::butterworth::{Band, DesignError, Sos, butter};
-use crate::signal::chain::sosfiltfilt_rms_from;
+use crate::signal::chain::{sosfiltfilt_rms_from, sosfiltfilt_rms_in_place};
 use crate::signal::envelope::{half_window, moving_rms_in_place, rectify};
 use crate::signal::filtfilt::{
     self, FilterError, Padding, sosfilt, sosfiltfilt_from, sosfiltfilt_many,
@@ -389,6 +389,33 @@ pub fn envelopes(
     })
 }
 
+/// [`envelopes`] of every channel of a signal the caller gives up: the
+/// zero-phase RMS envelope is formed over the samples themselves (the same
+/// bits, without a second copy of the signal in fresh memory); any other
+/// design goes through [`envelopes`].
+pub fn envelopes_in_place(
+    mut signal: Signal,
+    names: &[String],
+    d: &EmgDesign,
+) -> Result<Envelopes, EmgError> {
+    let all: Vec<usize> = (0..signal.channels.len()).collect();
+    let (true, EnvelopeDesign::Rms { h }) = (d.zero_phase, &d.envelope) else {
+        return envelopes(&signal, &all, names, d, false);
+    };
+    let mut data: Vec<Vec<f64>> = signal
+        .channels
+        .iter_mut()
+        .map(|c| std::mem::take(&mut c.data))
+        .collect();
+    let peaks = sosfiltfilt_rms_in_place(&d.bandpass, &mut data, d.pad, *h)
+        .map_err(|(c, e)| filter_error(&signal, &all, c, e))?;
+    Ok(Envelopes {
+        filtered: None,
+        envelope: volt_signal(&signal, names, data),
+        peaks,
+    })
+}
+
 /// Rectify and form the envelope of a band-passed signal, stopping at `stage`.
 pub fn envelope(mut filtered: Signal, d: &EmgDesign, stage: Stage) -> Result<Signal, EmgError> {
     if stage == Stage::Bandpass {
@@ -703,6 +730,11 @@ mod tests {
             e.to_string(),
             "channel `EMG - LES`: sample 123 is not a finite number (t = 1.0615 s)"
         );
+        let e = envelopes_in_place(s.clone(), &["LES".into()], &d).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "channel `EMG - LES`: sample 123 is not a finite number (t = 1.0615 s)"
+        );
         let short = Signal {
             channels: vec![Channel {
                 description: String::new(),
@@ -716,6 +748,37 @@ mod tests {
             e.to_string(),
             "channel `EMG - LES`: the signal has 27 samples, not more than the filter padding of 27 samples"
         );
+    }
+
+    #[test]
+    fn envelopes_in_place_are_the_envelopes() {
+        let s = Signal {
+            rate_hz: 2000.0,
+            start_s: 0.5,
+            channels: (0..11)
+                .map(|c| Channel {
+                    description: String::new(),
+                    name: format!("ch{c}"),
+                    component: format!("ch{c}"),
+                    unit: Unit::volt(),
+                    data: (0..3000)
+                        .map(|i| ((i * (7 + c)) % 31) as f64 * 1e-4 + (i as f64 * 0.2).sin() * 1e-3)
+                        .collect(),
+                })
+                .collect(),
+        };
+        let names: Vec<String> = (0..11).map(|c| format!("m{c}")).collect();
+        let all: Vec<usize> = (0..11).collect();
+        let rms = EmgCfg::default();
+        let linear = EmgCfg {
+            envelope: crate::emg::config::EnvelopeKind::Linear,
+            ..EmgCfg::default()
+        };
+        for cfg in [rms, linear] {
+            let d = EmgDesign::new(&cfg, 2000.0).unwrap();
+            let want = envelopes(&s, &all, &names, &d, false).unwrap();
+            assert_eq!(envelopes_in_place(s.clone(), &names, &d).unwrap(), want);
+        }
     }
 
     #[test]

@@ -15,11 +15,11 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{RunError, write_atomic};
+use super::{RunError, write_atomic_made};
 use crate::analysis::mvc::{MvcBest, MvcProblem};
 use crate::config::{ConfigError, Problems};
 use crate::emg::{self, EmgCfg, EmgDesign, EmgError, EnvelopeKind, MvcCfg, MvcMethod, Stage};
-use crate::format::{field, numeric_csv};
+use crate::format::{NumericCsv, field};
 use crate::ingest::{self, IngestError, tidy_csv};
 use crate::model::Signal;
 use crate::outcome::{Cause, TrialError};
@@ -278,19 +278,20 @@ pub(super) fn emg_error(path: &Path, source: EmgError) -> RunError {
 /// [`Stage::Envelope`]).
 fn envelope_of(
     path: &Path,
-    s: &Signal,
+    s: Signal,
     cfg: &EmgCfg,
     stage: Stage,
 ) -> Result<(emg::Envelopes, Vec<String>, EmgDesign), RunError> {
     let err = |source| emg_error(path, source);
     let d = EmgDesign::new(cfg, s.rate_hz).map_err(err)?;
-    let idx: Vec<usize> = (0..s.channels.len()).collect();
     let names: Vec<String> = s.channels.iter().map(|c| c.name.clone()).collect();
     if stage == Stage::Envelope {
-        let e = emg::envelopes(s, &idx, &names, &d, false).map_err(err)?;
+        // the input is not needed after: the envelope is formed over it
+        let e = emg::envelopes_in_place(s, &names, &d).map_err(err)?;
         return Ok((e, names, d));
     }
-    let f = emg::bandpass(s, &idx, &names, &d).map_err(err)?;
+    let idx: Vec<usize> = (0..s.channels.len()).collect();
+    let f = emg::bandpass(&s, &idx, &names, &d).map_err(err)?;
     let envelope = emg::envelope(f, &d, stage).map_err(err)?;
     let e = emg::Envelopes {
         filtered: None,
@@ -309,7 +310,7 @@ pub(super) fn references(
     cfg: &EmgCfg,
 ) -> Result<Vec<f64>, RunError> {
     let ms = read(mvc_path, fs, true, None)?.signal;
-    let (menv, served, d) = envelope_of(mvc_path, &ms, cfg, Stage::Envelope)?;
+    let (menv, served, d) = envelope_of(mvc_path, ms, cfg, Stage::Envelope)?;
     let mut best = MvcBest::new(wanted);
     best.add(&mvc_path.display().to_string(), &served, &menv, &d);
     let audit = best.finish().map_err(|problem| {
@@ -408,7 +409,8 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
         OutStage::Rectified => Stage::Rectified,
         OutStage::Rms | OutStage::PctMvc => Stage::Envelope,
     };
-    let mut out = envelope_of(&a.input, &s, &cfg, inner)?.0.envelope;
+    let to_si: Vec<f64> = s.channels.iter().map(|c| c.unit.to_si).collect();
+    let mut out = envelope_of(&a.input, s, &cfg, inner)?.0.envelope;
     if stage == OutStage::PctMvc {
         let mvc_path = a.mvc.as_ref().expect("checked by stage_of");
         let wanted: Vec<String> = out.channels.iter().map(|c| c.name.clone()).collect();
@@ -416,19 +418,24 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
         out = emg::normalise(out, &refs).0;
     } else {
         // back to the input's unit
-        for (c, orig) in out.channels.iter_mut().zip(&s.channels) {
-            let f = orig.unit.to_si;
+        for (c, &f) in out.channels.iter_mut().zip(&to_si) {
             for v in c.data.iter_mut() {
                 *v /= f;
             }
         }
     }
-    write_atomic(&a.out, render(&out, time.as_deref()).as_bytes())?;
+    let (header, columns) = table(&out, time.as_deref());
+    let csv = NumericCsv {
+        header: &header,
+        columns: &columns,
+    };
+    write_atomic_made(&a.out, csv.parts(), |i, s| csv.push_part(i, s))?;
     Ok(out.len())
 }
 
-/// The output CSV: `t` when the input had one, then one column per channel.
-fn render(out: &Signal, time: Option<&[f64]>) -> String {
+/// The output table's header and columns: `t` when the input had one, then
+/// one column per channel.
+fn table<'a>(out: &'a Signal, time: Option<&'a [f64]>) -> (String, Vec<&'a [f64]>) {
     let mut header: Vec<String> = Vec::new();
     let mut columns: Vec<&[f64]> = Vec::new();
     if let Some(t) = time {
@@ -437,5 +444,5 @@ fn render(out: &Signal, time: Option<&[f64]>) -> String {
     }
     header.extend(out.channels.iter().map(|c| field(&c.name)));
     columns.extend(out.channels.iter().map(|c| c.data.as_slice()));
-    numeric_csv(&header.join(","), &columns)
+    (header.join(","), columns)
 }

@@ -7,6 +7,11 @@
 //! channel's largest envelope sample (the `peak` MVC reference) is kept on the
 //! way. On a long recording that saves the RMS pass, the peak pass and the
 //! finiteness scan (the forward pass checks each block as it reads it).
+//! Channels run as lane groups side by side in SIMD registers; more than 8
+//! run as groups of 8 on the pool's threads (a group's arithmetic per channel
+//! is the same whatever its width, so the bits do not depend on the threads).
+
+use rayon::prelude::*;
 
 use super::butterworth::Sos;
 use super::envelope::RmsBackward;
@@ -65,21 +70,15 @@ pub fn sosfiltfilt_rms_from(
     let fresh = || -> Vec<Vec<f64>> { channels.iter().map(|_| vec![0.0; n]).collect() };
     let mut work = fresh();
     let mut env = if keep_filtered { Some(fresh()) } else { None };
-    let prep = Prepared::new(sos);
-    let mut peaks = Vec::with_capacity(channels.len());
-    let mut bad = EarliestBad::default();
-    for (g, group) in work.chunks_mut(LANES).enumerate() {
-        let lanes = g * LANES..g * LANES + group.len();
-        let src = &channels[lanes.clone()];
-        let env = env.as_mut().map(|e| &mut e[lanes]);
-        let r = if group.len() <= 8 {
-            run::<8>(&prep, src, group, edge, pad, h, env, &mut peaks)
-        } else {
-            run::<LANES>(&prep, src, group, edge, pad, h, env, &mut peaks)
-        };
-        bad.note(g * LANES, r);
-    }
-    bad.into_result()?;
+    let peaks = grouped(
+        sos,
+        Some(channels),
+        &mut work,
+        env.as_deref_mut(),
+        edge,
+        pad,
+        h,
+    )?;
     Ok(match env {
         Some(envelope) => FilteredRms {
             filtered: Some(work),
@@ -94,10 +93,95 @@ pub fn sosfiltfilt_rms_from(
     })
 }
 
+/// The band-pass and RMS of every channel in place: `channels` hold the
+/// raw samples and are overwritten by their envelopes; returns each
+/// channel's peak (as [`sosfiltfilt_rms_from`], the same bits and the same
+/// error, without the fresh memory of a second copy of the signal). On
+/// error no channel is modified.
+pub fn sosfiltfilt_rms_in_place(
+    sos: &Sos,
+    channels: &mut [Vec<f64>],
+    pad: Padding,
+    h: usize,
+) -> Result<Vec<(f64, usize)>, (usize, FilterError)> {
+    let refs: Vec<&[f64]> = channels.iter().map(|x| &x[..]).collect();
+    let edge = check_lengths(&refs, sos, pad)?;
+    // the forward pass checks only what it reads from a separate input, so
+    // the samples are checked first, before any is overwritten: the
+    // earliest bad sample, the lowest channel among equals
+    let first_bad = refs
+        .par_iter()
+        .enumerate()
+        .filter_map(|(c, x)| x.iter().position(|v| !v.is_finite()).map(|i| (i, c)))
+        .min();
+    if let Some((index, c)) = first_bad {
+        return Err((c, FilterError::NotFinite { index }));
+    }
+    grouped(sos, None, channels, None, edge, pad, h)
+}
+
+/// The lane groups of `work` (the input itself when `src` is `None`) run on
+/// the pool; each channel's peak in order, or the earliest bad sample.
+fn grouped(
+    sos: &Sos,
+    src: Option<&[&[f64]]>,
+    work: &mut [Vec<f64>],
+    env: Option<&mut [Vec<f64>]>,
+    edge: usize,
+    pad: Padding,
+    h: usize,
+) -> Result<Vec<(f64, usize)>, (usize, FilterError)> {
+    let prep = Prepared::new(sos);
+    let width = group_width(work.len());
+    let mut env_groups: Vec<Option<&mut [Vec<f64>]>> = match env {
+        Some(e) => e.chunks_mut(width).map(Some).collect(),
+        None => work.chunks(width).map(|_| None).collect(),
+    };
+    let groups: Vec<GroupResult> = work
+        .par_chunks_mut(width)
+        .zip(env_groups.par_iter_mut())
+        .enumerate()
+        .map(|(g, (group, env))| {
+            let src = src.map(|s| &s[g * width..g * width + group.len()]);
+            let mut peaks = Vec::with_capacity(group.len());
+            let env = env.take();
+            let r = if group.len() <= 8 {
+                run::<8>(&prep, src, group, edge, pad, h, env, &mut peaks)
+            } else {
+                run::<LANES>(&prep, src, group, edge, pad, h, env, &mut peaks)
+            };
+            (peaks, r)
+        })
+        .collect();
+    let mut peaks = Vec::with_capacity(work.len());
+    let mut bad = EarliestBad::default();
+    for (g, (p, r)) in groups.into_iter().enumerate() {
+        peaks.extend(p);
+        bad.note(g * width, r);
+    }
+    bad.into_result()?;
+    Ok(peaks)
+}
+
+/// Channels per lane group: [`LANES`], or 8 when more than 8 channels could
+/// keep two threads busy (a 16-channel recording runs as two groups of 8 on
+/// two cores instead of one group of 16 on one; each channel's arithmetic is
+/// the same in either).
+fn group_width(channels: usize) -> usize {
+    if channels > 8 && rayon::current_num_threads() > 1 {
+        8
+    } else {
+        LANES
+    }
+}
+
+/// A lane group's peaks, and its earliest bad sample (lane, index), if any.
+type GroupResult = (Vec<(f64, usize)>, Result<(), (usize, usize)>);
+
 /// One group of at most `N` channels.
 fn run<const N: usize>(
     prep: &Prepared,
-    src: &[&[f64]],
+    src: Option<&[&[f64]]>,
     group: &mut [Vec<f64>],
     edge: usize,
     pad: Padding,
@@ -110,7 +194,7 @@ fn run<const N: usize>(
         rms: RmsBackward::new(n, h),
         env,
     };
-    let sink = filtfilt_with::<N, _>(prep, Some(src), group, edge, pad.kind, sink)?;
+    let sink = filtfilt_with::<N, _>(prep, src, group, edge, pad.kind, sink)?;
     debug_assert!(sink.rms.done());
     peaks.extend_from_slice(&sink.rms.peak[..group.len()]);
     Ok(())
@@ -139,6 +223,16 @@ mod tests {
 
     #[test]
     fn the_fused_chain_gives_the_bits_of_the_two_passes() {
+        // one thread (lane groups of 16) and two (groups of 8 side by side)
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads);
+            pool.build()
+                .unwrap()
+                .install(fused_chain_against_two_passes);
+        }
+    }
+
+    fn fused_chain_against_two_passes() {
         // lane groups of 8 and 16 and a second group; RMS blocks shorter than,
         // equal to and longer than the filter's frame blocks; signals whose
         // last RMS block is partial; every padding type
@@ -166,6 +260,9 @@ mod tests {
                     assert_eq!(kept.filtered.as_ref(), Some(&filtered));
                     assert_eq!(kept.envelope, env);
                     assert_eq!(kept.peaks, peaks);
+                    let mut own = base.clone();
+                    let own_peaks = sosfiltfilt_rms_in_place(&sos, &mut own, pad, h).unwrap();
+                    assert_eq!((own, own_peaks), (env, peaks), "in place k={k} n={n} h={h}");
                 }
             }
         }
@@ -228,5 +325,20 @@ mod tests {
         let refs: Vec<&[f64]> = y.iter().map(|v| &v[..]).collect();
         let e = sosfiltfilt_rms_from(&sos, &refs, Padding::default(), 5, true).unwrap_err();
         assert_eq!(e, (18, FilterError::NotFinite { index: 299 }));
+        for mut own in [x, y] {
+            let want = {
+                let refs: Vec<&[f64]> = own.iter().map(|v| &v[..]).collect();
+                sosfiltfilt_rms_from(&sos, &refs, Padding::default(), 5, false).unwrap_err()
+            };
+            let before = own.clone();
+            let e = sosfiltfilt_rms_in_place(&sos, &mut own, Padding::default(), 5).unwrap_err();
+            assert_eq!(e, want);
+            assert!(
+                own.iter()
+                    .flatten()
+                    .zip(before.iter().flatten())
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            );
+        }
     }
 }
