@@ -184,6 +184,20 @@ pub fn sniff_delimiter(line: &[u8]) -> u8 {
     if semis > commas { b';' } else { b',' }
 }
 
+/// The delimiter of a file from `head`, the start of its text: sniffed (as
+/// [`sniff_delimiter`]) from the first line that holds a `,` or `;` and is
+/// not blank, because the first rows of a Vicon export (`Devices`, `2000`)
+/// may hold neither. Only whole lines of `head` are looked at; `None` when
+/// none of them holds a delimiter (the caller then sniffs the first line it
+/// reads, as before).
+pub fn sniff_head(head: &[u8]) -> Option<u8> {
+    let whole = head.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    head[..whole]
+        .split(|&b| b == b'\n')
+        .find(|l| l.iter().any(|&b| b == b',' || b == b';') && !is_blank_any(l))
+        .map(sniff_delimiter)
+}
+
 /// Split a header line into owned, trimmed cells, honouring double quotes
 /// (header rows only; data rows use the allocation-free splitter).
 pub fn header_cells(line: &[u8], delim: u8) -> Vec<String> {
@@ -255,6 +269,16 @@ mod tests {
         assert_eq!(width_without_padding(&header_cells(b"x,,,", b',')), 1);
         assert_eq!(sniff_delimiter(b"Devices;;;"), b';');
         assert_eq!(sniff_delimiter(b"Devices,,,"), b',');
+        // a bare first row: the delimiter of the first row that has one
+        assert_eq!(
+            sniff_head(b"\r\nDevices\r\n2000\r\n;;EMG;\r\nFrame"),
+            Some(b';')
+        );
+        assert_eq!(sniff_head(b"Devices\n,,;;\n2000\n,,EMG;x,\n"), Some(b','));
+        assert_eq!(sniff_head(b"Devices;;;\nFrame,Sub Frame,A\n"), Some(b';'));
+        // a line cut by the end of the buffer is not looked at
+        assert_eq!(sniff_head(b"Devices\n2000\n;;EMG"), None);
+        assert_eq!(sniff_head(b""), None);
         assert!(is_blank(b",,, ,", b','));
         assert!(!is_blank(b",1,", b','));
     }

@@ -11,7 +11,8 @@
 //! <blank line>                ends the section
 //! ```
 //! Quirks handled: leading blank lines, CRLF, rows padded with delimiters, `,` or `;`
-//! delimiter (with `;`, a decimal comma is accepted), `Subject:Marker` prefixes
+//! delimiter (with `;`, a decimal comma is accepted; sniffed from the first row
+//! that holds either, so a bare `Devices` first row does not decide it), `Subject:Marker` prefixes
 //! (stripped unless [`ViconOptions::keep_subject_prefix`]), a first frame other than
 //! 1, and `Sub Frame` running `0..device_rate/camera_rate`, checked against both
 //! rates. Values are converted to SI while they are read.
@@ -30,7 +31,8 @@ use std::path::Path;
 
 use super::error::{ErrorKind, IngestError};
 use super::lines::{
-    LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, width_without_padding,
+    LineReader, header_cells, is_blank, is_blank_any, sniff_delimiter, sniff_head,
+    width_without_padding,
 };
 use super::number::parse_f64;
 use super::rows;
@@ -130,9 +132,10 @@ fn read_impl<R: BufRead + Send>(
     opts: &ViconOptions,
     size_hint: Option<u64>,
 ) -> Result<ViconCsv, IngestError> {
+    let mut reader = reader;
+    let mut delim = head_delimiter(&mut reader, path)?;
     let mut lines = LineReader::new(reader);
     let mut sections = Vec::new();
-    let mut delim: Option<u8> = None;
     while let Some((name_cells, line_no, d)) = next_section(&mut lines, &mut delim, path)? {
         let section = read_section(&mut lines, path, opts, d, name_cells, line_no, size_hint)?;
         sections.push(section);
@@ -144,9 +147,20 @@ fn read_impl<R: BufRead + Send>(
     Ok(ViconCsv { sections })
 }
 
+/// The file's delimiter, from the rows at its start ([`sniff_head`]: a bare
+/// `Devices` row does not tell; the rows after it do), without consuming
+/// them; `None` when the reader's buffer holds no row with a delimiter.
+fn head_delimiter<R: BufRead>(reader: &mut R, path: &Path) -> Result<Option<u8>, IngestError> {
+    let head = reader
+        .fill_buf()
+        .map_err(|e| IngestError::file(path, ErrorKind::Io(e)))?;
+    Ok(sniff_head(head))
+}
+
 /// The next section's first line (blank lines before it skipped): its
-/// cells, its line number and the file's delimiter (sniffed from the
-/// file's first line that is not blank, kept in `delim`); `None` at the end.
+/// cells, its line number and the file's delimiter (kept in `delim`: from
+/// [`head_delimiter`], else sniffed from the file's first line that is not
+/// blank); `None` at the end.
 fn next_section<R: BufRead>(
     lines: &mut LineReader<R>,
     delim: &mut Option<u8>,
@@ -968,6 +982,35 @@ mod tests {
         let text = "Trajectories;;;;\n100;;;;\n;;A;;\nFrame;Sub Frame;X;Y;Z\n;;m;m;m\n1;0;1,5;2;3\n2;0;4;5;6\n";
         let v = parse(text).unwrap();
         assert_eq!(v.sections[0].columns[0].data, vec![1.5, 4.0]);
+    }
+
+    /// A `;` export whose first rows hold no delimiter (`Devices`, `1000`)
+    /// reads as the `,` export of the same numbers, whole and streamed.
+    #[test]
+    fn semicolons_after_a_bare_first_row() {
+        let bare = TWO_SECTIONS
+            .replace("Devices,,,\r\n1000,,,", "Devices\r\n1000")
+            .replace("Trajectories,,,,\r\n500,,,,", "Trajectories\r\n500");
+        let semi = bare.replace(',', ";").replace("1.5", "1,5");
+        let want = parse(TWO_SECTIONS).unwrap();
+        // (Debug text: the gaps' NaN are equal there, and every value is
+        // written with its shortest round-trip digits)
+        let text = |v: &ViconCsv| format!("{v:?}");
+        assert_eq!(text(&parse(&bare).unwrap()), text(&want));
+        assert_eq!(text(&parse(&semi).unwrap()), text(&want));
+        let path = std::env::temp_dir().join(format!("spinelab-semi-{}.csv", std::process::id()));
+        std::fs::write(&path, &semi).unwrap();
+        let mut s = DeviceStream::open(&path, &ViconOptions::default())
+            .unwrap()
+            .unwrap();
+        let block = s.next_block().unwrap().unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let bits = |c: &[f64]| c.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let dev = &want.sections[0];
+        assert_eq!(block.len(), dev.columns.len());
+        for (got, col) in block.iter().zip(&dev.columns) {
+            assert_eq!(bits(got), bits(&col.data));
+        }
     }
 
     #[test]

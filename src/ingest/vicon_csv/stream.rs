@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 
 use super::{
     FrameCheck, Section, SectionKind, ViconOptions, append_rows, check_sub_frames,
-    column_names_and_factors, next_section, section_header, section_to_signal,
+    column_names_and_factors, head_delimiter, next_section, section_header, section_to_signal,
 };
 use crate::ingest::error::{ErrorKind, IngestError};
 use crate::ingest::lines::{LineReader, header_cells};
@@ -224,9 +224,10 @@ fn section_heads<R: BufRead + Send>(
     path: &Path,
     opts: &ViconOptions,
 ) -> Result<(Vec<Section>, u8), IngestError> {
+    let mut reader = reader;
+    let mut delim = head_delimiter(&mut reader, path)?;
     let mut lines = LineReader::new(reader);
     let mut heads = Vec::new();
-    let mut delim: Option<u8> = None;
     let mut skip = rows::Block::default();
     while let Some((cells, no, d)) = next_section(&mut lines, &mut delim, path)? {
         let (section, _) = section_header(&mut lines, path, opts, d, &cells, no)?;
