@@ -29,7 +29,7 @@ pub fn parse_f64(cell: &[u8], decimal_comma: bool) -> Option<f64> {
 }
 
 /// Exactly representable powers of ten as integers, for joining digit runs.
-const POW10_U64: [u64; 9] = [
+const POW10_U64: [u64; 16] = [
     1,
     10,
     100,
@@ -39,6 +39,13 @@ const POW10_U64: [u64; 9] = [
     1_000_000,
     10_000_000,
     100_000_000,
+    1_000_000_000,
+    10_000_000_000,
+    100_000_000_000,
+    1_000_000_000_000,
+    10_000_000_000_000,
+    100_000_000_000_000,
+    1_000_000_000_000_000,
 ];
 
 /// The leading ASCII digits of the 8 bytes `w` (first byte lowest): how many
@@ -110,6 +117,16 @@ fn digit_run(
     }
 }
 
+/// The cell starting at `pos` of `line` when it has the short decimal shape
+/// (`[-]D.DDDD[E[-]DD]`, at most 15 digits) and ends at the delimiter `d` or
+/// the line's end: `Some((value, end))`, the correctly rounded value; `None`
+/// for anything else, which the caller parses its own way (the JSON sample
+/// arrays: a number before `]` or white space, or with 16 or more digits).
+#[inline]
+pub fn short_cell(line: &[u8], pos: usize, d: u8) -> Option<(f64, usize)> {
+    short_decimal(line, pos, d, false)
+}
+
 /// Parse the cell starting at `pos` of `line` in one pass, stopping at the
 /// delimiter `d`: `Some((value, end))` with `end` the index of the delimiter (or
 /// the line's end); an empty cell is NaN. `None` when the cell is not a plain
@@ -146,7 +163,8 @@ pub fn scan_plain_cell(line: &[u8], pos: usize, d: u8) -> Option<(f64, usize)> {
 /// The shape nearly every cell of an export has, `[-]D.DDDD[E[-]DD]` with 1-7
 /// digits before the point and at most 15 digits in all, parsed with one SWAR
 /// digit run per side of the point (none before it for the single digit of E
-/// notation: 16 -> 11.5 ns a cell on the benchmark's cells) and few branches
+/// notation: 16 -> 11.5 ns a cell on the benchmark's cells; two after it when
+/// the first is all digits, as in `0.000221275`) and few branches
 /// (the last cell of a line too: the words are padded with zeros past its
 /// end). `None` for anything else (the general scanner then reads the cell
 /// from the start), so this only ever saves time: the value is the same
@@ -179,8 +197,18 @@ fn short_decimal(line: &[u8], pos: usize, d: u8, decimal_comma: bool) -> Option<
         }
     };
     let j = i + len1 + 1;
-    let (len2, frac) = swar_digits(word(j)?);
-    if len2 == 8 || len1 + len2 > 15 {
+    let (mut len2, mut frac) = swar_digits(word(j)?);
+    if len2 == 8 {
+        // a second run: small values in fixed notation, as spinelab's own
+        // writers give them (`0.000221275`: nine digits after the point)
+        let (more, rest) = swar_digits(word(j + 8)?);
+        if more == 8 {
+            return None;
+        }
+        len2 += more;
+        frac = frac * POW10_U64[more] + rest;
+    }
+    if len1 + len2 > 15 {
         return None;
     }
     let mant = int * POW10_U64[len2] + frac;
@@ -436,6 +464,16 @@ mod tests {
             "-7.25E-05",
             "0.5E1",
             "4.",
+            "0.000221275",
+            "-0.0000944216",
+            "0.12345678",
+            "0.123456789012345",
+            "0.1234567890123456",
+            "12.1234567890123",
+            "12.12345678901234",
+            "1.123456789012345E-3",
+            "0.0000000000000001",
+            "0.00000000000000012",
         ] {
             let want = cell.parse::<f64>().ok().filter(|v| v.is_finite());
             // first in a long line, and last in a line (fewer than 8 bytes left)
@@ -581,6 +619,28 @@ mod tests {
                 let line = format!("0.5,{text},-1");
                 let got = scan_plain_cell(line.as_bytes(), 4, b',');
                 prop_assert_eq!(got, Some((want, 4 + text.len())), "{}", text);
+            }
+        }
+
+        /// Fixed notation with up to 16 digits after the point, where the
+        /// second digit run is needed, in a line and last in it.
+        #[test]
+        fn long_fractions_equal_std_parse(v in -1e3f64..1e3, prec in 6usize..17) {
+            let text = format!("{v:.prec$}");
+            let want: f64 = text.parse().unwrap();
+            // the short scanner takes at most 15 digits; beyond, the value
+            // is std's or the cell is handed back
+            let digits = text.bytes().filter(u8::is_ascii_digit).count();
+            for (line, pos) in [(format!("{text},0.5"), 0), (format!("7,{text}"), 2)] {
+                let got = short_cell(line.as_bytes(), pos, b',');
+                let read = Some((want, pos + text.len()));
+                if digits <= 15 {
+                    prop_assert_eq!(got, read, "{}", line);
+                } else {
+                    prop_assert!(got.is_none(), "{}", line);
+                }
+                let any = scan_cell(line.as_bytes(), pos, b',', false);
+                prop_assert!(any.is_none() || any == read, "{}", line);
             }
         }
 

@@ -5,8 +5,9 @@
 //! validates every byte of a sample array (to find where a raw value ends)
 //! and the number scanner then reads it again, and a marker frame through
 //! serde allocates a `String` per marker per frame. Here the sample arrays
-//! are read once, number by number, where they stand (fast-float2: the value
-//! `str::parse::<f64>` gives), and every other value of the object (strings,
+//! are read once, number by number, where they stand (short decimals by the
+//! CSV readers' scanner, the rest by fast-float2: the value
+//! `str::parse::<f64>` gives either way), and every other value of the object (strings,
 //! the channel list, units) is located with a small skipper and handed to
 //! serde_json as its own slice, so escapes and types are serde's. Keys may
 //! come in any order; unknown keys are skipped, as serde does.
@@ -149,6 +150,11 @@ impl<'a> Cursor<'a> {
     fn number(&mut self) -> Parsed<f64> {
         self.ws();
         let start = self.i;
+        // most samples are short decimals followed by a comma
+        if let Some((v, end)) = crate::ingest::number::short_cell(self.b, start, b',') {
+            self.i = end;
+            return Ok(v);
+        }
         let rest = &self.b[start..];
         if let Ok((v, n)) = fast_float2::parse_partial::<f64, _>(rest) {
             let delimited = rest.get(n).is_none_or(|&c| ends_token(c));
