@@ -392,6 +392,41 @@ fn the_json_profile_reads_back_bit_for_bit() {
     std::fs::remove_file(path).unwrap();
 }
 
+/// The trial reader opens the chunks on the pool, away from the scanner:
+/// a flipped bit inside a chunk's compressed records fails its
+/// decompression or CRC before any of its records is used, a cut anywhere
+/// fails with the offset, and neither panics.
+#[test]
+fn corrupt_and_cut_chunks_are_errors_with_the_offset() {
+    let (emg, markers) = demo_trial();
+    let path = write_tmp("corrupt", Some(&emg), Some(&markers), 333);
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let n = bytes.len();
+    let read = |b: &[u8]| {
+        std::panic::catch_unwind(|| profile::read_in(Cursor::new(b), b.len() as u64, &path))
+            .unwrap_or_else(|_| panic!("panic"))
+    };
+    let corrupt = |e: &spinelab::ingest::IngestError, len: usize| {
+        let msg = e.to_string();
+        assert!(matches!(e.kind, ErrorKind::McapCorrupt { .. }), "{msg}");
+        assert!(msg.contains(&format!("of {len}:")), "{msg}");
+    };
+    // the middle third of the file is chunk payload (zstd-compressed JSON)
+    for k in 0..64 {
+        let at = n / 3 + k * (n / 3) / 64;
+        for bit in [0, 5] {
+            let mut b = bytes.clone();
+            b[at] ^= 1 << bit;
+            corrupt(&read(&b).unwrap_err(), n);
+        }
+    }
+    for cut in (0..n).step_by(n / 97) {
+        corrupt(&read(&bytes[..cut]).unwrap_err(), cut);
+    }
+    assert!(read(&bytes).is_ok());
+}
+
 #[test]
 fn emg_blocks_that_overlap_or_leave_a_hole_name_the_topic_and_time() {
     let (emg, _) = demo_trial();
