@@ -12,6 +12,7 @@
 //! serde_json as its own slice, so escapes and types are serde's. Keys may
 //! come in any order; unknown keys are skipped, as serde does.
 
+use std::borrow::Cow;
 use std::ops::Range;
 
 /// Whether `c` ends a scalar token: a delimiter or white space.
@@ -72,7 +73,7 @@ impl<'a> Cursor<'a> {
     }
 
     /// A key: borrowed when it has no escapes, else decoded by serde_json.
-    fn key(&mut self) -> Parsed<std::borrow::Cow<'a, str>> {
+    fn key(&mut self) -> Parsed<Cow<'a, str>> {
         let r = self.string_range()?;
         let inner = &self.b[r.start + 1..r.end - 1];
         if !inner.contains(&b'\\')
@@ -221,13 +222,32 @@ impl<'a> Cursor<'a> {
         Ok(out)
     }
 
-    /// Each `"key": value` of an object, `f` reading the value.
-    fn object(&mut self, mut f: impl FnMut(&mut Self, &str) -> Parsed<()>) -> Parsed<()> {
+    /// Each `"key": value` of an object, `f` reading the value (the key
+    /// borrowed from the message unless it has escapes).
+    fn object(&mut self, mut f: impl FnMut(&mut Self, Cow<'a, str>) -> Parsed<()>) -> Parsed<()> {
         self.sequence(b'{', b'}', |c| {
             let key = c.key()?;
             c.expect(b':')?;
-            f(c, &key)
+            f(c, key)
         })
+    }
+
+    /// `[x, y, z]`: exactly three numbers, without a vector of them; the
+    /// count in the error when there are more or fewer.
+    fn triple(&mut self, name: &str) -> Parsed<[f64; 3]> {
+        let (mut p, mut n) = ([0.0; 3], 0usize);
+        self.sequence(b'[', b']', |c| {
+            let v = c.number()?;
+            if let Some(slot) = p.get_mut(n) {
+                *slot = v;
+            }
+            n += 1;
+            Ok(())
+        })?;
+        if n != 3 {
+            return Err(format!("marker `{name}`: {n} coordinates, expected 3"));
+        }
+        Ok(p)
     }
 
     /// Nothing but white space may follow the message.
@@ -259,6 +279,7 @@ pub(super) fn emg_block(b: &[u8]) -> Parsed<RawBlock> {
     let mut out = RawBlock::default();
     let mut seen = [false; 5];
     c.object(|c, key| {
+        let key = &*key;
         match key {
             "t0_ns" => (out.t0_ns, seen[0]) = (c.value(key)?, true),
             "rate_hz" => (out.rate_hz, seen[1]) = (c.value(key)?, true),
@@ -302,18 +323,20 @@ pub(super) fn emg_t0(b: &[u8]) -> Parsed<u64> {
 /// The fields of a marker frame: frame number, unit, and each marker's
 /// position (`None` for `null`) in the message's order.
 #[derive(Debug, Default, PartialEq)]
-pub(super) struct RawFrame {
+pub(super) struct RawFrame<'a> {
     pub frame: i64,
     pub unit: String,
-    pub markers: Vec<(String, Option<[f64; 3]>)>,
+    /// Names borrowed from the message (unless escaped).
+    pub markers: Vec<(Cow<'a, str>, Option<[f64; 3]>)>,
 }
 
 /// Parse a marker frame.
-pub(super) fn marker_frame(b: &[u8]) -> Parsed<RawFrame> {
+pub(super) fn marker_frame(b: &[u8]) -> Parsed<RawFrame<'_>> {
     let mut c = Cursor { b, i: 0 };
     let mut out = RawFrame::default();
     let mut seen = [false; 3];
     c.object(|c, key| {
+        let key = &*key;
         match key {
             "frame" => (out.frame, seen[0]) = (c.value(key)?, true),
             "unit" => (out.unit, seen[1]) = (c.value(key)?, true),
@@ -327,14 +350,9 @@ pub(super) fn marker_frame(b: &[u8]) -> Parsed<RawFrame> {
                         }
                         None
                     } else {
-                        let mut v = Vec::with_capacity(3);
-                        c.numbers(&mut v)?;
-                        let p: [f64; 3] = v.try_into().map_err(|v: Vec<f64>| {
-                            format!("marker `{name}`: {} coordinates, expected 3", v.len())
-                        })?;
-                        Some(p)
+                        Some(c.triple(&name)?)
                     };
-                    out.markers.push((name.to_string(), p));
+                    out.markers.push((name, p));
                     Ok(())
                 })?;
             }
@@ -393,10 +411,13 @@ mod tests {
         assert_eq!(
             f.markers,
             [
-                ("T1".to_string(), Some([1.0, 2.0, 3.0])),
-                ("S1".to_string(), None)
+                (Cow::from("T1"), Some([1.0, 2.0, 3.0])),
+                (Cow::from("S1"), None)
             ]
         );
+        // the escaped name decoded, the plain one borrowed from the message
+        assert!(matches!(f.markers[0].0, Cow::Owned(_)));
+        assert!(matches!(f.markers[1].0, Cow::Borrowed(_)));
         for bad in [
             &br#"{"frame": 1, "unit": "m", "markers": {"A": [1, 2]}}"#[..],
             br#"{"frame": 1, "unit": "m", "markers": {"A": nul}}"#,
@@ -408,6 +429,11 @@ mod tests {
                 "{}",
                 String::from_utf8_lossy(bad)
             );
+        }
+        for (p, n) in [("[1, 2]", 2), ("[1, 2, 3, 4]", 4), ("[]", 0)] {
+            let text = format!(r#"{{"frame": 1, "unit": "m", "markers": {{"A": {p}}}}}"#);
+            let e = marker_frame(text.as_bytes()).unwrap_err();
+            assert_eq!(e, format!("marker `A`: {n} coordinates, expected 3"));
         }
     }
 

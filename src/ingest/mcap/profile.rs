@@ -18,6 +18,7 @@
 //!   object of marker name to description, and `events`, a JSON list of
 //!   `{"context", "label", "time_s"}` on the trial's clock (C3D events).
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -658,14 +659,15 @@ pub(super) struct Pending {
 }
 
 /// A decoded message.
-pub(super) enum Decoded {
-    /// (frame, time, positions in m by marker name)
-    Markers(i64, i128, Vec<(String, Option<[f64; 3]>)>),
+pub(super) enum Decoded<'a> {
+    /// (frame, time, positions in m by marker name, the names borrowed from
+    /// the message where they can be)
+    Markers(i64, i128, Vec<(Cow<'a, str>, Option<[f64; 3]>)>),
     Emg(EmgBlock),
 }
 
 /// Decode one message (a pure function: run in parallel).
-pub(super) fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
+pub(super) fn decode<'a>(path: &Path, p: &'a Pending) -> Result<Decoded<'a>, IngestError> {
     let (topic, t) = (p.topic.as_str(), p.t);
     let bad_msg = |t: u64, e: String| stream_err(path, topic, t as f64 * 1e-9, e);
     match p.role {
@@ -689,7 +691,11 @@ pub(super) fn decode(path: &Path, p: &Pending) -> Result<Decoded, IngestError> {
         }
         Role::Ros2Markers => {
             let m = ros2::decode(&p.data).map_err(|e| bad_msg(t, e))?;
-            let points = m.markers.into_iter().map(|(n, p)| (n, Some(p))).collect();
+            let points = m
+                .markers
+                .into_iter()
+                .map(|(n, p)| (Cow::Owned(n), Some(p)))
+                .collect();
             Ok(Decoded::Markers(
                 i64::from(m.frame_number),
                 m.stamp_ns,
@@ -754,7 +760,7 @@ fn apply(
     use rayon::prelude::*;
     let decoded: Vec<Result<Decoded, IngestError>> =
         batch.par_iter().map(|p| decode(path, p)).collect();
-    drop(batch);
+    // (the batch is kept while the frames are taken: their names borrow it)
     for d in decoded {
         match d? {
             Decoded::Markers(frame, time_ns, named) => {
@@ -1131,14 +1137,14 @@ pub fn trial_record(t: &crate::model::TrialMeta) -> BTreeMap<String, String> {
 mod tests {
     use super::*;
 
-    fn block(json: &str) -> Result<Decoded, IngestError> {
+    fn block(json: &str) -> Result<(), IngestError> {
         let p = Pending {
             role: Role::Emg,
             topic: "/emg".into(),
             t: 0,
             data: json.as_bytes().to_vec(),
         };
-        decode(Path::new("t.mcap"), &p)
+        decode(Path::new("t.mcap"), &p).map(|_| ())
     }
 
     #[test]
