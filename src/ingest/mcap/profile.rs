@@ -666,29 +666,36 @@ pub(super) enum Decoded<'a> {
     Emg(EmgBlock),
 }
 
+/// A `spinelab.Markers` message logged at `t`: positions in m.
+fn marker_frame(
+    data: &[u8],
+    t: u64,
+    bad_msg: impl Fn(u64, String) -> IngestError,
+) -> Result<Decoded<'_>, IngestError> {
+    let m = super::json::marker_frame(data)
+        .map_err(|e| bad_msg(t, format!("not a spinelab.Markers message: {e}")))?;
+    let unit = parse_unit(&m.unit)
+        .filter(|u| u.quantity == Quantity::Length)
+        .ok_or_else(|| {
+            bad_msg(
+                t,
+                format!("marker unit `{}` is not a length (m, cm, mm)", m.unit),
+            )
+        })?;
+    let points = m
+        .markers
+        .into_iter()
+        .map(|(name, p)| (name, p.map(|p| p.map(|v| v * unit.to_si))))
+        .collect();
+    Ok(Decoded::Markers(m.frame, i128::from(t), points))
+}
+
 /// Decode one message (a pure function: run in parallel).
 pub(super) fn decode<'a>(path: &Path, p: &'a Pending) -> Result<Decoded<'a>, IngestError> {
     let (topic, t) = (p.topic.as_str(), p.t);
     let bad_msg = |t: u64, e: String| stream_err(path, topic, t as f64 * 1e-9, e);
     match p.role {
-        Role::Markers => {
-            let m = super::json::marker_frame(&p.data)
-                .map_err(|e| bad_msg(t, format!("not a spinelab.Markers message: {e}")))?;
-            let unit = parse_unit(&m.unit)
-                .filter(|u| u.quantity == Quantity::Length)
-                .ok_or_else(|| {
-                    bad_msg(
-                        t,
-                        format!("marker unit `{}` is not a length (m, cm, mm)", m.unit),
-                    )
-                })?;
-            let points = m
-                .markers
-                .into_iter()
-                .map(|(name, p)| (name, p.map(|p| p.map(|v| v * unit.to_si))))
-                .collect();
-            Ok(Decoded::Markers(m.frame, i128::from(t), points))
-        }
+        Role::Markers => marker_frame(&p.data, t, bad_msg),
         Role::Ros2Markers => {
             let m = ros2::decode(&p.data).map_err(|e| bad_msg(t, e))?;
             let points = m
