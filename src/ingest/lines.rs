@@ -84,6 +84,29 @@ impl<R: BufRead> LineReader<R> {
         Ok(Some((self.line_no, has_newline, n)))
     }
 
+    /// Append the next line to `dst`, as [`Self::append_line`], and record
+    /// its `(start, end, number, has_newline)` in `rows`, unless it is blank
+    /// (nothing but `delim` and white space: taken off `dst` again, not
+    /// recorded). The one-line step of the block readers, for a line across
+    /// the reader's buffer ([`Bulk::Partial`]).
+    pub fn append_row(
+        &mut self,
+        dst: &mut Vec<u8>,
+        delim: u8,
+        rows: &mut Vec<(usize, usize, usize, bool)>,
+    ) -> std::io::Result<Row> {
+        let start = dst.len();
+        let Some((no, has_newline, taken)) = self.append_line(dst)? else {
+            return Ok(Row::End);
+        };
+        if is_blank(&dst[start..], delim) {
+            dst.truncate(start);
+            return Ok(Row::Blank);
+        }
+        rows.push((start, dst.len(), no, has_newline));
+        Ok(Row::Kept { taken })
+    }
+
     /// Append whole lines from the reader's buffer to `dst` in one copy, as
     /// long as `dst` is shorter than `limit` bytes and `rows` shorter than
     /// `max_rows`: each line's `(start, end, number)` in `dst` (line end
@@ -135,6 +158,20 @@ impl<R: BufRead> LineReader<R> {
     pub fn line_no(&self) -> usize {
         self.line_no
     }
+}
+
+/// What [`LineReader::append_row`] read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Row {
+    /// A line, recorded; the bytes it took in the file (line end included).
+    Kept {
+        /// Bytes taken.
+        taken: usize,
+    },
+    /// A blank line, not recorded.
+    Blank,
+    /// The end of the file.
+    End,
 }
 
 /// What [`LineReader::append_lines`] met.

@@ -81,17 +81,14 @@ impl Block {
         lines: &mut super::lines::LineReader<R>,
         delim: u8,
     ) -> std::io::Result<bool> {
-        let start = self.bytes.len();
-        let Some((no, has_newline, taken)) = lines.append_line(&mut self.bytes)? else {
-            return Ok(false);
-        };
-        if super::lines::is_blank(&self.bytes[start..], delim) {
-            self.bytes.truncate(start);
-            return Ok(false);
+        use super::lines::Row;
+        match lines.append_row(&mut self.bytes, delim, &mut self.lines)? {
+            Row::Kept { taken } => {
+                self.taken += taken;
+                Ok(true)
+            }
+            Row::Blank | Row::End => Ok(false),
         }
-        self.taken += taken;
-        self.lines.push((start, self.bytes.len(), no, has_newline));
-        Ok(true)
     }
 
     /// Fill the block up to its size from `lines`, whole buffers of lines at a

@@ -493,7 +493,7 @@ fn gather<R: BufRead>(
     g: &mut Gathered,
     max: usize,
 ) -> Result<bool, IngestError> {
-    use crate::ingest::lines::Bulk;
+    use crate::ingest::lines::{Bulk, Row};
     let io = |e: std::io::Error| IngestError::file(path, ErrorKind::Io(e));
     while g.spans.len() < max && g.bytes.len() < GATHER_BYTES {
         let bulk = lines
@@ -505,15 +505,14 @@ fn gather<R: BufRead>(
             Bulk::End => return Ok(false),
             Bulk::Partial => {}
         }
-        let start = g.bytes.len();
-        let Some((no, has_newline, _)) = lines.append_line(&mut g.bytes).map_err(io)? else {
+        // a line across the reader's buffer; a blank one is skipped
+        if lines
+            .append_row(&mut g.bytes, d, &mut g.spans)
+            .map_err(io)?
+            == Row::End
+        {
             return Ok(false);
-        };
-        if is_blank(&g.bytes[start..], d) {
-            g.bytes.truncate(start);
-            continue;
         }
-        g.spans.push((start, g.bytes.len(), no, has_newline));
     }
     Ok(true)
 }
