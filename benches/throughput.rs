@@ -166,6 +166,7 @@ fn spm_step(study: &Path, p: &Pipeline, dir: &Path) {
         signals: false,
         base: None,
         strict: false,
+        force: false,
     };
     let r = runner::run_study(study, p, &opts, &Quiet).unwrap();
     let t = best(5, || {
@@ -272,6 +273,7 @@ fn emg_child(path: &str, stream: bool, out: &Path) {
         mvc_window_ms: 500.0,
         stage: None,
         out: out.to_path_buf(),
+        force: true,
     };
     let t = Instant::now();
     spinelab::run::emg_tool::run(&args).unwrap();
@@ -529,6 +531,7 @@ fn main() {
                 signals: false,
                 base: None,
                 strict: false,
+                force: false,
             };
             let r = runner::run_study(&study, &p, &opts, &Quiet).unwrap();
             assert!(r.failures.is_empty());

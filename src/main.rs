@@ -52,7 +52,9 @@ enum Command {
         /// A run's output folder (or one that `process` wrote sessions into).
         out: PathBuf,
         /// Use a pipeline whose processing settings differ from those the
-        /// sessions were processed with.
+        /// sessions were processed with, and replace files in OUT's
+        /// tables/, figures/ and summary files that spinelab has no record
+        /// of writing.
         #[arg(long)]
         force: bool,
         /// Pipeline file or built-in name (default: the one recorded in
@@ -132,10 +134,18 @@ struct RunArgs {
     /// study.toml's `pipeline`, else lumbar-exo.
     #[arg(long)]
     pipeline: Option<PathBuf>,
-    /// Output folder: replaced as a whole by this run's outputs (a folder
-    /// holding anything but spinelab outputs is refused).
+    /// Output folder. It records what spinelab wrote there (.spinelab-out):
+    /// a rerun replaces those files and removes the ones it no longer
+    /// writes, and leaves every other file alone; a folder holding other
+    /// files and no record is refused, and so is one another spinelab
+    /// command is writing into. Nothing is written unless the run has at
+    /// least one trial's results.
     #[arg(long, default_value = "spinelab-out")]
     out: PathBuf,
+    /// Write into --out even where it holds files spinelab has no record of
+    /// writing (replacing those of an output's name).
+    #[arg(long)]
+    force: bool,
     /// Also write full-rate signals per trial (sessions/<id>/signals/).
     #[arg(long)]
     signals: bool,
@@ -157,9 +167,15 @@ struct ProcessArgs {
     /// the folder above the session, as `run` would use, else lumbar-exo).
     #[arg(long)]
     pipeline: Option<PathBuf>,
-    /// Output folder; OUT/sessions/<subject>/ is replaced as a whole.
+    /// Output folder: this command owns OUT/sessions/<subject>/, whose files
+    /// of an earlier process or run it replaces or removes (those recorded
+    /// in OUT/.spinelab-out; any other file is left alone).
     #[arg(long, default_value = "spinelab-out")]
     out: PathBuf,
+    /// Write into --out even where it holds files spinelab has no record of
+    /// writing (replacing those of an output's name).
+    #[arg(long)]
+    force: bool,
     /// Also write full-rate signals per trial.
     #[arg(long)]
     signals: bool,
@@ -223,9 +239,12 @@ struct EmgCli {
     /// Stage to write (default: pct-mvc with --mvc, else rms).
     #[arg(long, value_enum)]
     stage: Option<OutStage>,
-    /// Output CSV.
+    /// Output CSV (`.csv`; never the input; an existing file only with --force).
     #[arg(long)]
     out: PathBuf,
+    /// Replace --out if it exists.
+    #[arg(long)]
+    force: bool,
 }
 
 /// `spinelab synth`.
@@ -359,6 +378,7 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
         signals: a.signals,
         base: None,
         strict: a.strict,
+        force: a.force,
     };
     let terminal = progress::Terminal::default();
     let shown: &dyn Progress = if a.quiet { &Quiet } else { &terminal };
@@ -383,6 +403,7 @@ fn cmd_process(a: ProcessArgs) -> anyhow::Result<()> {
         signals: a.signals,
         base: None,
         strict: a.strict,
+        force: a.force,
     };
     let s = run::run_session(&a.session, &p, &opts)?;
     warn(&s.warnings);
@@ -435,6 +456,7 @@ fn cmd_emg(a: EmgCli) -> anyhow::Result<()> {
         mvc_window_ms: a.mvc_window_ms,
         stage: a.stage,
         out: a.out,
+        force: a.force,
     };
     let rows = run::emg_tool::run(&args)?;
     eprintln!("spinelab: {rows} rows written to {}", args.out.display());

@@ -53,6 +53,8 @@ pub struct EmgArgs {
     pub stage: Option<OutStage>,
     /// Output CSV.
     pub out: PathBuf,
+    /// Replace `out` if it exists (never an input).
+    pub force: bool,
 }
 
 /// The MVC reference of `spinelab emg`, as `[emg.mvc] method` of a pipeline.
@@ -400,6 +402,7 @@ pub(super) fn stage_of(a: &EmgArgs) -> Result<OutStage, RunError> {
 pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
     let cfg = settings(a)?;
     let stage = stage_of(a)?;
+    check_out(a)?;
     if a.stream {
         return super::emg_stream::run(a, &cfg, stage);
     }
@@ -431,6 +434,26 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
     };
     write_atomic_made(&a.out, csv.parts(), |i, s| csv.push_part(i, s))?;
     Ok(out.len())
+}
+
+/// The output is a `.csv` that is neither input and, unless `force`, new:
+/// a table is never written over a recording (`--out x.c3d`) or a file of
+/// the user's.
+fn check_out(a: &EmgArgs) -> Result<(), RunError> {
+    let csv = a
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if !csv {
+        return Err(RunError::Refused {
+            path: a.out.clone(),
+            why: "spinelab emg writes a CSV table: give --out a `.csv` name".into(),
+        });
+    }
+    if let Some(mvc) = &a.mvc {
+        super::files::check_output_file(&a.out, Some(mvc), true)?;
+    }
+    super::files::check_output_file(&a.out, Some(&a.input), a.force)
 }
 
 /// The output table's header and columns: `t` when the input had one, then

@@ -13,7 +13,6 @@ use super::RunError;
 use crate::analysis::{Parts, Source};
 use crate::ingest::{self, ErrorKind, IngestCfg, IngestError};
 use crate::outcome::Input;
-use crate::report::OutputFile;
 
 /// Lower-case hex sha256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -212,74 +211,6 @@ pub const OUTPUT_ENTRIES: [&str; 5] = [
     "METHODS.md",
     "provenance.json",
 ];
-
-/// Refuse an output folder that holds anything but a previous run's outputs.
-pub fn check_output_dir(out: &Path) -> Result<(), RunError> {
-    let Ok(entries) = std::fs::read_dir(out) else {
-        return Ok(()); // absent (or unreadable: the write will say so)
-    };
-    let foreign: Vec<String> = entries
-        .filter_map(Result::ok)
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| !OUTPUT_ENTRIES.contains(&n.as_str()))
-        .collect();
-    if foreign.is_empty() {
-        return Ok(());
-    }
-    let mut shown = foreign.clone();
-    shown.sort();
-    shown.truncate(5);
-    Err(RunError::Refused {
-        path: out.to_path_buf(),
-        why: format!(
-            "holds files that are not spinelab outputs ({}{}); choose another --out",
-            shown.join(", "),
-            if foreign.len() > 5 { ", ..." } else { "" }
-        ),
-    })
-}
-
-/// Make `dir` hold exactly `files` (paths relative to `dir`): they are
-/// written into a fresh sibling folder, which then takes the place of `dir`
-/// (the previous one is removed). Nothing of an earlier run survives beside
-/// the new files, and a failure while writing leaves `dir` as it was.
-pub fn replace_dir(dir: &Path, files: &[OutputFile]) -> Result<(), RunError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| RunError::Io { path, source }
-    };
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let parent = dir
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(io(parent))?;
-    let fresh = parent.join(format!(".{name}.new-{}", std::process::id()));
-    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&fresh);
-    std::fs::create_dir_all(&fresh).map_err(io(&fresh))?;
-    for f in files {
-        if let Err(e) = write_atomic(&fresh.join(&f.path), &f.bytes) {
-            let _ = std::fs::remove_dir_all(&fresh);
-            return Err(e);
-        }
-    }
-    if dir.exists() {
-        std::fs::rename(dir, &old).map_err(io(dir))?;
-    }
-    if let Err(source) = std::fs::rename(&fresh, dir) {
-        let _ = std::fs::rename(&old, dir);
-        return Err(RunError::Io {
-            path: dir.to_path_buf(),
-            source,
-        });
-    }
-    let _ = std::fs::remove_dir_all(&old);
-    Ok(())
-}
 
 /// Write files (paths relative to `dir`).
 pub fn write_files(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), RunError> {

@@ -24,6 +24,7 @@ pub mod convert;
 pub mod emg_stream;
 pub mod emg_tool;
 pub mod files;
+pub mod outdir;
 pub mod plan;
 pub mod readback;
 mod sources;
@@ -45,6 +46,7 @@ use crate::report::{self, OutputFile};
 use crate::stats::metrics::{MetricRow, MetricsError};
 use crate::stats::table::StatsTable;
 use files::SessionFiles;
+use outdir::{Hold, OutDir, Scope};
 use plan::Planned;
 
 /// Why a run could not complete.
@@ -132,6 +134,9 @@ pub struct RunOptions {
     pub base: Option<PathBuf>,
     /// Refuse to leave anything out: every warning is an error.
     pub strict: bool,
+    /// Replace files in `out` that spinelab has no record of writing, and
+    /// write into a folder of other files ([`outdir`]).
+    pub force: bool,
 }
 
 /// `Err` with every warning under `--strict`.
@@ -252,7 +257,7 @@ pub fn run_study(
     opts: &RunOptions,
     progress: &dyn Progress,
 ) -> Result<StudyResult, RunError> {
-    files::check_output_dir(&opts.out)?;
+    let out = OutDir::open(&opts.out, Hold::Alone, opts.force)?;
     let plan = plan::plan_study(study, p)?;
     strict(&plan.warnings, opts)?;
     let mut warnings: Vec<Warning> = plan
@@ -261,11 +266,16 @@ pub fn run_study(
         .filter(|w| matches!(w, Warning::NoSessionFile { .. }))
         .collect();
     let (sessions, failures) = analyse_study(plan.sessions, p, opts, progress);
-    if sessions.is_empty() {
+    if sessions.iter().all(|s| s.trials.is_empty()) {
         // nothing to report: the previous outputs stay as they were
         let summary = failure_summary(&failures).unwrap_or_default();
+        let what = if sessions.is_empty() {
+            "every session failed"
+        } else {
+            "no trial of any session could be processed"
+        };
         return Err(RunError::Incomplete(format!(
-            "every session failed; {} left unchanged\n{summary}",
+            "{what}; {} left unchanged\n{summary}",
             opts.out.display()
         )));
     }
@@ -300,7 +310,7 @@ pub fn run_study(
     };
     let base = opts.base.clone().unwrap_or_else(|| study.to_path_buf());
     let files = report::render_study(&result, &rows, p, &base)?;
-    files::replace_dir(&opts.out, &files)?;
+    out.publish(&files, &Scope::All)?;
     Ok(result)
 }
 
@@ -328,8 +338,9 @@ pub struct Restated {
 /// folders of trials.csv files alone) only `tables/` is rebuilt.
 pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated, RunError> {
     let folders = readback::session_folders(out)?;
+    let held = OutDir::open(out, Hold::Alone, force)?;
     if !folders.iter().all(|d| d.join("provenance.json").is_file()) {
-        return tables_only(out, &folders, p);
+        return tables_only(&held, &folders, p);
     }
     let mut sessions = Vec::new();
     for dir in &folders {
@@ -366,7 +377,7 @@ pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated,
         models: study_models(&in_tables, p),
     };
     let files = report::render_summary(&r, &rows, p, Path::new(""))?;
-    publish_summary(out, files, &["tables", "figures"])?;
+    held.publish(&files, &summary_scope(&files))?;
     Ok(Restated {
         tables: r.tables,
         sessions: n,
@@ -375,28 +386,21 @@ pub fn stats_from_out(out: &Path, p: &Pipeline, force: bool) -> Result<Restated,
     })
 }
 
-/// Write a study's summary into `out`: each of `replace` (`tables`,
-/// `figures`) replaced as a folder, other files atomically.
-fn publish_summary(
-    out: &Path,
-    files: Vec<OutputFile>,
-    replace: &[&'static str],
-) -> Result<(), RunError> {
-    let mut folders: Vec<(&str, Vec<OutputFile>)> =
-        replace.iter().map(|d| (*d, Vec::new())).collect();
-    for f in files {
-        match folders.iter_mut().find(|(d, _)| f.path.starts_with(d)) {
-            Some((d, list)) => {
-                let path = f.path.strip_prefix(*d).unwrap_or(&f.path).to_path_buf();
-                list.push(OutputFile::new(path, f.bytes));
-            }
-            None => write_atomic(&out.join(&f.path), &f.bytes)?,
-        }
+/// What `stats` owns of an output folder: `tables/`, `figures/` and the
+/// summary's files at the top (`METHODS.md`, `provenance.json`), those it
+/// writes; never `sessions/`.
+fn summary_scope(files: &[OutputFile]) -> Scope {
+    let mut parts: Vec<PathBuf> = vec!["tables".into()];
+    if files.iter().any(|f| f.path.starts_with("figures")) {
+        parts.push("figures".into());
     }
-    for (d, list) in folders {
-        files::replace_dir(&out.join(d), &list)?;
-    }
-    Ok(())
+    parts.extend(
+        files
+            .iter()
+            .filter(|f| f.path.components().count() == 1)
+            .map(|f| f.path.clone()),
+    );
+    Scope::Under(parts)
 }
 
 /// Refuse a pipeline whose processing sections (everything but `name`,
@@ -429,7 +433,7 @@ fn same_processing(
 }
 
 /// Only `tables/`, from `trials.csv` and `qc.csv` of each folder.
-fn tables_only(out: &Path, folders: &[PathBuf], p: &Pipeline) -> Result<Restated, RunError> {
+fn tables_only(out: &OutDir, folders: &[PathBuf], p: &Pipeline) -> Result<Restated, RunError> {
     let mut rows = Vec::new();
     let mut in_tables = Vec::new();
     let mut trials_qc = Vec::new();
@@ -447,7 +451,7 @@ fn tables_only(out: &Path, folders: &[PathBuf], p: &Pipeline) -> Result<Restated
     analysis::qc::annotate(&mut tables, &qc);
     analysis::sensitivity::annotate(&mut tables, &rows);
     let files = report::render_tables(&tables, &study_models(&in_tables, p), &rows, p)?;
-    publish_summary(out, files, &["tables"])?;
+    out.publish(&files, &Scope::Under(vec!["tables".into()]))?;
     Ok(Restated {
         tables,
         sessions: folders.len(),
@@ -458,6 +462,7 @@ fn tables_only(out: &Path, folders: &[PathBuf], p: &Pipeline) -> Result<Restated
 
 /// `spinelab process SESSION`: one session's files and its provenance.
 pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<SessionResult, RunError> {
+    let out = OutDir::open(&opts.out, Hold::Shared, opts.force)?;
     let planner = Planner::new(&p.emg, &p.markers);
     let s = analyse(plan::plan_session(dir, p), p, &planner, opts.signals)?;
     strict(&s.warnings, opts)?;
@@ -466,11 +471,10 @@ pub fn run_session(dir: &Path, p: &Pipeline, opts: &RunOptions) -> Result<Sessio
             .map_or_else(|| dir.to_path_buf(), Path::to_path_buf)
     });
     let folder = report::session::folder(&s);
-    let in_folder: Vec<OutputFile> = report::render_session(&s, p, &base)?
-        .into_iter()
-        .map(|f| OutputFile::new(f.path.strip_prefix(&folder).unwrap_or(&f.path), f.bytes))
-        .collect();
-    files::replace_dir(&opts.out.join(&folder), &in_folder)?;
+    out.publish(
+        &report::render_session(&s, p, &base)?,
+        &Scope::Under(vec![folder]),
+    )?;
     Ok(s)
 }
 
@@ -520,7 +524,18 @@ pub fn failure_summary(failures: &[Failure]) -> Option<String> {
 /// unless `force`.
 pub fn synth(dir: &Path, files: &[(PathBuf, Vec<u8>)], force: bool) -> Result<(), RunError> {
     files::check_target_dir(dir, force)?;
-    write_files(dir, files)
+    write_study(dir, files)
+}
+
+/// A synthetic study written into `dir` (checked by the caller) as its
+/// outputs: the files of an earlier synthetic study there that this one
+/// does not write (a subject fewer) are removed, any other file is left.
+fn write_study(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), RunError> {
+    let files: Vec<OutputFile> = files
+        .iter()
+        .map(|(p, b)| OutputFile::new(p.clone(), b.clone()))
+        .collect();
+    OutDir::open(dir, Hold::Alone, true)?.publish(&files, &Scope::All)
 }
 
 /// `spinelab demo`: synthesise a study into `dir/study`, run it into `dir/out`;
@@ -535,13 +550,14 @@ pub fn demo(
     let study = dir.join("study");
     let out = dir.join("out");
     let s = crate::synth::synthesize(opts);
-    write_files(&study, &s.files)?;
+    write_study(&study, &s.files)?;
     let p = Pipeline::default();
     let run = RunOptions {
         out: out.clone(),
         signals: false,
         base: Some(study.clone()),
         strict: false,
+        force,
     };
     let r = run_study(&study, &p, &run, progress)?;
     Ok((r, out))

@@ -194,6 +194,7 @@ pub fn run_quiet(src: &std::path::Path, out: &std::path::Path) {
         signals: false,
         base: None,
         strict: false,
+        force: false,
     };
     let r = run_study(src, &Pipeline::default(), &opts, &spinelab::run::Quiet).unwrap();
     assert!(r.failures.is_empty(), "{:?}", r.failures);

@@ -53,6 +53,7 @@ fn emg(input: &Path, out: &Path, extra: &[&str]) -> Output {
         .arg(input)
         .arg("--out")
         .arg(out)
+        .arg("--force") // the tests write one output again and again
         .args(extra)
         .output()
         .unwrap()

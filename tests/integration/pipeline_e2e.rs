@@ -83,6 +83,7 @@ fn run_opts(
         signals: false,
         base: Some(fixture()),
         strict,
+        force: false,
     };
     pool.install(|| run_study(&fixture(), p, &opts, &spinelab::run::Quiet))
         .unwrap()
@@ -469,6 +470,7 @@ fn a_failing_session_does_not_stop_the_others() {
         signals: false,
         base: None,
         strict: false,
+        force: false,
     };
     let r = run_study(&study, &Pipeline::default(), &opts, &spinelab::run::Quiet).unwrap();
     assert_eq!(
@@ -850,6 +852,7 @@ fn the_recording_block_reaches_methods_and_survives_stats() {
             signals: false,
             base: None,
             strict: false,
+            force: false,
         },
         &spinelab::run::Quiet,
     );
@@ -950,6 +953,7 @@ fn an_emg_export_paired_with_its_marker_file_gives_the_same_metrics() {
         signals: false,
         base: None,
         strict: true,
+        force: false,
     };
     let p = Pipeline::default();
     let q = spinelab::run::Quiet;

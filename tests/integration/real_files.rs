@@ -181,7 +181,7 @@ fn emg_rms_matches_scipy(real: &Path, dir: &Path, r: &serde_json::Value, stream:
     let status = Command::new(env!("CARGO_BIN_EXE_spinelab"))
         .arg("emg")
         .arg(real.join("kineticstoolkit/emg_biceps_brachii.csv"))
-        .args(["--stage", "rms", "--out"])
+        .args(["--stage", "rms", "--force", "--out"])
         .arg(&out)
         .args(stream.then_some("--stream"))
         .output()
@@ -356,7 +356,14 @@ fn delsys_on_the_command_line() {
         Command::new(bin)
             .arg("emg")
             .arg(dir.join("emgworks.csv"))
-            .args(["--channels", channels, "--stage", "rectified", "--out"])
+            .args([
+                "--channels",
+                channels,
+                "--stage",
+                "rectified",
+                "--force",
+                "--out",
+            ])
             .arg(&csv)
             .output()
             .unwrap()
