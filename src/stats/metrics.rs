@@ -179,6 +179,22 @@ pub fn parse_csv(text: &str, path: &Path) -> Result<Vec<MetricRow>, MetricsError
             )
         };
         let value = number(8, "value")?;
+        if value.is_infinite() || !load_kg.is_finite() {
+            // NaN is "not available"; an infinite value or load is no
+            // measurement (spinelab never writes one)
+            return Err(err(
+                line_no,
+                format!(
+                    "{} `{}` is not finite (a value is a number, or NaN when not available)",
+                    if load_kg.is_finite() {
+                        "value"
+                    } else {
+                        "load_kg"
+                    },
+                    if load_kg.is_finite() { &c[8] } else { &c[3] }
+                ),
+            ));
+        }
         rows.push(MetricRow {
             subject: c[0].clone(),
             trial: c[1].clone(),
@@ -197,6 +213,25 @@ pub fn parse_csv(text: &str, path: &Path) -> Result<Vec<MetricRow>, MetricsError
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 34 item 6: `inf` in a trials.csv is an error naming the file
+    /// and line (it used to panic the statistics); NaN stays "not available".
+    #[test]
+    fn an_infinite_value_is_an_error_with_its_line() {
+        let text =
+            format!("{HEADER}\nS01,t,true,8,1,1,peak_x,N,NaN\nS01,t,true,8,1,2,peak_x,N,inf\n");
+        let e = parse_csv(&text, Path::new("S01/trials.csv")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "S01/trials.csv:3: value `inf` is not finite (a value is a number, or NaN when not available)"
+        );
+        let ok = format!("{HEADER}\nS01,t,true,8,1,1,peak_x,N,NaN\n");
+        assert!(
+            parse_csv(&ok, Path::new("t.csv")).unwrap()[0]
+                .value
+                .is_nan()
+        );
+    }
 
     #[test]
     fn round_trip() {

@@ -32,9 +32,12 @@ pub struct PairedT {
 
 /// Upper quantile of Student's t: the t with P(T > t) = q. statrs' inverse is
 /// polished by Newton steps on the survival function so the quantile is exact to
-/// rounding.
+/// rounding. NaN where there is no distribution (df ≤ 0 or NaN: a single
+/// pair, or a model that could not be fitted) or `q` is not a probability.
 pub fn t_upper_quantile(q: f64, df: f64) -> f64 {
-    let dist = StudentsT::new(0.0, 1.0, df).expect("df > 0");
+    let Some(dist) = student(df).filter(|_| q > 0.0 && q < 1.0) else {
+        return f64::NAN;
+    };
     let mut t = dist.inverse_cdf(1.0 - q);
     for _ in 0..4 {
         let f = dist.sf(t) - q;
@@ -60,8 +63,19 @@ pub fn t_two_sided_p(t: f64, df: f64) -> f64 {
     if t.is_infinite() {
         return 0.0;
     }
-    let dist = StudentsT::new(0.0, 1.0, df).expect("df > 0");
+    let Some(dist) = student(df) else {
+        return f64::NAN;
+    };
     (2.0 * dist.sf(t.abs())).min(1.0)
+}
+
+/// Student's t with `df` degrees of freedom, none where df is not positive
+/// (or NaN): every caller gives NaN then, never a panic.
+pub fn student(df: f64) -> Option<StudentsT> {
+    if !(df > 0.0) {
+        return None;
+    }
+    StudentsT::new(0.0, 1.0, df).ok()
 }
 
 /// Paired t-test of `a - b` at confidence level `ci_level`. Pairs are the

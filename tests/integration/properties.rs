@@ -122,3 +122,48 @@ fn moving_rms_does_not_drift_over_ten_minutes() {
     println!("moving RMS over 10 min: largest relative difference from the direct sum {worst:e}");
     assert!(worst < 1e-12, "{worst}");
 }
+
+/// One value of a random design: a plain number, a constant, a hole or an
+/// infinity (issue 34 item 6).
+fn design_value(kind: u8, x: f64) -> f64 {
+    match kind % 6 {
+        0 => f64::NAN,
+        1 => f64::INFINITY,
+        2 => 5.0,
+        _ => x,
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// Random designs with holes, constants and infinities (1–4 subjects,
+    /// one or two loads, 1–3 repetitions, conditions missing) go through
+    /// every table, every model and the rendering of the tables without a
+    /// panic: a degenerate case is a row without a statistic, or an error.
+    #[test]
+    fn statistics_never_panic_on_degenerate_designs(
+        cells in proptest::collection::vec((0u8..4, any::<bool>(), 0u8..2, 1u32..4, 0u8..12, -50.0f64..50.0), 0..40)
+    ) {
+        use spinelab::stats::metrics::MetricRow;
+        let p = spinelab::pipeline::Pipeline::default();
+        let rows: Vec<MetricRow> = cells
+            .iter()
+            .map(|&(s, exo, load, rep, kind, x)| MetricRow {
+                subject: format!("S{s}"),
+                trial: format!("{}_{}kg_{rep}", if exo { "exo" } else { "noexo" }, 8 * load),
+                exo,
+                load_kg: 8.0 * f64::from(load),
+                repetition: rep,
+                cycle: Some(1),
+                variable: if kind % 2 == 0 { "peak_pct_mvc_TES".into() } else { "frp_present_TES".into() },
+                unit: "%MVC".into(),
+                value: design_value(kind / 2, x),
+            })
+            .collect();
+        if let Ok((tables, _)) = spinelab::run::study_tables(&rows, &p) {
+            let models = spinelab::run::study_models(&rows, &p);
+            let _ = spinelab::report::render_tables(&tables, &models, &rows, &p);
+        }
+    }
+}

@@ -6,15 +6,16 @@
 //! Bonferroni and single-node floors spm1d applies. Written here: no Rust
 //! crate has RFT; statrs gives the t distribution.
 
-use statrs::distribution::{ContinuousCDF, StudentsT};
+use statrs::distribution::ContinuousCDF;
 use statrs::function::gamma::gamma;
 
 /// numpy's `finfo(float).eps`, which spm1d adds where a count could be 0.
 pub const EPS: f64 = f64::EPSILON;
 
-/// Upper tail of Student's t with `df` degrees of freedom.
+/// Upper tail of Student's t with `df` degrees of freedom (NaN without a
+/// distribution: df ≤ 0 or NaN).
 pub fn t_sf(z: f64, df: f64) -> f64 {
-    StudentsT::new(0.0, 1.0, df).expect("df > 0").sf(z)
+    crate::stats::ttest::student(df).map_or(f64::NAN, |d| d.sf(z))
 }
 
 /// The 0-D and 1-D Euler characteristic densities of a t field at `z`,
