@@ -52,6 +52,23 @@ pub enum TrialError {
     /// The file lacks a stream the pipeline needs.
     #[error("the file has no {0}")]
     Missing(&'static str),
+    /// The EMG covers none of the trial's cycles (its offset or length on
+    /// the markers' clock).
+    #[error(
+        "the EMG covers none of the cycles: it spans {emg_from_s:.3}–{emg_to_s:.3} s on the markers' clock (emg_offset_s {offset_s}), the cycles {cycles_from_s:.3}–{cycles_to_s:.3} s"
+    )]
+    NoEmgCoverage {
+        /// The EMG's first sample, s.
+        emg_from_s: f64,
+        /// Its last, s.
+        emg_to_s: f64,
+        /// The trial's EMG offset, s.
+        offset_s: f64,
+        /// The first cycle's onset, s.
+        cycles_from_s: f64,
+        /// The last cycle's end, s.
+        cycles_to_s: f64,
+    },
     /// An MVC or static trial lacks the stream it is for.
     #[error("the {role} trial has no {what}")]
     MissingIn {
@@ -140,6 +157,16 @@ pub enum Warning {
         /// The QC note (which limit, by how much).
         reason: String,
     },
+    /// Cycles of a trial whose time window the EMG covers only in part:
+    /// their EMG metrics are left out (QC `emg_coverage`).
+    PartialEmg {
+        /// Session (subject id).
+        session: String,
+        /// Trial id.
+        trial: String,
+        /// The QC note of each cycle.
+        cycles: Vec<String>,
+    },
     /// A warning as an earlier run recorded it (read back by `spinelab stats`).
     Recorded(String),
     /// A metric pattern of a statistics table that matches no metric.
@@ -196,6 +223,15 @@ impl fmt::Display for Warning {
                 trial,
                 reason,
             } => write!(f, "{session}: trial `{trial}` excluded: {reason}"),
+            Warning::PartialEmg {
+                session,
+                trial,
+                cycles,
+            } => write!(
+                f,
+                "{session}: trial `{trial}`: the EMG does not cover the whole cycle, its EMG metrics left out: {}",
+                cycles.join("; ")
+            ),
             Warning::Recorded(text) => f.write_str(text),
             Warning::UnmatchedPattern { table, pattern } => write!(
                 f,
@@ -254,6 +290,9 @@ pub enum QcItem {
     EmgLineRatio,
     /// Samples above 100 %MVC.
     Above100Pct,
+    /// The share of a cycle's time window the EMG covers (flagged below 1:
+    /// the cycle's EMG metrics are left out).
+    EmgCoverage,
     /// A `[qc]` posture limit exceeded: the trial enters no table.
     Excluded,
     /// The trial failed.
@@ -262,7 +301,7 @@ pub enum QcItem {
 
 impl QcItem {
     /// Every item, in `qc.csv` order.
-    pub const ALL: [QcItem; 9] = [
+    pub const ALL: [QcItem; 10] = [
         QcItem::FilledFrames,
         QcItem::UnfilledGap,
         QcItem::Cycles,
@@ -270,6 +309,7 @@ impl QcItem {
         QcItem::EmgClipFraction,
         QcItem::EmgLineRatio,
         QcItem::Above100Pct,
+        QcItem::EmgCoverage,
         QcItem::Excluded,
         QcItem::Failed,
     ];
@@ -289,6 +329,7 @@ impl QcItem {
             QcItem::EmgClipFraction => "emg_clip_fraction",
             QcItem::EmgLineRatio => "emg_line_ratio",
             QcItem::Above100Pct => "above_100_pct",
+            QcItem::EmgCoverage => "emg_coverage",
             QcItem::Excluded => "excluded",
             QcItem::Failed => "failed",
         }
@@ -548,7 +589,17 @@ impl SessionResult {
                     load_bits: load,
                     exo,
                 };
-                per.entry(key).or_default().push(curves::ensemble(cycles).0);
+                // cycles with no value at all (an EMG curve where the EMG
+                // does not cover the cycle) are left out
+                let kept: Vec<Vec<f64>> = cycles
+                    .iter()
+                    .filter(|c| !c.iter().all(|v| v.is_nan()))
+                    .cloned()
+                    .collect();
+                if kept.is_empty() {
+                    continue;
+                }
+                per.entry(key).or_default().push(curves::ensemble(&kept).0);
             }
         }
         per.into_iter()

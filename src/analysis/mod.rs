@@ -103,6 +103,19 @@ pub fn analyse_session(
         })
         .collect();
     out.warnings.extend(excluded);
+    let partial = out.trials.iter().filter_map(|t| {
+        let cycles: Vec<String> =
+            t.qc.iter()
+                .filter(|q| q.flag && q.item == crate::outcome::QcItem::EmgCoverage)
+                .map(|q| q.note.clone())
+                .collect();
+        (!cycles.is_empty()).then(|| Warning::PartialEmg {
+            session: session.subject.id.clone(),
+            trial: t.meta.id.clone(),
+            cycles,
+        })
+    });
+    out.warnings.extend(partial.collect::<Vec<_>>());
     Ok(out)
 }
 

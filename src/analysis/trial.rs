@@ -21,7 +21,7 @@ use std::ops::Range;
 
 use crate::emg::{self, EmgDesign, Quality, SpectrumWindow};
 use crate::kinematics::{self, KinematicsOut, StandingRef, cycles};
-use crate::model::{Signal, Subject, Trial, Variable};
+use crate::model::{Signal, Subject, Trial, TrialMeta, Variable};
 use crate::outcome::{QcItem, QcRow, TrialCurves, TrialError, TrialResult, TrialSignals};
 use crate::pipeline::Pipeline;
 use crate::signal::butterworth::Sos;
@@ -188,19 +188,85 @@ pub fn process_trial(
     let rows = &mut |cycle: Option<u32>, v: Variable, value: f64| {
         metrics.push(MetricRow::of(meta, cycle, &v, value));
     };
-    window_metrics(&s, p, None, None, rows);
+    let coverage = emg_coverage(&s, meta)?;
+    window_metrics(&s, p, None, None, true, rows);
     for (k, c) in s.kin.cycles.iter().enumerate() {
-        window_metrics(&s, p, Some(k as u32 + 1), Some(c), rows);
+        let whole = coverage[k] >= 1.0;
+        window_metrics(&s, p, Some(k as u32 + 1), Some(c), whole, rows);
     }
-    let mut qc = spectra_and_quality(trial, &s, p, d.emg, rows);
+    let mut qc = coverage_rows(&meta.id, &s, &coverage);
+    qc.extend(spectra_and_quality(trial, &s, p, d.emg, rows));
     qc.extend(posture_exclusions(&meta.id, &s.kin, p));
     Ok(TrialResult {
         meta: meta.clone(),
         metrics,
         qc,
-        curves: curves_of(&s, p),
+        curves: curves_of(&s, p, &coverage),
         signals: want_signals.then(|| signals_of(&s, p)),
     })
+}
+
+/// The EMG's span on the markers' clock: its first and last sample, s.
+fn emg_span(e: &Signal) -> (f64, f64) {
+    let last = e.len().saturating_sub(1) as f64 / e.rate_hz;
+    (e.start_s, e.start_s + last)
+}
+
+/// The share of each cycle's time window `[t_onset, t_end]` that the EMG's
+/// span covers (half a sample's slack at either end), 0 to 1. An error when
+/// the trial has cycles and the EMG covers none of them: an offset or a
+/// file that does not belong to the markers.
+fn emg_coverage(s: &Stages, meta: &TrialMeta) -> Result<Vec<f64>, TrialError> {
+    let (from, to) = emg_span(&s.pct);
+    let slack = 0.5 / s.pct.rate_hz;
+    let share = |c: &cycles::Cycle| {
+        let span = c.t_end - c.t_onset;
+        let covered = c.t_end.min(to + slack) - c.t_onset.max(from - slack);
+        if !(span > 0.0) {
+            return 1.0;
+        }
+        (covered / span).clamp(0.0, 1.0)
+    };
+    let shares: Vec<f64> = s.kin.cycles.iter().map(share).collect();
+    let (Some(first), Some(last)) = (s.kin.cycles.first(), s.kin.cycles.last()) else {
+        return Ok(shares);
+    };
+    if shares.iter().all(|&f| f == 0.0) {
+        return Err(TrialError::NoEmgCoverage {
+            emg_from_s: from,
+            emg_to_s: to,
+            offset_s: meta.emg.as_ref().map_or(0.0, |(_, o)| *o),
+            cycles_from_s: first.t_onset,
+            cycles_to_s: last.t_end,
+        });
+    }
+    Ok(shares)
+}
+
+/// A flagged `emg_coverage` row for each cycle the EMG covers in part.
+fn coverage_rows(trial: &str, s: &Stages, coverage: &[f64]) -> Vec<QcRow> {
+    let (from, to) = emg_span(&s.pct);
+    s.kin
+        .cycles
+        .iter()
+        .zip(coverage)
+        .enumerate()
+        .filter(|(_, (_, f))| **f < 1.0)
+        .map(|(k, (c, &f))| QcRow {
+            trial: trial.to_string(),
+            item: QcItem::EmgCoverage,
+            name: format!("cycle {}", k + 1),
+            value: f,
+            flag: true,
+            note: format!(
+                "cycle {} ({:.3}–{:.3} s): the EMG ({from:.3}–{to:.3} s) covers {:.1} % of it",
+                k + 1,
+                c.t_onset,
+                c.t_end,
+                100.0 * f
+            ),
+        })
+        .collect()
 }
 
 /// A sink of metric values: (cycle, variable, value).
@@ -243,12 +309,14 @@ fn emg_metrics(
     }
 }
 
-/// The metrics of one window: the whole trial (`c` = `None`) or one cycle.
+/// The metrics of one window: the whole trial (`c` = `None`) or one cycle;
+/// the EMG's only where it covers the whole window (`emg_covers`).
 fn window_metrics(
     s: &Stages,
     p: &Pipeline,
     cycle: Option<u32>,
     c: Option<&cycles::Cycle>,
+    emg_covers: bool,
     rows: Rows<'_>,
 ) {
     let (mr, ms, frames) = (
@@ -264,9 +332,13 @@ fn window_metrics(
     if let Some(c) = c {
         rows(cycle, Variable::CycleDuration, c.t_end - c.t_onset);
     }
-    emg_metrics(s, p, cycle, (e_from, e_to), rows);
+    if emg_covers {
+        emg_metrics(s, p, cycle, (e_from, e_to), rows);
+    }
     if let Some(c) = c {
-        relaxation_metrics(s, p, cycle, c, rows);
+        if emg_covers {
+            relaxation_metrics(s, p, cycle, c, rows);
+        }
         rhythm_metrics(s, p, cycle, c, rows);
     }
     for a in &s.kin.angles {
@@ -669,27 +741,39 @@ fn emg_flags(
     .collect()
 }
 
-fn curves_of(s: &Stages, p: &Pipeline) -> TrialCurves {
+fn curves_of(s: &Stages, p: &Pipeline, coverage: &[f64]) -> TrialCurves {
     let kin = &s.kin;
     let (points, warp) = (p.cycles.points, p.cycles.warp);
     let (mr, ms) = (kin.planar.rate_hz, kin.planar.start_s);
     let mut variables = Vec::new();
     let mut values = Vec::new();
-    let mut add = |v: Variable, x: &[f64], rate: f64, start: f64| {
+    // an EMG curve (`emg`) of a cycle the EMG covers in part is all NaN
+    // (the QC row `emg_coverage` says why); the ensembles leave it out
+    let mut add = |v: Variable, x: &[f64], rate: f64, start: f64, emg: bool| {
         variables.push(v);
         values.push(
             kin.cycles
                 .iter()
-                .map(|c| cycles::normalise(x, rate, start, c, points, warp))
+                .zip(coverage)
+                .map(|(c, &f)| match emg && f < 1.0 {
+                    true => vec![f64::NAN; points],
+                    false => cycles::normalise(x, rate, start, c, points, warp),
+                })
                 .collect(),
         );
     };
     for a in &kin.angles {
-        add(Variable::Angle(a.name.clone()), &a.values, mr, ms);
+        add(Variable::Angle(a.name.clone()), &a.values, mr, ms, false);
     }
     let r = &p.rhythm;
     if let Some(share) = lumbar_share(kin, r) {
-        add(Variable::LumbarShareCurve(r.lumbar.clone()), &share, mr, ms);
+        add(
+            Variable::LumbarShareCurve(r.lumbar.clone()),
+            &share,
+            mr,
+            ms,
+            false,
+        );
     }
     let pct = &s.pct;
     for (m, ch) in p.emg.muscles.iter().zip(&pct.channels) {
@@ -698,18 +782,19 @@ fn curves_of(s: &Stages, p: &Pipeline) -> TrialCurves {
             &ch.data,
             pct.rate_hz,
             pct.start_s,
+            true,
         );
     }
     for (v, x) in cocontraction_curves(s, p) {
-        add(v, &x, pct.rate_hz, pct.start_s);
+        add(v, &x, pct.rate_hz, pct.start_s, true);
     }
     if let Some(d) = &s.dynamics {
         for (j, tau) in d.joints.iter().zip(&d.torques.tau) {
-            add(Variable::Torque(j.clone()), tau, mr, ms);
+            add(Variable::Torque(j.clone()), tau, mr, ms, false);
         }
         for (v, x) in load_columns(d) {
             if !matches!(v, Variable::Shear(_)) {
-                add(v, x, mr, ms);
+                add(v, x, mr, ms, false);
             }
         }
     }

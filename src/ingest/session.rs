@@ -116,12 +116,13 @@ pub fn parse_session(
     } else {
         listed_trials(&f, dir, path)?
     };
-    let mvc = if f.mvc.is_empty() {
+    let mut mvc = if f.mvc.is_empty() {
         discovered.1
     } else {
         listed_mvc(&f, dir, path, rules.muscles)?
     };
     check_files(&trials, &mvc, dir, path)?;
+    unique_ids(&mut trials, &mut mvc);
     if trials.is_empty() {
         return Err(ConfigError::invalid(
             path,
@@ -332,6 +333,28 @@ fn static_trial(f: &SessionFile, dir: &Path, path: &Path) -> Result<Option<PathB
             Ok(Some(p))
         }
         None => Ok(None),
+    }
+}
+
+/// Trial ids are the file stems, unless two of a session's trials (task or
+/// MVC) share one (`t1.csv`, `t1.c3d`, `sub/t1.csv`): then each of those is
+/// its relative path, `/` as `-` (`t1.csv`, `t1.c3d`, `sub-t1.csv`), so no
+/// trial's outputs (`curves/<id>.csv`) are written over by another's.
+fn unique_ids(trials: &mut [TrialMeta], mvc: &mut [TrialMeta]) {
+    let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
+    for t in trials.iter().chain(mvc.iter()) {
+        *seen.entry(t.id.clone()).or_default() += 1;
+    }
+    for t in trials.iter_mut().chain(mvc.iter_mut()) {
+        if seen[&t.id] > 1 {
+            let parts: Vec<String> = t
+                .file
+                .components()
+                .filter(|c| matches!(c, Component::Normal(_)))
+                .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                .collect();
+            t.id = parts.join("-");
+        }
     }
 }
 
@@ -734,6 +757,30 @@ mod tests {
             assert!(e.contains(words), "{files}: {e}");
         }
         std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn trials_that_share_a_stem_get_their_paths_as_ids() {
+        let dir = std::env::temp_dir().join(format!("spinelab-stems-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        for f in ["t1.csv", "t1.c3d", "sub/t1.csv", "t2.csv"] {
+            std::fs::write(dir.join(f), "").unwrap();
+        }
+        let text = "subject = \"S\"\nmass_kg = 70\nheight_m = 1.7\n\
+            [[trial]]\nfile = \"t1.csv\"\nexo = true\nload_kg = 0\nrepetition = 1\n\
+            [[trial]]\nfile = \"t1.c3d\"\nexo = false\nload_kg = 0\nrepetition = 1\n\
+            [[trial]]\nfile = \"sub/t1.csv\"\nexo = true\nload_kg = 8\nrepetition = 1\n\
+            [[trial]]\nfile = \"t2.csv\"\nexo = false\nload_kg = 8\nrepetition = 1\n";
+        let (cfg, muscles) = defaults();
+        let rules = Rules {
+            session: &cfg,
+            muscles: &muscles,
+        };
+        let s = parse_session(text, &dir, &dir.join("session.toml"), &rules).unwrap();
+        let mut ids: Vec<&str> = s.trials.iter().map(|t| t.id.as_str()).collect();
+        ids.sort();
+        assert_eq!(ids, ["sub-t1.csv", "t1.c3d", "t1.csv", "t2"]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

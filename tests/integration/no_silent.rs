@@ -101,24 +101,64 @@ fn skipped_inputs_are_warned_about_and_refused_with_strict() {
 fn an_output_folder_holds_exactly_one_run() {
     let study = temp("stale");
     copy_study(&study);
+    // an earlier, larger run: a fourth subject
+    copy_dir(&study.join("S03"), &study.join("S04"));
+    let toml = study.join("S04/session.toml");
+    let text = std::fs::read_to_string(&toml).unwrap();
+    std::fs::write(&toml, text.replace("\"S03\"", "\"S04\"")).unwrap();
     let out = temp("stale-out");
+    let o = spinelab(&["run", "-q", "--out"], &[&out, &study]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("sessions/S04/trials.csv").is_file());
+    // the user's own files in the output's subfolders (issue 38 case 2)
+    let mine = [
+        "tables/notes.md",
+        "figures/my_edit.svg",
+        "sessions/S01/my_analysis.xlsx",
+    ];
+    for m in mine {
+        std::fs::write(out.join(m), "mine").unwrap();
+    }
+    std::fs::remove_dir_all(study.join("S04")).unwrap();
+    let o = spinelab(&["run", "-q", "--out"], &[&out, &study]);
+    assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        spinelab(&["run", "-q", "--out"], &[&out, &study])
-            .status
-            .success()
+        !out.join("sessions/S04").exists(),
+        "its own stale outputs go"
     );
-    // leftovers of an earlier, larger run
-    std::fs::create_dir_all(out.join("sessions/S99")).unwrap();
-    std::fs::write(out.join("sessions/S99/trials.csv"), "stale").unwrap();
-    std::fs::write(out.join("tables/removed_table.csv"), "stale").unwrap();
-    assert!(
-        spinelab(&["run", "-q", "--out"], &[&out, &study])
-            .status
-            .success()
-    );
-    assert!(!out.join("sessions/S99").exists());
-    assert!(!out.join("tables/removed_table.csv").exists());
     assert!(out.join("tables/emg_peak.csv").is_file());
+    for m in mine {
+        assert_eq!(std::fs::read_to_string(out.join(m)).unwrap(), "mine", "{m}");
+    }
+    // process and stats leave them too
+    let o = spinelab(&["process", "-q", "--out"], &[&out, &study.join("S01")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = spinelab(&["stats"], &[&out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for m in mine {
+        assert_eq!(std::fs::read_to_string(out.join(m)).unwrap(), "mine", "{m}");
+    }
+    // a file of the user's where an output goes is refused, named, and
+    // nothing is written
+    std::fs::remove_file(out.join("tables/emg_peak.md")).unwrap();
+    std::fs::write(out.join("tables/emg_peak.md"), "my table").unwrap();
+    let record = std::fs::read_to_string(out.join(".spinelab-out")).unwrap();
+    std::fs::write(
+        out.join(".spinelab-out"),
+        record.replace("tables/emg_peak.md\n", ""),
+    )
+    .unwrap();
+    let before = study_files(&out);
+    let o = spinelab(&["run", "-q", "--out"], &[&out, &study]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("`tables/emg_peak.md` would be replaced, and spinelab has no record"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(study_files(&out), before);
+    let o = spinelab(&["run", "-q", "--force", "--out"], &[&out, &study]);
+    assert!(o.status.success(), "{}", stderr(&o));
     // a run in which every session fails leaves the previous outputs as they were
     let before = study_files(&out);
     for s in ["S01", "S02", "S03"] {
@@ -138,17 +178,168 @@ fn an_output_folder_holds_exactly_one_run() {
     let mine = temp("mine");
     std::fs::create_dir_all(&mine).unwrap();
     std::fs::write(mine.join("thesis.docx"), "mine").unwrap();
-    let o = spinelab(&["run", "-q", "--out"], &[&mine, &study]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("not spinelab outputs (thesis.docx)"),
-        "{}",
-        stderr(&o)
-    );
+    for cmd in [&["run", "-q", "--out"][..], &["process", "-q", "--out"][..]] {
+        let input = if cmd[0] == "run" {
+            study.clone()
+        } else {
+            study.join("S01")
+        };
+        let o = spinelab(cmd, &[&mine, &input]);
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}");
+        assert!(
+            stderr(&o).contains("not spinelab outputs (thesis.docx)"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let o = spinelab(&["stats"], &[&mine]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert_eq!(std::fs::read(mine.join("thesis.docx")).unwrap(), b"mine");
+    let names: Vec<_> = std::fs::read_dir(&mine).unwrap().collect();
+    assert_eq!(names.len(), 1, "nothing left beside it: {names:?}");
     for d in [&study, &out, &mine] {
         std::fs::remove_dir_all(d).unwrap();
     }
+}
+
+/// A copy of a folder's files (one level).
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}
+
+/// Issue 38 case 3: a rerun in which every trial fails writes nothing (the
+/// previous tables stay), and says so.
+#[test]
+fn a_rerun_whose_every_trial_fails_leaves_the_previous_outputs() {
+    let study = temp("all-trials-fail");
+    copy_study(&study);
+    let out = temp("all-trials-fail-out");
+    let o = spinelab(&["run", "-q", "--out"], &[&out, &study]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = study_files(&out);
+    let pipeline = study.join("p.toml");
+    std::fs::write(&pipeline, "[markers]\nlabels = { T7 = \"T8\" }\n").unwrap();
+    let o = spinelab(
+        &["run", "-q", "--out"],
+        &[&out, &study, Path::new("--pipeline"), &pipeline],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no trial of any session could be processed")
+            && stderr(&o).contains("left unchanged"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(study_files(&out), before);
+    for d in [&study, &out] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Issue 38 case 4: a second run into a folder another run is writing into
+/// is refused at once.
+#[test]
+fn two_runs_into_one_folder_at_once_the_second_is_refused() {
+    let study = temp("two-runs");
+    copy_study(&study);
+    let out = temp("two-runs-out");
+    let first = Command::new(env!("CARGO_BIN_EXE_spinelab"))
+        .args(["run", "-q", "--out"])
+        .arg(&out)
+        .arg(&study)
+        .spawn()
+        .unwrap();
+    // the first holds the folder from its start: wait until it does
+    let lock = out.join(".spinelab-lock");
+    let t0 = std::time::Instant::now();
+    while !lock.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let o = spinelab(&["run", "-q", "--out"], &[&out, &study]);
+    let first = first.wait_with_output().unwrap();
+    assert!(first.status.success());
+    // the second either found the folder held, or (on a machine fast enough
+    // to finish the first before the second started) ran after it
+    if !o.status.success() {
+        assert!(
+            stderr(&o).contains("another spinelab command is writing into this folder"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    for d in [&study, &out] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Issue 38 case 5: a smaller synthetic study over a larger one leaves no
+/// subject of the old one behind.
+#[test]
+fn synth_over_its_own_study_leaves_no_stale_subject() {
+    let dir = temp("synth-smaller");
+    let o = spinelab(&["synth", "--subjects", "3", "--reps", "1"], &[&dir]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(dir.join("S01/notes.txt"), "mine").unwrap();
+    let o = spinelab(
+        &["synth", "--force", "--subjects", "2", "--reps", "1"],
+        &[&dir],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("S02/session.toml").is_file());
+    assert!(!dir.join("S03").exists(), "the old S03 is gone");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("S01/notes.txt")).unwrap(),
+        "mine"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 38 case 1: `emg --out` is never its input, is a `.csv`, and an
+/// existing file is replaced only with `--force`.
+#[test]
+fn the_emg_command_never_writes_over_its_input_or_an_existing_file() {
+    let dir = temp("emg-out");
+    std::fs::create_dir_all(&dir).unwrap();
+    let c3d = dir.join("x.c3d");
+    let o = spinelab(
+        &["convert"],
+        &[
+            &root().join("fixtures/study-small/S01/noexo_8kg_1.csv"),
+            &c3d,
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let original = std::fs::read(&c3d).unwrap();
+    for stream in [&[][..], &["--stream"][..]] {
+        let mut args = vec!["emg"];
+        args.extend(stream);
+        args.push("--out");
+        let o = spinelab(&args, &[&c3d, &c3d]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("give --out a `.csv` name"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    assert_eq!(std::fs::read(&c3d).unwrap(), original);
+    let csv = dir.join("env.csv");
+    std::fs::write(&csv, "my table").unwrap();
+    let o = spinelab(&["emg", "--out"], &[&csv, &c3d]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("exists; use --force"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), "my table");
+    let o = spinelab(&["emg", "--force", "--out"], &[&csv, &c3d]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let tidy = dir.join("tidy.csv");
+    std::fs::write(&tidy, "t,a\n0,1\n0.0005,2\n0.001,3\n").unwrap();
+    let o = spinelab(&["emg", "--force", "--out"], &[&tidy, &tidy]);
+    assert!(stderr(&o).contains("is the input file"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -252,10 +443,16 @@ fn the_emg_command_checks_its_rate_and_names_its_own_options() {
         &[&out, &input],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = spinelab(&["emg", "--band", "20", "600", "--out"], &[&out, &input]);
+    let o = spinelab(
+        &["emg", "--force", "--band", "20", "600", "--out"],
+        &[&out, &input],
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("`--band` at 1000 Hz"), "{}", stderr(&o));
-    let o = spinelab(&["emg", "--order", "0", "--out"], &[&out, &input]);
+    let o = spinelab(
+        &["emg", "--force", "--order", "0", "--out"],
+        &[&out, &input],
+    );
     assert!(stderr(&o).contains("`--order`"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -382,5 +579,89 @@ fn the_emg_command_reads_every_format_and_picks_channels() {
         stderr(&o)
     );
     assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 38 case 6: EMG that covers a cycle in part leaves that cycle's EMG
+/// metrics out with a QC row and a warning; EMG that covers none of the
+/// cycles fails the trial with the offsets named.
+#[test]
+fn emg_that_does_not_cover_a_cycle_is_left_out_and_said() {
+    let study = temp("coverage");
+    copy_study(&study);
+    let s01 = study.join("S01");
+    let listed = |offset: f64| {
+        format!(
+            "subject = \"S01\"\nmass_kg = 73.3\nheight_m = 1.76\n\
+             [[trial]]\nmarkers = \"noexo_8kg_1.csv\"\nemg = \"noexo_8kg_1.csv\"\nemg_offset_s = {offset}\nexo = false\nload_kg = 8\nrepetition = 1\n\
+             [[trial]]\nfile = \"noexo_8kg_2.csv\"\nexo = false\nload_kg = 8\nrepetition = 2\n\
+             [[trial]]\nfile = \"exo_8kg_1.csv\"\nexo = true\nload_kg = 8\nrepetition = 1\n\
+             [[trial]]\nfile = \"exo_8kg_2.csv\"\nexo = true\nload_kg = 8\nrepetition = 2\n\
+             [[mvc]]\nfile = \"mvc_all.csv\"\n"
+        )
+    };
+    let out = temp("coverage-out");
+    // the EMG starts 1.5 s late: the first cycle is covered in part
+    std::fs::write(s01.join("session.toml"), listed(1.5)).unwrap();
+    let o = spinelab(&["process", "--out"], &[&out, &s01]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("trial `noexo_8kg_1`: the EMG does not cover the whole cycle")
+            && err.contains("covers"),
+        "{err}"
+    );
+    let qc = std::fs::read_to_string(out.join("sessions/S01/qc.csv")).unwrap();
+    assert!(qc.contains("emg_coverage"), "{qc}");
+    let trials = std::fs::read_to_string(out.join("sessions/S01/trials.csv")).unwrap();
+    let header: Vec<&str> = trials.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (trial, cycle, var) = (col("trial"), col("cycle"), col("variable"));
+    let cycle_rows = |id: &str, v: &str| {
+        trials
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|c| c[trial] == id && !c[cycle].is_empty() && c[var] == v)
+            .count()
+    };
+    assert_eq!(cycle_rows("noexo_8kg_1", "peak_pct_mvc_TES"), 0, "{trials}");
+    assert!(cycle_rows("noexo_8kg_1", "peak_trunk_deg") > 0);
+    assert!(cycle_rows("noexo_8kg_2", "peak_pct_mvc_TES") > 0);
+    // the EMG entirely after the trial: the trial fails, the offsets named
+    for offset in [100.0, -100.0] {
+        std::fs::write(s01.join("session.toml"), listed(offset)).unwrap();
+        let o = spinelab(&["process", "--out"], &[&out, &s01]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("the EMG covers none of the cycles")
+                && err.contains(&format!("emg_offset_s {offset}")),
+            "{err}"
+        );
+    }
+    for d in [&study, &out] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Issue 34 item 6: a two-subject study of one repetition at one load (the
+/// degrees of freedom of several tests are 0) runs without a panic.
+#[test]
+fn a_study_too_small_for_some_tests_runs_without_a_panic() {
+    let dir = temp("tiny");
+    let o = spinelab(
+        &["synth", "--subjects", "2", "--reps", "1", "--loads", "0"],
+        &[&dir.join("study")],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = spinelab(
+        &["run", "-q", "--out"],
+        &[&dir.join("out"), &dir.join("study")],
+    );
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = spinelab(&["stats"], &[&dir.join("out")]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
