@@ -210,15 +210,24 @@ fn test_and_family_text(t: &StatsTable, cfg: &StatsCfg) -> String {
         TestChoice::T => "Test: the paired t-test, pre-specified.".to_string(),
         TestChoice::Wilcoxon => "Test: the Wilcoxon signed-rank test, pre-specified.".to_string(),
     };
-    let mut families: Vec<(&str, usize)> = Vec::new();
+    // (family, m, this table's rows of the family without a p-value)
+    let mut families: Vec<(&str, usize, usize)> = Vec::new();
     for r in &t.rows {
-        if !families.iter().any(|(f, _)| *f == r.family) {
-            families.push((&r.family, r.family_size));
+        let undefined = usize::from(r.p_to_read().is_nan());
+        match families.iter_mut().find(|(f, _, _)| *f == r.family) {
+            Some((_, _, u)) => *u += undefined,
+            None => families.push((&r.family, r.family_size, undefined)),
         }
     }
     let list: Vec<String> = families
         .iter()
-        .map(|(f, m)| format!("`{f}` (m = {m})"))
+        .map(|(f, m, u)| match u {
+            0 => format!("`{f}` (m = {m})"),
+            u => format!(
+                "`{f}` (m = {m} p-values adjusted; {} of this table without a p-value, in no family)",
+                crate::format::count(*u, "row", "rows")
+            ),
+        })
         .collect();
     format!("{test} Holm family: {}.", list.join(", "))
 }

@@ -350,10 +350,13 @@ pub fn adjust(tables: &mut [StatsTable], cfg: &StatsCfg) {
             .iter()
             .map(|&(t, r)| tables[t].rows[r].p_to_read())
             .collect();
+        // m counts the p-values adjusted: a row without one (an undefined
+        // test) is in no family's count
+        let m = p.iter().filter(|x| !x.is_nan()).count();
         for (&(t, r), adjusted) in members.iter().zip(holm::holm(&p)) {
             let row = &mut tables[t].rows[r];
             row.p_holm = adjusted;
-            row.family_size = p.len();
+            row.family_size = m;
         }
     }
 }
