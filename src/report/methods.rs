@@ -469,7 +469,9 @@ fn statistics_section(t: &mut String, p: &Pipeline) {
         family_text(s),
     ));
     t.push_str(&format!(
-        "Beside the paired tests, each tabulated variable was analysed with models that keep the design (tables/models.csv): a two-way repeated-measures ANOVA exoskeleton × load on the subject means (F tests against each effect's subject interaction, p Greenhouse–Geisser corrected where ε < 1 — with two levels per factor sphericity holds trivially and ε = 1 —, partial and generalised η²; subjects missing a condition left out listwise; as pingouin 0.7 `rm_anova`), a linear mixed model on the repetition values with fixed effects exoskeleton, load and their interaction (treatment coded against no exoskeleton at the lowest load) and a random intercept per subject, fitted by REML (as statsmodels `MixedLM`), with Wald {} % CIs and t tests on Satterthwaite degrees of freedom (statsmodels reports z tests), which keeps every repetition of a subject with a missing repetition or condition; and ICC(3,1) and ICC(3,k) of the repetitions within each subject × condition cell (consistency, two-way mixed; as pingouin `intraclass_corr`). ",
+        "Beside the paired tests, each tabulated variable was analysed with models that keep the design (tables/models.csv): a two-way repeated-measures ANOVA exoskeleton × load on the subject means (F tests against each effect's subject interaction, p Greenhouse–Geisser corrected where ε < 1 — with two levels per factor sphericity holds trivially and ε = 1 —, partial and generalised η²; subjects missing a condition left out listwise; as pingouin 0.7 `rm_anova`), a linear mixed model on the repetition values with fixed effects exoskeleton, load and their interaction, {}, and {}, fitted by REML, with Wald {} % CIs and t tests on Satterthwaite degrees of freedom (the variance of each contrast differentiated analytically, the components' covariance from the expected REML information, components estimated at 0 included), which keeps every repetition of a subject with a missing repetition or condition; and ICC(3,1) and ICC(3,k) of the repetitions, per condition (each subject a target) and pooled over the conditions (each subject × condition cell a target, so that condition differences count as target differences; consistency, two-way mixed; as pingouin `intraclass_corr`). ",
+        lmm_coding_text(s.lmm.coding),
+        lmm_random_text(s.lmm.random),
         fixed(s.ci_level * 100.0, 0)
     ));
     t.push_str(&format!(
@@ -556,6 +558,30 @@ fn family_text(s: &crate::stats::StatsCfg) -> String {
                 "p-values of the test read were Holm-adjusted (Holm 1979) within named families that may span tables: {}; a row in no family was adjusted within its table.",
                 groups.join("; ")
             )
+        }
+    }
+}
+
+/// The mixed model's coding, as a methods phrase.
+fn lmm_coding_text(c: crate::stats::config::Coding) -> &'static str {
+    match c {
+        crate::stats::config::Coding::Sum => {
+            "sum coded (exoskeleton ±½, each load a centred contrast against the lowest), so that its exoskeleton effect is the main effect averaged over the loads, the ANOVA's (rows `exo (main)`)"
+        }
+        crate::stats::config::Coding::Treatment => {
+            "treatment coded against no exoskeleton at the lowest load (its exoskeleton effect is the effect at that load, rows `exo at L kg`)"
+        }
+    }
+}
+
+/// The mixed model's random part, as a methods phrase.
+fn lmm_random_text(r: crate::stats::config::RandomPart) -> &'static str {
+    match r {
+        crate::stats::config::RandomPart::Design => {
+            "random intercepts per subject and per subject × exoskeleton, subject × load and subject × exoskeleton × load cell, each where the design tells it apart from the residual (a cell intercept only where cells hold repetitions), so that each within-subject effect is tested against its own between-subject variation (with one observation per subject and condition this is the paired t-test; over all 256 sign flips of the demo study's exoskeleton labels it rejects at α = 0.05 as often as the paired t-test on subject means, where a random intercept alone rejected in 25–50 %)"
+        }
+        crate::stats::config::RandomPart::Intercept => {
+            "a random intercept per subject (as statsmodels `MixedLM`; the repetitions are then the error of every within-subject effect, which is anti-conservative when subjects differ in their effects)"
         }
     }
 }

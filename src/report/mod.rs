@@ -140,7 +140,7 @@ pub fn render_tables(
     ));
     files.push(OutputFile::new(
         dir.join("models.md"),
-        models::models_md(models, p.stats.ci_level),
+        models::models_md(models, p.stats.ci_level, p.stats.lmm),
     ));
     #[cfg(feature = "tables")]
     files.push(OutputFile::new(

@@ -246,7 +246,7 @@ pub fn study_models(in_tables: &[MetricRow], p: &Pipeline) -> Vec<crate::stats::
         .iter()
         .flat_map(|t| t.metrics.clone())
         .collect();
-    crate::stats::models::study_models(in_tables, &patterns, p.stats.ci_level)
+    crate::stats::models::study_models(in_tables, &patterns, p.stats.ci_level, p.stats.lmm)
 }
 
 /// Process every session of a study and write everything; failures of single

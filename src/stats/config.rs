@@ -46,6 +46,57 @@ pub enum FamilyScope {
     Groups,
 }
 
+/// How the mixed model codes exo and load.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Coding {
+    /// exo ±½ and loads as centred contrasts against the lowest: every
+    /// coefficient is a main effect averaged over the other factor's levels
+    /// with equal weights (the rm-ANOVA's effects); the interaction is the
+    /// difference of the exo effects.
+    #[default]
+    Sum,
+    /// 0/1 against no exoskeleton at the lowest load: `exo` is the exo
+    /// effect at that load, each load its effect without the exoskeleton.
+    Treatment,
+}
+
+impl Coding {
+    /// The name in `models.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Coding::Sum => "sum",
+            Coding::Treatment => "treatment",
+        }
+    }
+}
+
+/// The mixed model's random part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RandomPart {
+    /// A random intercept per subject and per subject × each within
+    /// factor (exo, load, and exo × load where the cells hold
+    /// repetitions), the components the design can tell apart: each
+    /// within effect is tested against its own subject-level variation.
+    #[default]
+    Design,
+    /// A random intercept per subject only (statsmodels' `mixedlm(...,
+    /// groups=subject)`): the repetitions are the error of every within
+    /// effect, anti-conservative when subjects differ in their effects.
+    Intercept,
+}
+
+/// `[stats.lmm]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LmmCfg {
+    /// `sum` (default) or `treatment`.
+    pub coding: Coding,
+    /// `design` (default) or `intercept`.
+    pub random: RandomPart,
+}
+
 /// `[[stats.group]]`: a named family of variables for Holm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -86,6 +137,8 @@ pub struct StatsCfg {
     pub group: Vec<FamilyGroup>,
     /// The tables, in report order.
     pub table: Vec<TableCfg>,
+    /// The mixed model.
+    pub lmm: LmmCfg,
 }
 
 impl Default for StatsCfg {
@@ -102,6 +155,7 @@ impl Default for StatsCfg {
             test: TestChoice::Auto,
             family: FamilyScope::Table,
             group: Vec::new(),
+            lmm: LmmCfg::default(),
             table: vec![
                 t(
                     "emg_peak",

@@ -1213,16 +1213,21 @@ fn the_demo_models_recover_the_generators_repetitions() {
                 reps.iter().map(|x| x.as_f64().unwrap()).collect()
             })
             .collect();
-        let (want, got) = (icc3_1(&y), cell(&v, "icc", "ICC3_1", 3));
+        let (want, got) = (icc3_1(&y), cell(&v, "icc", "ICC3_1", 5));
         println!("{v}: ICC(3,1) {got:.3}, of the true repetitions {want:.3}");
         assert!((got - want).abs() < 0.05, "{v}: ICC {got} vs truth {want}");
-        let exo = cell_mean(&v, true, 0.0) - cell_mean(&v, false, 0.0);
-        let inter = cell_mean(&v, true, 8.0) - cell_mean(&v, false, 8.0) - exo;
-        for (effect, want) in [("exo", exo), ("exo:load_kg", inter)] {
+        // sum coding: the exo effect averaged over the loads, and its change
+        // from 0 to 8 kg
+        let exo0 = cell_mean(&v, true, 0.0) - cell_mean(&v, false, 0.0);
+        let exo8 = cell_mean(&v, true, 8.0) - cell_mean(&v, false, 8.0);
+        for (effect, want) in [
+            ("exo (main)", (exo0 + exo8) / 2.0),
+            ("exo × load_kg", exo8 - exo0),
+        ] {
             let (est, lo, hi) = (
-                cell(&v, "lmm", effect, 3),
-                cell(&v, "lmm", effect, 9),
-                cell(&v, "lmm", effect, 10),
+                cell(&v, "lmm", effect, 5),
+                cell(&v, "lmm", effect, 11),
+                cell(&v, "lmm", effect, 12),
             );
             println!("{v} lmm {effect}: {est:.3} [{lo:.3}, {hi:.3}], truth {want:.3}");
             assert!(
