@@ -283,6 +283,24 @@ pub fn count(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
 
+/// Sorted indices as runs: `0, 5–7, 100`.
+pub fn ranges(idx: &[usize]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < idx.len() {
+        let start = idx[k];
+        while k + 1 < idx.len() && idx[k + 1] == idx[k] + 1 {
+            k += 1;
+        }
+        out.push(match idx[k] {
+            end if end == start => start.to_string(),
+            end => format!("{start}–{end}"),
+        });
+        k += 1;
+    }
+    out.join(", ")
+}
+
 /// Round for reading: `digits` decimals, `NaN` shown as `–`.
 pub fn fixed(v: f64, digits: usize) -> String {
     if v.is_nan() {

@@ -501,7 +501,9 @@ fn curves_section(t: &mut String, p: &Pipeline) {
         });
     }
     t.push_str(&format!(
-        "Cluster ends were interpolated to z*. tables/spm.csv lists every cluster; tables/spm_curves.csv holds the mean difference with its pointwise {} % CI and the d_z curve; the figures shade the clusters of the {} test (of the next method where it could not run, named in the figure).{}\n",
+        "Points where the subjects' differences do not vary (their SD below {:e} of the median point's: a cycle's fixed points, such as the cycle angle at 0 and 100 %, whose differences are rounding noise) were left out of the field, the smoothness estimate and the threshold when they lay at the curve's ends, and the curve was not tested when some lay inside it or they were more than {} % of the points (listed in tables/spm_clusters.md). Cluster ends were interpolated to z*. tables/spm.csv lists every cluster; tables/spm_curves.csv holds the mean difference with its pointwise {} % CI and the d_z curve; the figures shade the clusters of the {} test (of the next method where it could not run, named in the figure).{}\n",
+        crate::stats::spm::FLAT_FLOOR,
+        g(100.0 * crate::stats::spm::MAX_FLAT_SHARE),
         fixed(p.stats.ci_level * 100.0, 0),
         c.methods.first().map_or("first", |m| m.name()),
         if c.min_extent_pct > 0.0 {

@@ -163,16 +163,13 @@ fn write_test(out: &mut String, t: &CurveTest, cfg: &SpmCfg) {
             }
             Ok(inf) => {
                 write_rows(out, inf, t.effect.as_ref(), cfg);
-                if inf.flat_nodes > 0 {
+                if !inf.excluded.is_empty() {
                     notes.push(format!(
-                        "{}: at {} of the points the differences (almost) do not vary (a fixed point of the cycle?): t is 0 or huge there{}.",
+                        "{}: points {} (of 0–{}) left out of the field, the smoothness and the threshold: there the differences do not vary (SD below {:e} of the median point's; a fixed point of the cycle); the test ran on the points between them.",
                         m.name(),
-                        inf.flat_nodes,
-                        if inf.method == Method::Rft {
-                            " and the FWHM estimate collapses, so the RFT threshold is not meaningful; read the permutation test"
-                        } else {
-                            ""
-                        }
+                        crate::format::ranges(&inf.excluded),
+                        inf.t.len().saturating_sub(1),
+                        crate::stats::spm::FLAT_FLOOR
                     ));
                 }
             }

@@ -371,15 +371,22 @@ fn write_series(out: &mut String, s: &Series, c: Canvas) {
             d, s.colour
         );
     }
+    // the line breaks where the mean is not finite (nodes a test excluded)
     let mut d = String::new();
+    let mut pen_up = true;
     for k in 0..n {
+        if !s.mean[k].is_finite() {
+            pen_up = true;
+            continue;
+        }
         let _ = write!(
             d,
             "{}{:.2},{:.2} ",
-            if k == 0 { "M" } else { "L" },
+            if pen_up { "M" } else { "L" },
             c.x(px(k)),
             c.y(s.mean[k])
         );
+        pen_up = false;
     }
     let _ = writeln!(
         out,

@@ -9,10 +9,19 @@
 //! Conventions: rows of `d` are subjects' difference curves (exo − no exo),
 //! all of one length Q (the cycle's points, node k = k % of the cycle when
 //! Q = 101); a cluster's `start`/`end` are in nodes. Inputs with fewer than
-//! three subjects or with a non-finite value are refused ([`Degenerate`]);
-//! nodes where every difference is equal are counted
-//! ([`Inference::flat_nodes`]): there spm1d's t is 0 (all equal to 0) or
-//! huge (`mean / sqrt(eps)`), and the caller says so.
+//! three subjects or with a non-finite value are refused ([`Degenerate`]).
+//!
+//! Degenerate nodes: where the SD of the differences is below
+//! [`FLAT_FLOOR`] of the median node's SD (a cycle's fixed points: the
+//! angle that defines the cycle equals its threshold at 0 and 100 % of
+//! every cycle, so its differences there are rounding noise), spm1d's t is
+//! noise over noise (or `mean / sqrt(eps)`) and the RFT smoothness estimate
+//! collapses (FWHM ~1e-5 instead of 10–20 nodes). Such nodes at the start
+//! and the end of the curve are excluded from the field, the smoothness
+//! and the threshold (the test runs on the nodes between them; the t field
+//! is NaN there; [`Inference::excluded`] lists them); degenerate nodes
+//! inside the curve, or more than [`MAX_FLAT_SHARE`] of the nodes, leave
+//! the curve untested ([`Degenerate::FlatNodes`]).
 
 pub mod config;
 pub mod field;
@@ -52,6 +61,12 @@ pub const RANDOM_FLIPS: usize = 10_000;
 /// Seed of those draws (SplitMix64).
 pub const SEED: u64 = 0x5350_4D31_4421;
 
+/// A node is degenerate where the SD of the differences is below this
+/// share of the median node's SD.
+pub const FLAT_FLOOR: f64 = 1e-6;
+/// A curve with more than this share of degenerate nodes is not tested.
+pub const MAX_FLAT_SHARE: f64 = 0.2;
+
 /// Why an SPM was not computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Degenerate {
@@ -61,6 +76,21 @@ pub enum Degenerate {
     /// A curve with NaN or infinity.
     #[error("a difference curve holds a value that is not finite")]
     NonFinite,
+    /// Degenerate nodes inside the curve, or too many of them.
+    #[error(
+        "at {} of {q} points the differences do not vary (SD below {FLAT_FLOOR:e} of the median point's: {}){}; not tested",
+        nodes.len(),
+        crate::format::ranges(nodes),
+        if *inside { ", some inside the cycle" } else { "" }
+    )]
+    FlatNodes {
+        /// The degenerate nodes.
+        nodes: Vec<usize>,
+        /// The curve's nodes.
+        q: usize,
+        /// Whether some lie inside the curve (not at its ends).
+        inside: bool,
+    },
     /// Too few sign flips for α: spm1d refuses α < 1/2^n.
     #[error(
         "the {flips} sign flips of {n} subjects cannot reach α = {alpha} (the permutation test needs α ≥ 1/2^n: n ≥ 5 at α = 0.05)"
@@ -109,26 +139,49 @@ pub struct Inference {
     pub p_set: Option<f64>,
     /// Permutations used, and whether they were all of them.
     pub permutations: Option<(usize, bool)>,
-    /// Nodes where the differences (almost) do not vary: their SD below
-    /// 1e-12 of the largest node's.
-    pub flat_nodes: usize,
+    /// The degenerate nodes at the curve's ends left out of the test
+    /// (their t is NaN).
+    pub excluded: Vec<usize>,
 }
 
-/// Refuse too few subjects or a non-finite value; count the nodes where
-/// the differences (almost) do not vary: their SD below 1e-12 of the
-/// largest node's (at a cycle's fixed points, e.g. the angle that defines
-/// the cycle at 0 and 100 %). There the RFT smoothness estimate divides by
-/// ~0 and collapses.
-fn check(d: &[Vec<f64>]) -> Result<usize, Degenerate> {
+/// Refuse too few subjects or a non-finite value; the nodes to test: all
+/// but the degenerate ones at the ends, or [`Degenerate::FlatNodes`].
+fn check(d: &[Vec<f64>]) -> Result<std::ops::Range<usize>, Degenerate> {
     if d.len() < 3 {
         return Err(Degenerate::TooFew(d.len()));
     }
     if d.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Degenerate::NonFinite);
     }
+    let q = d[0].len();
+    let flat = flat_nodes(d);
+    let lead = (0..q).take_while(|k| flat.contains(k)).count();
+    let trail = (0..q)
+        .rev()
+        .take_while(|k| flat.contains(k))
+        .count()
+        .min(q - lead);
+    let inside = flat.len() > lead + trail;
+    if inside || flat.len() as f64 > MAX_FLAT_SHARE * q as f64 || q - lead - trail < 2 {
+        return Err(Degenerate::FlatNodes {
+            nodes: flat,
+            q,
+            inside,
+        });
+    }
+    Ok(lead..q - trail)
+}
+
+/// The nodes where the SD of the differences is below [`FLAT_FLOOR`] of
+/// the median node's SD (every node where they all equal, when the median
+/// is 0).
+pub fn flat_nodes(d: &[Vec<f64>]) -> Vec<usize> {
     let ss = field::residual_ss(d);
-    let top = ss.iter().copied().fold(0.0f64, f64::max);
-    Ok(ss.iter().filter(|&&s| s <= 1e-24 * top).count())
+    let mut sorted = ss.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let floor = FLAT_FLOOR * FLAT_FLOOR * median;
+    (0..ss.len()).filter(|&k| ss[k] <= floor).collect()
 }
 
 /// The SPM{t} of the difference curves `d` by `method`.
@@ -138,7 +191,7 @@ pub fn paired(
     alpha: f64,
     two_tailed: bool,
 ) -> Result<Inference, Degenerate> {
-    let flat_nodes = check(d)?;
+    let keep = check(d)?;
     let n = d.len();
     if method == Method::Permutation && n <= MAX_EXACT_N && alpha < 1.0 / 2f64.powi(n as i32) {
         return Err(Degenerate::TooFewFlips {
@@ -147,12 +200,34 @@ pub fn paired(
             alpha,
         });
     }
+    let q = d[0].len();
+    let inner: Vec<Vec<f64>> = d.iter().map(|r| r[keep.clone()].to_vec()).collect();
     let mut r = match method {
-        Method::Rft => rft_inference(d, alpha, two_tailed),
-        Method::Permutation => perm_inference(d, alpha, two_tailed),
+        Method::Rft => rft_inference(&inner, alpha, two_tailed),
+        Method::Permutation => perm_inference(&inner, alpha, two_tailed),
     };
-    r.flat_nodes = flat_nodes;
+    if keep.len() < q {
+        shift(&mut r, keep.start, q);
+        r.excluded = (0..keep.start).chain(keep.end..q).collect();
+    }
     Ok(r)
+}
+
+/// Put an inference on the inner nodes `from..` back on the curve's `q`
+/// nodes: the field NaN outside, the clusters' positions shifted.
+fn shift(r: &mut Inference, from: usize, q: usize) {
+    let mut t = vec![f64::NAN; q];
+    t[from..from + r.t.len()].copy_from_slice(&r.t);
+    r.t = t;
+    let dx = from as f64;
+    for c in &mut r.clusters {
+        let c = &mut c.cluster;
+        c.start += dx;
+        c.end += dx;
+        c.centroid += dx;
+        c.peak += from;
+        c.xs.iter_mut().for_each(|x| *x += dx);
+    }
 }
 
 fn rft_inference(d: &[Vec<f64>], alpha: f64, two_tailed: bool) -> Inference {
@@ -196,7 +271,7 @@ fn rft_inference(d: &[Vec<f64>], alpha: f64, two_tailed: bool) -> Inference {
         clusters,
         p_set,
         permutations: None,
-        flat_nodes: 0,
+        excluded: Vec::new(),
     }
 }
 
@@ -229,7 +304,7 @@ fn perm_inference(d: &[Vec<f64>], alpha: f64, two_tailed: bool) -> Inference {
         clusters,
         p_set: None,
         permutations: Some((perms.max_t.len(), exact)),
-        flat_nodes: 0,
+        excluded: Vec::new(),
     }
 }
 

@@ -77,17 +77,57 @@ fn degenerate_inputs_are_named_not_panics() {
         paired(&d, Method::Permutation, 0.05, true),
         Err(Degenerate::NonFinite)
     );
-    // a node where all differences are equal is counted, and the field stays finite
+    // a node inside the curve where all differences are equal: not tested
     let mut d = bumps(5, 1.0);
     for r in d.iter_mut() {
         r[10] = 0.0;
     }
     for m in [Method::Rft, Method::Permutation] {
-        let r = paired(&d, m, 0.05, true).unwrap();
-        assert_eq!(r.flat_nodes, 1);
-        assert_eq!(r.t[10], 0.0);
-        assert!(r.zstar.is_finite());
+        let e = paired(&d, m, 0.05, true).unwrap_err();
+        assert!(
+            matches!(&e, Degenerate::FlatNodes { nodes, inside: true, .. } if nodes == &[10]),
+            "{e}"
+        );
     }
+}
+
+/// Issue 34 item 4: degenerate nodes at the ends (a cycle's fixed points,
+/// where the differences are rounding noise) are left out: the inference
+/// is the one on the nodes between them (whose FWHM, z* and clusters are
+/// spm1d's, as the tests against spm1d check), put back on the curve.
+#[test]
+fn fixed_points_at_the_ends_are_left_out_of_the_test() {
+    let inner = bumps(8, 1.5);
+    let q = inner[0].len();
+    let padded: Vec<Vec<f64>> = inner
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let noise = 1e-15 * (i as f64 - 3.5);
+            let mut row = vec![noise, 2.0 * noise];
+            row.extend(r);
+            row.push(noise);
+            row
+        })
+        .collect();
+    for m in [Method::Rft, Method::Permutation] {
+        let want = paired(&inner, m, 0.05, true).unwrap();
+        let got = paired(&padded, m, 0.05, true).unwrap();
+        assert_eq!(got.excluded, vec![0, 1, q + 2]);
+        assert_eq!(got.fwhm, want.fwhm);
+        assert_eq!(got.zstar, want.zstar);
+        assert!(got.t[0].is_nan() && got.t[q + 2].is_nan());
+        assert_eq!(&got.t[2..q + 2], &want.t[..]);
+        assert_eq!(got.clusters.len(), want.clusters.len());
+        for (g, w) in got.clusters.iter().zip(&want.clusters) {
+            assert_eq!(g.p, w.p);
+            assert!((g.cluster.start - w.cluster.start - 2.0).abs() < 1e-12);
+            assert_eq!(g.cluster.peak, w.cluster.peak + 2);
+        }
+    }
+    // without the exclusion the fixed points ruin the smoothness estimate
+    let w = crate::stats::spm::field::fwhm(&padded);
+    assert!(w < 1e-3, "{w}");
 }
 
 #[test]
