@@ -358,3 +358,74 @@ fn the_mixed_model_holds_its_size_under_the_exact_sign_flip_null() {
         );
     }
 }
+
+/// Issue 34 item 1: the design mixed model against an exact REML profile
+/// (`tools/vc_ref.py`: dense numpy, the score equations solved to 1e-14,
+/// vectors in `fixtures/ref/vc.json`) on the four model studies and
+/// pingouin's `blandaltman` as a paired design: estimates, SEs and
+/// Satterthwaite df to 1e-9; and statsmodels' `MixedLM` with the same
+/// variance components: its estimates to 1e-5 (its optimiser's stopping
+/// rule), its SEs to 1e-4 in the balanced cases (its SEs come from the
+/// observed Hessian, which differs from (XᵀV⁻¹X)⁻¹ by the cross terms where
+/// the design is unbalanced).
+#[test]
+fn the_design_mixed_model_matches_an_exact_reml_profile() {
+    let r = reference("vc.json");
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for (name, case) in r["cases"].as_object().unwrap() {
+        let got = study_models(&rows_of(case), &["v".to_string()], 0.95, LmmCfg::default());
+        let m = of(&got, Model::Lmm);
+        let (beta, se, df) = (
+            crate::common::nums(&case["beta"]),
+            crate::common::nums(&case["se"]),
+            crate::common::nums(&case["df"]),
+        );
+        assert_eq!(m.len(), beta.len() - 1, "{name}");
+        for (k, g) in m.iter().enumerate() {
+            let (db, ds, dd) = (
+                rel(g.estimate.unwrap(), beta[k + 1]),
+                rel(g.se.unwrap(), se[k + 1]),
+                rel(g.df1.unwrap(), df[k + 1]),
+            );
+            assert!(
+                db < 1e-9 && ds < 1e-9 && dd < 1e-9,
+                "{name} {}: {:?} {:?} {:?} vs {} {} {}",
+                g.effect,
+                g.estimate,
+                g.se,
+                g.df1,
+                beta[k + 1],
+                se[k + 1],
+                df[k + 1]
+            );
+            worst = (worst.0.max(db), worst.1.max(ds), worst.2.max(dd));
+            let sm = &case["statsmodels"];
+            let sb = crate::common::nums(&sm["beta"]);
+            assert!(
+                (g.estimate.unwrap() - sb[k + 1]).abs() < 1e-5 * (1.0 + sb[k + 1].abs()),
+                "{name} {}: statsmodels {}",
+                g.effect,
+                sb[k + 1]
+            );
+            if name != "missing_reps" {
+                let ss = crate::common::nums(&sm["se"]);
+                assert!(
+                    rel(g.se.unwrap(), ss[k + 1]) < 1e-4,
+                    "{name} {}: statsmodels SE",
+                    g.effect
+                );
+            }
+        }
+        if name == "blandaltman_paired" {
+            println!(
+                "blandaltman: t = {:.15}, df = {:.15}",
+                m[0].statistic.unwrap(),
+                m[0].df1.unwrap()
+            );
+        }
+    }
+    println!(
+        "design LMM vs the exact REML profile: largest relative deviations beta {:.1e}, se {:.1e}, df {:.1e}",
+        worst.0, worst.1, worst.2
+    );
+}
