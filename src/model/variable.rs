@@ -207,6 +207,12 @@ impl Variable {
         }
     }
 
+    /// Whether it is a 0/1 outcome per cycle (whose subject means are
+    /// proportions, tested by the exact sign test, not the t-test).
+    pub fn is_binary(&self) -> bool {
+        matches!(self, V::FrpPresent(_))
+    }
+
     /// The muscle, angle, joint or segment it is of (`None` for time and
     /// cycle duration).
     pub fn subject(&self) -> Option<&str> {

@@ -4,7 +4,11 @@
 //! `variable,load_kg,n,mean_noexo,sd_noexo,mean_exo,sd_exo,change_pct,ks_p_noexo,
 //! ks_p_exo,ks_p_diff,lilliefors_p_diff,shapiro_p_diff,t,df,p,ci_low,ci_high,dz,dav,
 //! wilcoxon_p,p_holm,test_used,unit,mean_diff,sd_diff,excluded,notes,family,
-//! family_size`
+//! family_size,sign_p`
+//!
+//! `test_used` is `t`, `wilcoxon` or `sign` (the exact sign test of a 0/1
+//! outcome, whose p is `sign_p`, NaN for the other rows); `p_holm` adjusts
+//! the p of the test used.
 //!
 //! `unit` is the unit of the means, SDs, differences and CI; `excluded` lists the
 //! subjects without both conditions (`;`-separated); `family` and
@@ -17,7 +21,7 @@ use crate::stats::frames::FrameError;
 use crate::stats::table::{ComparisonRow, StatsTable};
 
 /// CSV column names.
-pub const COLUMNS: [&str; 30] = [
+pub const COLUMNS: [&str; 31] = [
     "variable",
     "load_kg",
     "n",
@@ -48,6 +52,7 @@ pub const COLUMNS: [&str; 30] = [
     "notes",
     "family",
     "family_size",
+    "sign_p",
 ];
 
 /// A text cell as polars writes it: an empty string is `""` (a null would be
@@ -105,6 +110,7 @@ pub fn to_csv_plain(t: &StatsTable) -> String {
         cells.push(text(&r.notes.join("; ")));
         cells.push(text(&r.family));
         cells.push(r.family_size.to_string());
+        cells.push(num(r.sign_p));
         out.push_str(&cells.join(","));
         out.push('\n');
     }

@@ -46,7 +46,7 @@ mod with_polars {
     /// A comparison table as CSV through polars.
     pub fn table_csv(
         t: &StatsTable,
-        columns: &[&str; 30],
+        columns: &[&str; 31],
         numbers: fn(&ComparisonRow) -> [f64; 22],
     ) -> Result<String, FrameError> {
         table_csv_frame(t, columns, numbers).map_err(err)
@@ -210,7 +210,7 @@ mod with_polars {
     /// are the CSV schema of `report::tables`.
     pub(crate) fn table_csv_frame(
         t: &StatsTable,
-        columns: &[&str; 30],
+        columns: &[&str; 31],
         numbers: fn(&ComparisonRow) -> [f64; 22],
     ) -> PolarsResult<String> {
         let rows = &t.rows;
@@ -267,6 +267,10 @@ mod with_polars {
             rows.iter()
                 .map(|r| r.family_size as u32)
                 .collect::<Vec<_>>(),
+        ));
+        cols.push(Column::new(
+            "sign_p".into(),
+            rows.iter().map(|r| r.sign_p).collect::<Vec<_>>(),
         ));
         let mut df = DataFrame::new_infer_height(cols)?;
         let mut buf = Vec::new();

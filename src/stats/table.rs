@@ -22,6 +22,10 @@ pub enum TestKind {
     T,
     /// Wilcoxon signed-rank test.
     Wilcoxon,
+    /// The exact sign test of the differences, for a 0/1 outcome
+    /// (McNemar's exact test when each subject has one 0/1 value per
+    /// condition).
+    Sign,
 }
 
 impl TestKind {
@@ -30,6 +34,7 @@ impl TestKind {
         match self {
             TestKind::T => "t",
             TestKind::Wilcoxon => "wilcoxon",
+            TestKind::Sign => "sign",
         }
     }
 }
@@ -69,6 +74,8 @@ pub struct ComparisonRow {
     pub t: ttest::PairedT,
     /// Wilcoxon signed-rank p.
     pub wilcoxon_p: f64,
+    /// The exact sign test's p (binary outcomes; NaN for the others).
+    pub sign_p: f64,
     /// Holm-adjusted p of the test used.
     pub p_holm: f64,
     /// The test read.
@@ -86,10 +93,10 @@ pub struct ComparisonRow {
 impl ComparisonRow {
     /// The p-value to read (of the test used).
     pub fn p_to_read(&self) -> f64 {
-        if self.test_used == TestKind::Wilcoxon {
-            self.wilcoxon_p
-        } else {
-            self.t.p_value
+        match self.test_used {
+            TestKind::Wilcoxon => self.wilcoxon_p,
+            TestKind::Sign => self.sign_p,
+            TestKind::T => self.t.p_value,
         }
     }
 }
@@ -182,6 +189,26 @@ fn choose_test(shapiro_p_diff: f64, n: usize, cfg: &StatsCfg, notes: &mut Vec<St
     }
 }
 
+/// The two-sided exact sign test of `diff` (zeros dropped): `2 P(B ≤ k)`,
+/// `B ~ Bin(m, ½)`, m the non-zero differences and k the fewer of the two
+/// signs, capped at 1 (1 without a non-zero difference; NaN without a
+/// difference), as `scipy.stats.binomtest(k, m).pvalue`.
+pub fn sign_test(diff: &[f64]) -> f64 {
+    if diff.is_empty() || diff.iter().any(|d| d.is_nan()) {
+        return f64::NAN;
+    }
+    let pos = diff.iter().filter(|&&d| d > 0.0).count();
+    let neg = diff.iter().filter(|&&d| d < 0.0).count();
+    let (m, k) = (pos + neg, pos.min(neg));
+    // Σ_{i ≤ k} C(m, i) / 2^m, the terms built as ratios (no overflow)
+    let (mut term, mut sum) = (0.5f64.powi(m as i32), 0.0);
+    for i in 0..=k {
+        sum += term;
+        term *= (m - i) as f64 / (i + 1) as f64;
+    }
+    (2.0 * sum).min(1.0)
+}
+
 /// Compare exo vs no exo for one variable and load.
 pub fn compare(
     variable: &str,
@@ -208,7 +235,17 @@ pub fn compare(
         f64::NAN
     };
     let wilcoxon_p = wilcoxon::wilcoxon(&diff).p_value;
-    let test_used = choose_test(shapiro_p_diff, n, cfg, &mut notes);
+    let binary = variable
+        .parse::<crate::model::Variable>()
+        .is_ok_and(|v| v.is_binary());
+    let (test_used, sign_p) = if binary {
+        notes.push(
+            "a 0/1 outcome per cycle: the exact sign test of the subjects' differences (McNemar's exact test when each subject has one 0/1 value per condition), not the t-test".into(),
+        );
+        (TestKind::Sign, sign_test(&diff))
+    } else {
+        (choose_test(shapiro_p_diff, n, cfg, &mut notes), f64::NAN)
+    };
     let unit = means.first().map_or_else(String::new, |m| m.unit.clone());
     let (mean_exo, mean_noexo) = (mean(&exo), mean(&noexo));
     let ks_p = |x: &[f64]| {
@@ -239,6 +276,7 @@ pub fn compare(
         shapiro_p_diff,
         t,
         wilcoxon_p,
+        sign_p,
         p_holm: f64::NAN,
         test_used,
         family: String::new(),
@@ -484,6 +522,24 @@ mod tests {
         m.extend(pairs("b", &[0.5, -0.2, 0.9, 0.1, 0.4, 0.3]));
         m.extend(pairs("c", &[3.0, 2.0, 2.5, 2.8, 3.1, 2.2]));
         m
+    }
+
+    #[test]
+    fn the_sign_test_by_hand() {
+        // scipy.stats.binomtest(1, 8).pvalue = 0.0703125 (= 2 * 9 / 256)
+        assert_eq!(
+            sign_test(&[1.0, 1.0, 1.0, -1.0, 1.0, 0.0, 1.0, 1.0, 1.0]),
+            0.0703125
+        );
+        // binomtest(0, 5) = 2 / 32
+        assert_eq!(sign_test(&[0.5, 0.2, 1.0, 0.1, 0.3]), 0.0625);
+        assert_eq!(sign_test(&[0.0, 0.0]), 1.0);
+        assert!(sign_test(&[]).is_nan());
+        // binomtest(4, 8) = 1
+        assert_eq!(
+            sign_test(&[1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0]),
+            1.0
+        );
     }
 
     fn row_of<'a>(tables: &'a [StatsTable], v: &str) -> &'a ComparisonRow {
