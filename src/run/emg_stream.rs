@@ -31,7 +31,7 @@ use super::emg_tool::{EmgArgs, OutStage, check_rate, emg_error, picked, referenc
 use super::files::Staged;
 use super::{RunError, sources};
 use crate::emg::{EmgCfg, EmgDesign, EmgError, EnvelopeDesign};
-use crate::format::{field, push_num};
+use crate::format::push_num;
 use crate::ingest::tidy_csv::{TidyOptions, TidyStream};
 use crate::ingest::{ErrorKind, IngestError};
 use crate::model::{Channel, Signal};
@@ -83,6 +83,8 @@ struct Plan {
     columns: Vec<usize>,
     factors: Vec<f64>,
     names: Vec<String>,
+    /// The unit of each output column (the input's, or `%MVC`).
+    units: Vec<String>,
 }
 
 fn plan(
@@ -103,6 +105,13 @@ fn plan(
     let names: Vec<String> = columns
         .iter()
         .map(|&c| header.channels[c].name.clone())
+        .collect();
+    let units: Vec<String> = columns
+        .iter()
+        .map(|&c| match stage {
+            OutStage::PctMvc => super::emg_tool::PCT_MVC.to_string(),
+            _ => header.channels[c].unit.declared.clone(),
+        })
         .collect();
     let EnvelopeDesign::Rms { h } = d.envelope else {
         unreachable!("spinelab emg's envelope is the moving RMS")
@@ -127,6 +136,7 @@ fn plan(
         columns,
         factors,
         names,
+        units,
     })
 }
 
@@ -191,7 +201,12 @@ impl<'a> Sink<'a> {
     ) -> Result<Self, RunError> {
         let mut out = Staged::create(&a.out)?;
         let mut header: Vec<String> = timed.then(|| "t".to_string()).into_iter().collect();
-        header.extend(p.names.iter().map(|n| field(n)));
+        header.extend(
+            p.names
+                .iter()
+                .zip(&p.units)
+                .map(|(n, u)| super::emg_tool::column_name(n, u)),
+        );
         out.write(&(header.join(",") + "\n"))?;
         Ok(Sink {
             a,

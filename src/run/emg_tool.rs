@@ -4,7 +4,8 @@
 //! s, one column per channel, values in any unit), or the analog channels of
 //! a Vicon Nexus CSV (Devices), a C3D file or an MCAP `/emg` stream, at the
 //! file's own rate. `--channels` keeps the named ones, by full name or
-//! component. A Delsys export gives the trial's EMG signal, or with
+//! component. Every output column's header carries its unit (`LES [mV]`,
+//! `LES [%MVC]`), so tables of two files in other units cannot be mixed up. A Delsys export gives the trial's EMG signal, or with
 //! `--channels` the signal of the rate those channels share. Output: `t` and one column per channel at the chosen stage,
 //! in the input's unit (`%MVC` for `pct-mvc`), every value with its shortest
 //! round-trip representation. `t` is the file's own time in s: the tidy
@@ -413,12 +414,14 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
         OutStage::Rms | OutStage::PctMvc => Stage::Envelope,
     };
     let to_si: Vec<f64> = s.channels.iter().map(|c| c.unit.to_si).collect();
+    let mut units: Vec<String> = s.channels.iter().map(|c| c.unit.declared.clone()).collect();
     let mut out = envelope_of(&a.input, s, &cfg, inner)?.0.envelope;
     if stage == OutStage::PctMvc {
         let mvc_path = a.mvc.as_ref().expect("checked by stage_of");
         let wanted: Vec<String> = out.channels.iter().map(|c| c.name.clone()).collect();
         let refs = references(&wanted, mvc_path, a.fs, &cfg)?;
         out = emg::normalise(out, &refs).0;
+        units = vec![PCT_MVC.to_string(); out.channels.len()];
     } else {
         // back to the input's unit
         for (c, &f) in out.channels.iter_mut().zip(&to_si) {
@@ -427,7 +430,7 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
             }
         }
     }
-    let (header, columns) = table(&out, time.as_deref());
+    let (header, columns) = table(&out, &units, time.as_deref());
     let csv = NumericCsv {
         header: &header,
         columns: &columns,
@@ -456,16 +459,39 @@ fn check_out(a: &EmgArgs) -> Result<(), RunError> {
     super::files::check_output_file(&a.out, Some(&a.input), a.force)
 }
 
+/// The unit of a `pct-mvc` output column.
+pub(super) const PCT_MVC: &str = "%MVC";
+
+/// A column's header: `name [unit]`, the unit the values are in (the
+/// input's own, or `%MVC`), as the tidy CSV reader reads it back; the bare
+/// name where the input declared none.
+pub(super) fn column_name(name: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        field(name)
+    } else {
+        field(&format!("{name} [{unit}]"))
+    }
+}
+
 /// The output table's header and columns: `t` when the input had one, then
-/// one column per channel.
-fn table<'a>(out: &'a Signal, time: Option<&'a [f64]>) -> (String, Vec<&'a [f64]>) {
+/// one column per channel with its unit.
+fn table<'a>(
+    out: &'a Signal,
+    units: &[String],
+    time: Option<&'a [f64]>,
+) -> (String, Vec<&'a [f64]>) {
     let mut header: Vec<String> = Vec::new();
     let mut columns: Vec<&[f64]> = Vec::new();
     if let Some(t) = time {
         header.push("t".into());
         columns.push(t);
     }
-    header.extend(out.channels.iter().map(|c| field(&c.name)));
+    header.extend(
+        out.channels
+            .iter()
+            .zip(units)
+            .map(|(c, u)| column_name(&c.name, u)),
+    );
     columns.extend(out.channels.iter().map(|c| c.data.as_slice()));
     (header.join(","), columns)
 }

@@ -215,7 +215,8 @@ fn the_rate_and_the_channels_come_as_in_memory() {
             assert!(worst <= 1e-12 * rms, "{}: {worst:e}", file.display());
         }
     }
-    assert_eq!(columns(&d.join("a.csv")).0, ["t", "TES", "LES"]);
+    // every column says its unit (issue 38 case 8)
+    assert_eq!(columns(&d.join("a.csv")).0, ["t", "TES [mV]", "LES [mV]"]);
     let o = emg(&untimed, &d.join("c.csv"), &["--stream"]);
     assert_eq!(o.status.code(), Some(2), "no time column and no --fs");
     std::fs::remove_dir_all(d).unwrap();
@@ -309,7 +310,8 @@ fn vicon_c3d_and_mcap_stream_as_in_memory() {
             worst = worst.max(stream_agrees(input, &d, &["--stage", stage]));
         }
         let (h, c) = columns(&d.join("b.csv"));
-        assert_eq!(h, ["t", names[0], names[1]]);
+        let unit = |n: &str| format!("{n} [mV]");
+        assert_eq!(h, ["t".to_string(), unit(names[0]), unit(names[1])]);
         // (MCAP keeps time stamps in ns)
         assert!(
             (c[0][0] - 6.0 / 200.0).abs() < 1e-12,

@@ -510,7 +510,10 @@ fn the_emg_command_reads_every_format_and_picks_channels() {
     };
     let pick = ["--channels", "LES,TES"];
     let (h, from_vicon) = run(&vicon, "vicon.csv", &pick);
-    assert_eq!(h, "t,Noraxon Ultium EMG - LES,Noraxon Ultium EMG - TES");
+    assert_eq!(
+        h,
+        "t,Noraxon Ultium EMG - LES [V],Noraxon Ultium EMG - TES [V]"
+    );
     // the same samples, taken from the export's text by this test, as a tidy
     // CSV without a time column: the same envelope, number for number
     let text = std::fs::read_to_string(&vicon).unwrap();

@@ -193,7 +193,7 @@ fn emg_rms_matches_scipy(real: &Path, dir: &Path, r: &serde_json::Value, stream:
     );
     let text = std::fs::read_to_string(&out).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("t,BicepsBrachiiR"));
+    assert_eq!(lines.next(), Some("t,BicepsBrachiiR [V]"));
     let got: Vec<f64> = lines
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
@@ -376,7 +376,12 @@ fn delsys_on_the_command_line() {
     );
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 201);
-    assert!(text.starts_with("t,Avanti sensor 2: EMG 2,Snap-Lead sensor 5: EMG 5\n"));
+    let head = text.lines().next().unwrap();
+    assert!(
+        head.starts_with("t,Avanti sensor 2: EMG 2 [")
+            && head.contains(",Snap-Lead sensor 5: EMG 5 ["),
+        "{head}"
+    );
     let mixed = run("EMG 1,EMG 2");
     assert_eq!(mixed.status.code(), Some(2));
     let e = String::from_utf8_lossy(&mixed.stderr);
