@@ -140,6 +140,18 @@ pub enum Warning {
         /// The muscles left out.
         muscles: Vec<String>,
     },
+    /// An MVC trial shorter than the best-window rule's window: its
+    /// reference is its mean over its whole length.
+    ShortMvc {
+        /// Session (subject id).
+        session: String,
+        /// The MVC trial, relative to the session folder.
+        file: PathBuf,
+        /// Its envelope's length, s (as written).
+        length_s: String,
+        /// The window, ms (as written).
+        window_ms: String,
+    },
     /// Muscles without an MVC trial: their %MVC metrics and curves are left
     /// out; every other metric of the session is kept.
     NoMvc {
@@ -206,6 +218,16 @@ impl fmt::Display for Warning {
                 file.display(),
                 muscles.join(", "),
                 if muscles.len() > 1 { " (all)" } else { "" }
+            ),
+            Warning::ShortMvc {
+                session,
+                file,
+                length_s,
+                window_ms,
+            } => write!(
+                f,
+                "{session}: MVC trial `{}` is {length_s} s long, shorter than the {window_ms} ms window of `emg.mvc`: its reference is its mean over the whole trial",
+                file.display()
             ),
             Warning::NoMvc { session, muscles } => write!(
                 f,

@@ -199,7 +199,15 @@ fn mvc_references(
             });
         }
         if !known.is_empty() {
-            mvc_trial(session, meta, &known, p, planner, source, &mut best)?;
+            let len_s = mvc_trial(session, meta, &known, p, planner, source, &mut best)?;
+            if let Some(length_s) = len_s {
+                warnings.push(Warning::ShortMvc {
+                    session: sid.clone(),
+                    file: meta.file.clone(),
+                    length_s: crate::format::fixed(length_s, 3),
+                    window_ms: format!("{}", p.emg.mvc.window_ms),
+                });
+            }
         }
     }
     let audit = best.finish_partial().map_err(|b| {
@@ -230,7 +238,8 @@ fn mvc_references(
     Ok(References { audit, warnings })
 }
 
-/// Fold one MVC trial (its `muscles` of the pipeline) into `best`.
+/// Fold one MVC trial (its `muscles` of the pipeline) into `best`; its
+/// length in s when it is shorter than the MVC window.
 fn mvc_trial(
     session: &Session,
     meta: &TrialMeta,
@@ -239,7 +248,7 @@ fn mvc_trial(
     planner: &Planner,
     source: &dyn Source,
     best: &mut MvcBest,
-) -> Result<(), Cause> {
+) -> Result<Option<f64>, Cause> {
     let file = session.dir.join(&meta.file);
     let emg_err = |e: EmgError| Cause::stage(&file, TrialError::EmgSetup(e));
     let (signal, _) = source.read(&meta.file)?;
@@ -255,7 +264,8 @@ fn mvc_trial(
     let d = planner.emg(signal.rate_hz).map_err(emg_err)?;
     let (e, _) = emg_envelopes(&signal, muscles, &p.emg, &d, false).map_err(emg_err)?;
     best.add(&meta.id, muscles, &e, &d);
-    Ok(())
+    let len = e.envelope.len();
+    Ok(crate::emg::shorter_than_mvc_window(len, &d).then(|| len as f64 / e.envelope.rate_hz))
 }
 
 /// The standing reference of the session's static trial, if it has one.

@@ -130,4 +130,17 @@ mod tests {
         b.add("flat", &muscles, &env(&[0.0, 0.0]), &d);
         assert!(matches!(b.finish(), Err(MvcProblem::Zero(a)) if a.trial == "flat"));
     }
+
+    /// Issue 38 case 9: a trial shorter than the window is one window of its
+    /// length, its time the centre of that window, inside the trial (it was
+    /// the centre of a full window, past the trial's end).
+    #[test]
+    fn the_reference_time_of_a_short_trial_is_inside_it() {
+        let d = EmgDesign::new(&EmgCfg::default(), 2000.0).unwrap();
+        assert_eq!(d.mvc_window, 1000);
+        let env: Vec<f64> = (0..466).map(|i| 1.0 + (i as f64 * 0.1).sin()).collect();
+        let (_, t) = emg::mvc_reference(&env, emg::peak(&env), 2000.0, 0.0, &d);
+        assert!((t - 465.0 / 2.0 / 2000.0).abs() < 1e-15, "{t}");
+        assert!(emg::shorter_than_mvc_window(env.len(), &d));
+    }
 }

@@ -462,6 +462,13 @@ pub fn envelope(mut filtered: Signal, d: &EmgDesign, stage: Stage) -> Result<Sig
     Ok(filtered)
 }
 
+/// Whether an envelope of `len` samples is shorter than the best-window
+/// MVC rule's window (then its reference is its mean over its whole
+/// length, which the caller says).
+pub fn shorter_than_mvc_window(len: usize, d: &EmgDesign) -> bool {
+    d.mvc == MvcMethod::BestWindow && len < d.mvc_window
+}
+
 /// The largest mean of `x` over `w` consecutive samples (full windows only).
 pub fn best_window_mean(x: &[f64], w: usize) -> f64 {
     best_window(x, w).0
@@ -527,11 +534,11 @@ pub fn mvc_reference(
             (v, start_s + i as f64 / rate_hz)
         }
         MvcMethod::BestWindow => {
-            let (v, i) = best_window(env, d.mvc_window);
-            (
-                v,
-                start_s + (i as f64 + (d.mvc_window as f64 - 1.0) / 2.0) / rate_hz,
-            )
+            // a trial shorter than the window is one window of its length:
+            // its time is that window's centre, inside the trial
+            let w = d.mvc_window.clamp(1, env.len().max(1));
+            let (v, i) = best_window(env, w);
+            (v, start_s + (i as f64 + (w as f64 - 1.0) / 2.0) / rate_hz)
         }
     }
 }

@@ -173,7 +173,7 @@ fn envelope_and_mvc_text(e: &crate::emg::EmgCfg) -> String {
             "Each muscle's envelope was normalised to that subject's maximum voluntary contraction (MVC): the peak of the envelope of the MVC trials serving the muscle, processed identically, one reference per muscle and session. ",
         ),
         MvcMethod::BestWindow => t.push_str(&format!(
-            "Each muscle's envelope was normalised to that subject's maximum voluntary contraction (MVC): the largest mean of the envelope over {} ms in the MVC trials serving the muscle, processed identically, one reference per muscle and session. ",
+            "Each muscle's envelope was normalised to that subject's maximum voluntary contraction (MVC): the largest mean of the envelope over {} ms in the MVC trials serving the muscle, processed identically, one reference per muscle and session (an MVC trial shorter than the window contributes its mean over its whole length, named in a warning). ",
             g(e.mvc.window_ms)
         )),
     }

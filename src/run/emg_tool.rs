@@ -314,6 +314,17 @@ pub(super) fn references(
 ) -> Result<Vec<f64>, RunError> {
     let ms = read(mvc_path, fs, true, None)?.signal;
     let (menv, served, d) = envelope_of(mvc_path, ms, cfg, Stage::Envelope)?;
+    let len = menv.envelope.len();
+    if emg::shorter_than_mvc_window(len, &d) {
+        return Err(RunError::Refused {
+            path: mvc_path.to_path_buf(),
+            why: format!(
+                "the MVC recording is {:.3} s long, shorter than --mvc-window-ms {}: give a shorter window, or --mvc-rule peak",
+                len as f64 / menv.envelope.rate_hz,
+                cfg.mvc.window_ms
+            ),
+        });
+    }
     let mut best = MvcBest::new(wanted);
     best.add(&mvc_path.display().to_string(), &served, &menv, &d);
     let audit = best.finish().map_err(|problem| {

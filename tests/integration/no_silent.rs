@@ -668,3 +668,49 @@ fn a_study_too_small_for_some_tests_runs_without_a_panic() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 38 case 9: an MVC recording shorter than the MVC window (the real
+/// Delsys `discover164_mvc.csv`, 0.233 s, window 500 ms) is refused by
+/// `spinelab emg` with its length named, and its reference time stays
+/// inside the recording (a window of its own length).
+#[test]
+fn an_mvc_recording_shorter_than_its_window_is_said() {
+    let real = root().join("../shared/data/real/delsys-namburi");
+    let dir = temp("short-mvc");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("pct.csv");
+    let o = spinelab(
+        &["emg", "--channels", "EMG 01 04498 (54717): EMG 1", "--mvc"],
+        &[
+            &real.join("discover164_mvc.csv"),
+            Path::new("--out"),
+            &out,
+            &real.join("discover164_basic.csv"),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("s long, shorter than --mvc-window-ms 500"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    let o = spinelab(
+        &[
+            "emg",
+            "--channels",
+            "EMG 01 04498 (54717): EMG 1",
+            "--mvc-window-ms",
+            "100",
+            "--mvc",
+        ],
+        &[
+            &real.join("discover164_mvc.csv"),
+            Path::new("--out"),
+            &out,
+            &real.join("discover164_basic.csv"),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
