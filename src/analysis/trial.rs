@@ -684,13 +684,13 @@ fn spectra_and_quality(
     }
     let n = s.kin.cycles.len() as f64;
     let none = s.kin.cycles.is_empty();
-    let note = if none {
-        format!(
+    let note = match (&s.kin.no_cycle, none) {
+        (Some(why), _) => format!("{why}: the trial is in no per-cycle table"),
+        (None, true) => format!(
             "no cycle found on `{}`: the trial is in no per-cycle table",
             p.cycles.signal
-        )
-    } else {
-        String::new()
+        ),
+        (None, false) => String::new(),
     };
     qc.push(row(QcItem::Cycles, "", n, none, note));
     qc

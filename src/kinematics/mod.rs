@@ -70,10 +70,9 @@ pub enum KinError {
     /// The sagittal plane is not defined.
     #[error("cannot define the sagittal plane: {0}")]
     Plane(String),
-    /// No complete cycle.
-    #[error(
-        "no complete flexion-extension cycle: angle `{angle}` never rises above {onset_deg} deg and falls back (its maximum is {max_deg:.1} deg)"
-    )]
+    /// No complete cycle (the trial is kept, flagged, in no per-cycle
+    /// table: [`KinematicsOut::no_cycle`] holds this text).
+    #[error("no complete flexion-extension cycle: angle `{angle}` {}", no_cycle_cause(*onset_deg, *max_deg, *longest_s, *min_duration_s))]
     NoCycle {
         /// The cycle angle.
         angle: String,
@@ -81,6 +80,11 @@ pub enum KinError {
         onset_deg: f64,
         /// The angle's maximum.
         max_deg: f64,
+        /// The longest excursion above the threshold that returned, s (0
+        /// without one).
+        longest_s: f64,
+        /// `cycles.min_duration_s`.
+        min_duration_s: f64,
     },
     /// `[cycles] source = "events"` and the file's events mark no cycle.
     #[error(
@@ -119,6 +123,9 @@ pub struct KinematicsOut {
     pub angles: Vec<Curve>,
     /// Cycles of the cycle angle.
     pub cycles: Vec<Cycle>,
+    /// Why there is none, when `cycles` is empty (the trial is kept and
+    /// flagged: its whole-trial rows stay, it is in no per-cycle table).
+    pub no_cycle: Option<String>,
     /// Point-frames filled per marker.
     pub filled: Vec<(String, usize)>,
     /// Markers with unfillable gaps (flag mode) and why.
@@ -429,15 +436,41 @@ fn raw_angle(planar: &Planar, def: &AngleDef, bad: &BTreeSet<String>) -> Option<
     Some(a)
 }
 
+/// The cause of [`KinError::NoCycle`] in words: the threshold never
+/// crossed, or crossed by excursions all shorter than the minimum duration
+/// (or never returned from).
+fn no_cycle_cause(onset: f64, max: f64, longest: f64, min_duration: f64) -> String {
+    if !(max > onset) {
+        format!("never rises above {onset} deg (its maximum is {max:.1} deg)")
+    } else if longest > 0.0 {
+        format!(
+            "rises above {onset} deg, but no excursion lasts `cycles.min_duration_s` = {min_duration} s (the longest that returns lasts {longest:.2} s)"
+        )
+    } else {
+        format!(
+            "rises above {onset} deg but never falls back below it (the recording ends in flexion)"
+        )
+    }
+}
+
+/// The longest excursion of `values` above `onset` that falls back, s.
+fn longest_excursion_s(values: &[f64], rate_hz: f64, onset: f64) -> f64 {
+    cycles::find_cycles(values, rate_hz, 0.0, onset, 0.0)
+        .iter()
+        .map(|c| c.t_end - c.t_onset)
+        .fold(0.0, f64::max)
+}
+
 /// The cycles of a trial by the `[cycles]` rule: the cycle angle's crossings
-/// of `onset_deg`, or the trial's events; none is an error saying why.
+/// of `onset_deg`, or the trial's events; none is not an error (the
+/// trial is flagged) but comes with the reason.
 fn trial_cycles(
     markers: &Markers,
     cy: &config::CyclesCfg,
     angles: &[Curve],
     rate_hz: f64,
     start_s: f64,
-) -> Result<Vec<Cycle>, KinError> {
+) -> Result<(Vec<Cycle>, Option<String>), KinError> {
     let Some(c) = angles.iter().find(|c| c.name == cy.signal) else {
         return Err(KinError::CycleAngleExcluded(cy.signal.clone()));
     };
@@ -460,19 +493,22 @@ fn trial_cycles(
                 cy.min_duration_s,
             );
             if found.is_empty() {
-                return Err(no_event_cycle(markers, cy));
+                return Ok((found, Some(no_event_cycle(markers, cy).to_string())));
             }
             found
         }
     };
     if found.is_empty() {
-        return Err(KinError::NoCycle {
+        let e = KinError::NoCycle {
             angle: cy.signal.clone(),
             onset_deg: cy.onset_deg,
             max_deg: c.values.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)),
-        });
+            longest_s: longest_excursion_s(&c.values, rate_hz, cy.onset_deg),
+            min_duration_s: cy.min_duration_s,
+        };
+        return Ok((found, Some(e.to_string())));
     }
-    Ok(found)
+    Ok((found, None))
 }
 
 /// The error of a trial whose events mark no cycle, listing the events it has.
@@ -549,7 +585,7 @@ pub fn process_with(
         });
     }
 
-    let cycles = trial_cycles(
+    let (cycles, no_cycle) = trial_cycles(
         markers,
         p.cycles,
         &out_angles,
@@ -561,6 +597,7 @@ pub fn process_with(
         frame,
         angles: out_angles,
         cycles,
+        no_cycle,
         filled,
         flags,
         excluded_angles: excluded,

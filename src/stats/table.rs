@@ -325,6 +325,10 @@ fn table_rows(table: &TableCfg, means: &[SubjectMean], cfg: &StatsCfg) -> StatsT
             .unwrap_or(usize::MAX)
     };
     keys.sort_by_key(|(v, _)| rank(v));
+    // every subject of the study (of any variable): one with no value of a
+    // row's variable at its load (no MVC of that muscle, say) is named
+    let everyone: std::collections::BTreeSet<&str> =
+        means.iter().map(|m| m.subject.as_str()).collect();
     let rows: Vec<ComparisonRow> = keys
         .iter()
         .map(|(v, l)| {
@@ -332,7 +336,19 @@ fn table_rows(table: &TableCfg, means: &[SubjectMean], cfg: &StatsCfg) -> StatsT
                 .iter()
                 .filter(|m| &m.variable == v && m.load_kg == *l)
                 .collect();
-            compare(v, *l, &subset, cfg)
+            let mut row = compare(v, *l, &subset, cfg);
+            let absent: Vec<&str> = everyone
+                .iter()
+                .copied()
+                .filter(|s| !subset.iter().any(|m| m.subject == *s))
+                .collect();
+            if !absent.is_empty() {
+                row.notes.push(format!(
+                    "no value for {} (left out; e.g. no MVC of the muscle, or every trial excluded)",
+                    absent.join(", ")
+                ));
+            }
+            row
         })
         .collect();
     StatsTable {
@@ -502,6 +518,30 @@ mod tests {
         );
         assert_eq!(r.test_used, TestKind::Wilcoxon);
         assert_eq!(r.p_to_read(), r.wilcoxon_p);
+    }
+
+    /// Issue 38 case 11: a subject with no value of a row's variable (no
+    /// MVC of that muscle) is named in the row's notes.
+    #[test]
+    fn a_subject_without_a_variable_is_named() {
+        let mut means = pairs("a", &[1.0, 2.0, 1.5]);
+        means.extend(pairs("b", &[1.0, 2.0]));
+        let cfg = two_tables(false);
+        let tables = build_tables(&means, &cfg);
+        let b = row_of(&tables, "b");
+        assert!(
+            b.notes
+                .iter()
+                .any(|n| n.starts_with("no value for S03 (left out")),
+            "{:?}",
+            b.notes
+        );
+        assert!(
+            row_of(&tables, "a")
+                .notes
+                .iter()
+                .all(|n| !n.contains("no value"))
+        );
     }
 
     fn two_tables(extra: bool) -> StatsCfg {

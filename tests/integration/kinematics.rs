@@ -385,11 +385,12 @@ fn events_at_the_angle_cycle_give_the_same_cycle() {
         .unwrap()
         .cycles;
     assert_eq!(by_events, by_angle);
-    // events that mark nothing: the error lists the events the trial has
+    // events that mark nothing: no cycle (the trial is kept and flagged),
+    // and the reason lists the events the trial has
     m.events = vec![ev("End", 0.5), ev("Foot Off", 1.0)];
-    let e = kinematics::process(&m, p.kinematics(), &lowpass)
-        .unwrap_err()
-        .to_string();
+    let k = kinematics::process(&m, p.kinematics(), &lowpass).unwrap();
+    assert!(k.cycles.is_empty());
+    let e = k.no_cycle.unwrap();
     assert!(
         e.contains("no cycle from event `General Start` to event `End`"),
         "{e}"

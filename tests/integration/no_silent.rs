@@ -714,3 +714,38 @@ fn an_mvc_recording_shorter_than_its_window_is_said() {
     assert!(o.status.success(), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 38 cases 13 and 14: a trial without a cycle is kept and flagged
+/// (its whole-trial rows stay, it is in no per-cycle table) instead of
+/// failing, and the QC note names the real cause (`min_duration_s`, not
+/// "never rises above").
+#[test]
+fn a_trial_without_a_cycle_is_flagged_with_its_cause() {
+    let study = temp("no-cycle");
+    copy_study(&study);
+    let pipeline = study.join("p.toml");
+    std::fs::write(&pipeline, "[cycles]\nmin_duration_s = 100.0\n").unwrap();
+    let out = temp("no-cycle-out");
+    let o = spinelab(
+        &["process", "-q", "--out"],
+        &[&out, &study.join("S01"), Path::new("--pipeline"), &pipeline],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let qc = std::fs::read_to_string(out.join("sessions/S01/qc.csv")).unwrap();
+    assert!(
+        qc.contains(
+            "but no excursion lasts `cycles.min_duration_s` = 100 s (the longest that returns lasts"
+        ),
+        "{qc}"
+    );
+    assert!(!qc.contains("never rises above"), "{qc}");
+    let trials = std::fs::read_to_string(out.join("sessions/S01/trials.csv")).unwrap();
+    assert!(
+        trials
+            .lines()
+            .any(|l| l.contains("exo_8kg_1,") && l.contains("peak_pct_mvc_TES"))
+    );
+    for d in [&study, &out] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
