@@ -61,6 +61,9 @@ enum Command {
         /// OUT/provenance.json, else lumbar-exo).
         #[arg(long)]
         pipeline: Option<PathBuf>,
+        /// No summary line (warnings and errors are still printed).
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// The EMG chain on one file (tidy CSV, Vicon CSV, C3D, MCAP, Delsys CSV): band-pass, rectify, moving RMS, %MVC.
     Emg(EmgCli),
@@ -146,7 +149,9 @@ struct RunArgs {
     /// writing (replacing those of an output's name).
     #[arg(long)]
     force: bool,
-    /// Also write full-rate signals per trial (sessions/<id>/signals/).
+    /// Also write per-trial signals (sessions/<id>/signals/): angles,
+    /// segment angles, torques and loads at the marker rate, with the EMG
+    /// envelopes sampled at the camera frames.
     #[arg(long)]
     signals: bool,
     /// Treat every warning (an unused file, a folder without session.toml,
@@ -176,7 +181,8 @@ struct ProcessArgs {
     /// writing (replacing those of an output's name).
     #[arg(long)]
     force: bool,
-    /// Also write full-rate signals per trial.
+    /// Also write per-trial signals at the marker rate (the EMG envelopes
+    /// sampled at the camera frames).
     #[arg(long)]
     signals: bool,
     /// Treat every warning (an unused file) as an error.
@@ -282,6 +288,9 @@ struct SynthArgs {
     /// One MVC trial per subject for all muscles instead of one per muscle.
     #[arg(long)]
     single_mvc: bool,
+    /// No summary line.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// Trial file format of `synth`.
@@ -316,7 +325,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             out,
             pipeline,
             force,
-        } => cmd_stats(&out, pipeline.as_deref(), force),
+            quiet,
+        } => cmd_stats(&out, pipeline.as_deref(), force, quiet),
         Command::Emg(a) => cmd_emg(a),
         Command::Inspect {
             file,
@@ -418,7 +428,7 @@ fn cmd_process(a: ProcessArgs) -> anyhow::Result<()> {
     incomplete(&s.failures)
 }
 
-fn cmd_stats(out: &Path, pipeline: Option<&Path>, force: bool) -> anyhow::Result<()> {
+fn cmd_stats(out: &Path, pipeline: Option<&Path>, force: bool, quiet: bool) -> anyhow::Result<()> {
     let p = match pipeline {
         Some(path) => run::read_pipeline(path)?,
         None => run::readback::recorded_pipeline(out)?,
@@ -431,12 +441,14 @@ fn cmd_stats(out: &Path, pipeline: Option<&Path>, force: bool) -> anyhow::Result
     } else {
         "tables, figures, METHODS.md and provenance.json"
     };
-    eprintln!(
-        "spinelab: {} from {}: {what}, in {}",
-        count(r.tables.len(), "table", "tables"),
-        count(r.sessions, "session", "sessions"),
-        out.display()
-    );
+    if !quiet {
+        eprintln!(
+            "spinelab: {} from {}: {what}, in {}",
+            count(r.tables.len(), "table", "tables"),
+            count(r.sessions, "session", "sessions"),
+            out.display()
+        );
+    }
     // trials that failed when the sessions were processed: as `run` ends
     incomplete(&r.failures)
 }
@@ -531,11 +543,13 @@ fn cmd_synth(a: SynthArgs) -> anyhow::Result<()> {
         TrialFormat::C3d => s.files = run::convert::study_to_c3d(s.files)?,
     }
     run::synth(dir, &s.files, force)?;
-    eprintln!(
-        "spinelab: {} files written to {} (truth in truth.json)",
-        s.files.len(),
-        dir.display()
-    );
+    if !a.quiet {
+        eprintln!(
+            "spinelab: {} files written to {} (truth in truth.json)",
+            s.files.len(),
+            dir.display()
+        );
+    }
     Ok(())
 }
 

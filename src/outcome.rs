@@ -179,6 +179,16 @@ pub enum Warning {
         /// The QC note of each cycle.
         cycles: Vec<String>,
     },
+    /// A trial whose markers span an implausible distance (QC
+    /// `marker_span_m`): a unit read wrongly.
+    ImplausibleMarkers {
+        /// Session (subject id).
+        session: String,
+        /// Trial id.
+        trial: String,
+        /// The QC note (the span measured, what was expected).
+        note: String,
+    },
     /// A warning as an earlier run recorded it (read back by `spinelab stats`).
     Recorded(String),
     /// A metric pattern of a statistics table that matches no metric.
@@ -254,6 +264,11 @@ impl fmt::Display for Warning {
                 "{session}: trial `{trial}`: the EMG does not cover the whole cycle, its EMG metrics left out: {}",
                 cycles.join("; ")
             ),
+            Warning::ImplausibleMarkers {
+                session,
+                trial,
+                note,
+            } => write!(f, "{session}: trial `{trial}`: {note}"),
             Warning::Recorded(text) => f.write_str(text),
             Warning::UnmatchedPattern { table, pattern } => write!(
                 f,
@@ -295,6 +310,11 @@ impl Failure {
     }
 }
 
+/// The span of a person's markers, m: the largest distance between two
+/// markers' mean positions outside it means the positions' unit was read
+/// wrongly (metres read as mm give ~2 mm; mm read as m ~2 km).
+pub const MARKER_SPAN_M: (f64, f64) = (0.15, 4.0);
+
 /// What a QC row is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum QcItem {
@@ -315,6 +335,9 @@ pub enum QcItem {
     /// The share of a cycle's time window the EMG covers (flagged below 1:
     /// the cycle's EMG metrics are left out).
     EmgCoverage,
+    /// The largest distance between two markers' mean positions, m
+    /// (flagged outside [`MARKER_SPAN_M`]: a unit read wrongly).
+    MarkerSpan,
     /// A `[qc]` posture limit exceeded: the trial enters no table.
     Excluded,
     /// The trial failed.
@@ -323,7 +346,7 @@ pub enum QcItem {
 
 impl QcItem {
     /// Every item, in `qc.csv` order.
-    pub const ALL: [QcItem; 10] = [
+    pub const ALL: [QcItem; 11] = [
         QcItem::FilledFrames,
         QcItem::UnfilledGap,
         QcItem::Cycles,
@@ -332,6 +355,7 @@ impl QcItem {
         QcItem::EmgLineRatio,
         QcItem::Above100Pct,
         QcItem::EmgCoverage,
+        QcItem::MarkerSpan,
         QcItem::Excluded,
         QcItem::Failed,
     ];
@@ -352,6 +376,7 @@ impl QcItem {
             QcItem::EmgLineRatio => "emg_line_ratio",
             QcItem::Above100Pct => "above_100_pct",
             QcItem::EmgCoverage => "emg_coverage",
+            QcItem::MarkerSpan => "marker_span_m",
             QcItem::Excluded => "excluded",
             QcItem::Failed => "failed",
         }

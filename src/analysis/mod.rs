@@ -116,6 +116,16 @@ pub fn analyse_session(
         })
     });
     out.warnings.extend(partial.collect::<Vec<_>>());
+    let implausible: Vec<Warning> = out
+        .qc()
+        .filter(|q| q.flag && q.item == crate::outcome::QcItem::MarkerSpan)
+        .map(|q| Warning::ImplausibleMarkers {
+            session: session.subject.id.clone(),
+            trial: q.trial.clone(),
+            note: q.note.clone(),
+        })
+        .collect();
+    out.warnings.extend(implausible);
     Ok(out)
 }
 

@@ -195,6 +195,7 @@ pub fn process_trial(
         window_metrics(&s, p, Some(k as u32 + 1), Some(c), whole, rows);
     }
     let mut qc = coverage_rows(&meta.id, &s, &coverage);
+    qc.extend(marker_span_row(&meta.id, trial));
     qc.extend(spectra_and_quality(trial, &s, p, d.emg, rows));
     qc.extend(posture_exclusions(&meta.id, &s.kin, p));
     Ok(TrialResult {
@@ -267,6 +268,58 @@ fn coverage_rows(trial: &str, s: &Stages, coverage: &[f64]) -> Vec<QcRow> {
             ),
         })
         .collect()
+}
+
+/// The largest distance between two markers' mean positions (gaps left
+/// out), m; NaN without two markers with a position.
+fn marker_span_m(m: &crate::model::Markers) -> f64 {
+    let means: Vec<[f64; 3]> = m
+        .positions
+        .iter()
+        .filter_map(|track| {
+            let valid: Vec<&[f64; 3]> = track.iter().filter(|p| p[0].is_finite()).collect();
+            (!valid.is_empty()).then(|| {
+                let n = valid.len() as f64;
+                [0, 1, 2].map(|k| valid.iter().map(|p| p[k]).sum::<f64>() / n)
+            })
+        })
+        .collect();
+    let mut span = f64::NAN;
+    for (i, a) in means.iter().enumerate() {
+        for b in &means[i + 1..] {
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            span = if span.is_nan() { d } else { span.max(d) };
+        }
+    }
+    span
+}
+
+/// The `marker_span_m` row: the markers' span, flagged outside
+/// [`crate::outcome::MARKER_SPAN_M`] (a person's markers span ~0.5–2 m).
+fn marker_span_row(trial_id: &str, trial: &Trial) -> Option<QcRow> {
+    let m = trial.markers.as_ref()?;
+    let span = marker_span_m(m);
+    if span.is_nan() {
+        return None;
+    }
+    let (lo, hi) = crate::outcome::MARKER_SPAN_M;
+    let flag = !(span >= lo && span <= hi);
+    let note = if flag {
+        format!(
+            "the markers span {} m, implausible for a person (expected {lo}–{hi} m): the positions' unit was probably read wrongly (metres taken as mm, or mm as m); declare it in the file's header (`T12_x [m]`) or the pipeline",
+            crate::format::num(span)
+        )
+    } else {
+        String::new()
+    };
+    Some(QcRow {
+        trial: trial_id.to_string(),
+        item: QcItem::MarkerSpan,
+        name: String::new(),
+        value: span,
+        flag,
+        note,
+    })
 }
 
 /// A sink of metric values: (cycle, variable, value).
@@ -902,4 +955,61 @@ fn signals_of(s: &Stages, p: &Pipeline) -> TrialSignals {
         columns.push((Variable::Envelope(m.clone()), time.iter().map(at).collect()));
     }
     TrialSignals { columns }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Markers, TrialKind};
+
+    fn trial_with(scale: f64) -> Trial {
+        // a person's markers: C7 1.45 m up, S1 1.0 m, a knee 0.5 m, a toe
+        let at = [
+            [0.0, 0.0, 1.45],
+            [0.0, -0.1, 1.0],
+            [0.05, 0.0, 0.5],
+            [0.2, 0.0, 0.05],
+        ];
+        let positions = at.iter().map(|p| vec![p.map(|v| v * scale); 10]).collect();
+        Trial {
+            meta: TrialMeta {
+                subject: "S01".into(),
+                id: "t".into(),
+                file: "t.csv".into(),
+                kind: TrialKind::Task,
+                exo: false,
+                load_kg: 0.0,
+                repetition: 1,
+                emg: None,
+            },
+            emg: None,
+            markers: Some(Markers {
+                rate_hz: 100.0,
+                first_frame: 1,
+                start_s: 0.0,
+                names: ["C7", "S1", "KNEE", "TOE"].map(String::from).to_vec(),
+                descriptions: Vec::new(),
+                events: Vec::new(),
+                positions,
+            }),
+        }
+    }
+
+    /// Issue 38 case 10: markers in metres read as millimetres (every
+    /// position 1000x too small) span ~1.4 mm, flagged with the span; a
+    /// person's markers in metres are not.
+    #[test]
+    fn markers_of_an_implausible_span_are_flagged_with_it() {
+        let ok = marker_span_row("t", &trial_with(1.0)).unwrap();
+        let want = (0.2f64.powi(2) + 1.4f64.powi(2)).sqrt(); // C7 to the toe
+        assert!(!ok.flag && (ok.value - want).abs() < 1e-12, "{}", ok.value);
+        let mm = marker_span_row("t", &trial_with(1e-3)).unwrap();
+        assert!(mm.flag, "{mm:?}");
+        assert!(
+            mm.note.starts_with("the markers span 0.0014"),
+            "{}",
+            mm.note
+        );
+        assert!(marker_span_row("t", &trial_with(1e3)).unwrap().flag);
+    }
 }

@@ -178,7 +178,7 @@ pub enum ErrorKind {
         message: String,
     },
     /// The operating system refused to read it.
-    #[error("cannot read the file: {0}")]
+    #[error("{}", io_text(.0))]
     Io(#[from] std::io::Error),
     /// Nothing but blank lines.
     #[error("the file is empty (expected a section name such as `Trajectories` or `Devices`)")]
@@ -373,4 +373,14 @@ pub enum ErrorKind {
     /// Anything else, said in words.
     #[error("{0}")]
     Other(String),
+}
+
+/// An I/O error in words: a folder given where a file was expected is said
+/// so (the system's words are "Is a directory").
+fn io_text(e: &std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::IsADirectory {
+        "is a folder, not a file".into()
+    } else {
+        format!("cannot read the file: {e}")
+    }
 }

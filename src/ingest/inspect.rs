@@ -60,7 +60,8 @@ pub struct FileInfo {
     pub format: &'static str,
     /// Sections in file order.
     pub sections: Vec<SectionInfo>,
-    /// A C3D file's events (left out of the JSON when there are none).
+    /// A C3D file's events in time order (left out of the JSON when there
+    /// are none).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<crate::model::Event>,
     /// Channels the file has and spinelab does not read, and why (a Delsys
@@ -137,8 +138,12 @@ fn inspect_sections(path: &Path, format: Format, cfg: &IngestCfg) -> Result<File
         Format::C3d => {
             let c = super::c3d::read(path, cfg.keep_subject_prefix)?;
             let first = Some(c.first_frame);
+            // events in time order (a C3D stores them in the order the lab
+            // marked them); ties keep the file's order
+            let mut events = c.events.clone();
+            events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
             Ok(FileInfo {
-                events: c.events.clone(),
+                events,
                 ..info(parts_sections(
                     c.markers.as_ref(),
                     c.analog.as_ref(),

@@ -121,7 +121,7 @@ pub fn parse_session(
     } else {
         listed_mvc(&f, dir, path, rules.muscles)?
     };
-    check_files(&trials, &mvc, dir, path)?;
+    check_files(&trials, &mvc, dir, path, !f.trial.is_empty())?;
     unique_ids(&mut trials, &mut mvc);
     if trials.is_empty() {
         return Err(ConfigError::invalid(
@@ -276,42 +276,56 @@ fn listed_mvc(
 }
 
 /// Trials then MVC trials, each in turn: one file once, one condition x
-/// repetition once, and the file present in the session folder.
+/// repetition once, and the file present in the session folder. A
+/// duplicate names both files, and the `[[trial]]` entry when the trials
+/// were `listed` (else the file: they were discovered by the pattern).
 fn check_files(
     trials: &[TrialMeta],
     mvc: &[TrialMeta],
     dir: &Path,
     path: &Path,
+    listed: bool,
 ) -> Result<(), ConfigError> {
     let invalid = |key: String, msg: String| ConfigError::invalid(path, key, msg);
     let mut files = BTreeSet::new();
-    let mut conditions = BTreeSet::new();
+    let mut conditions: std::collections::BTreeMap<(bool, u64, u32), &Path> = Default::default();
     for (i, t) in trials.iter().chain(mvc.iter()).enumerate() {
+        let key = if listed && i < trials.len() {
+            format!("trial[{i}]")
+        } else {
+            format!("file {}", t.file.display())
+        };
         if !files.insert(t.file.clone()) {
             return Err(invalid(
-                format!("file `{}`", t.file.display()),
-                "is listed twice".into(),
+                key,
+                format!("`{}` is listed twice", t.file.display()),
             ));
         }
         if t.kind == TrialKind::Task {
             let c = (t.exo, t.load_kg.to_bits(), t.repetition);
-            if !conditions.insert(c) {
+            if let Some(first) = conditions.insert(c, &t.file) {
                 return Err(invalid(
-                    format!("trial[{i}]"),
+                    key,
                     format!(
-                        "duplicate trial: exo = {}, load_kg = {}, repetition = {} appears twice (file `{}`)",
+                        "duplicate trial: exo = {}, load_kg = {}, repetition = {} is both `{}` and `{}`{}",
                         t.exo,
                         t.load_kg,
                         t.repetition,
-                        t.file.display()
+                        first.display(),
+                        t.file.display(),
+                        if listed {
+                            ""
+                        } else {
+                            " (the file pattern matches both; rename or remove one, or list the trials in [[trial]])"
+                        }
                     ),
                 ));
             }
         }
         if !dir.join(&t.file).is_file() {
             return Err(invalid(
-                format!("file `{}`", t.file.display()),
-                "not found in the session folder".into(),
+                key,
+                format!("`{}` not found in the session folder", t.file.display()),
             ));
         }
     }
@@ -802,7 +816,26 @@ mod tests {
             t("b.csv")
         );
         let e = parse_session(&text, &dir, &dir.join("session.toml"), &p).unwrap_err();
-        assert!(e.to_string().contains("duplicate trial"), "{e}");
+        assert!(
+            e.to_string()
+                .ends_with("`trial[1]`: duplicate trial: exo = true, load_kg = 8, repetition = 1 is both `a.csv` and `b.csv`"),
+            "{e}"
+        );
+        // discovered by the pattern (issue 38 case 13): the files are named,
+        // with no trial[13] the user never wrote and no nested backticks
+        let found = folder(
+            "dups-found",
+            &["noexo_8kg_1.csv", "noexo_8kg_1.CSV", "mvc_all.csv"],
+        );
+        let e = parse_session(base, &found, &found.join("session.toml"), &p)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`file noexo_8kg_1.csv`: duplicate trial")
+                && e.contains("is both `noexo_8kg_1.CSV` and `noexo_8kg_1.csv`")
+                && e.contains("the file pattern matches both"),
+            "{e}"
+        );
         // a muscle the pipeline does not analyse is kept for the analysis to
         // leave out with a warning; an empty list is an error
         let text = format!(

@@ -51,11 +51,22 @@ pub enum KinError {
         /// What the file has.
         available: String,
     },
-    /// A gap that cannot be filled.
-    #[error("{gap} (longest fillable: {max} frames, markers.max_gap_frames)")]
+    /// Several markers the pipeline needs are not in the file: each named.
+    #[error("{} are not in the file (markers: {available})", missing.join("; "))]
+    MissingMarkers {
+        /// `marker `X` (file label `Y`), needed by Z`, per marker.
+        missing: Vec<String>,
+        /// What the file has.
+        available: String,
+    },
+    /// Gaps that cannot be filled: the first of every marker that has one.
+    #[error(
+        "{} (longest fillable: {max} frames, markers.max_gap_frames)",
+        gaps.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+    )]
     Gap {
-        /// The gap.
-        gap: GapRun,
+        /// The gaps, one per marker.
+        gaps: Vec<GapRun>,
         /// The pipeline's limit.
         max: usize,
     },
@@ -99,8 +110,15 @@ pub enum KinError {
         have: String,
     },
     /// The cycle angle is unusable (its markers have unfillable gaps).
-    #[error("the cycle angle `{0}` cannot be computed (markers with unfillable gaps)")]
-    CycleAngleExcluded(String),
+    #[error(
+        "the cycle angle `{angle}` cannot be computed: markers with gaps longer than `markers.max_gap_frames`: {markers}"
+    )]
+    CycleAngleExcluded {
+        /// The cycle angle.
+        angle: String,
+        /// Every marker of the trial with such a gap.
+        markers: String,
+    },
 }
 
 /// A named curve sampled at the marker rate.
@@ -238,24 +256,40 @@ fn resolve_markers(
         names: Vec::new(),
         positions: Vec::new(),
     };
+    let mut missing: Vec<(String, String, String)> = Vec::new();
     for (m, by) in base_needed_by {
         let label = p.markers.labels.get(m).map_or(m.as_str(), String::as_str);
         let Some(i) = markers.index(label) else {
-            let mut avail: Vec<&str> = markers.names.iter().map(String::as_str).take(30).collect();
-            if markers.names.len() > 30 {
-                avail.push("...");
-            }
-            return Err(KinError::MissingMarker {
-                marker: m.clone(),
-                label: label.to_string(),
-                needed_by: by.clone(),
-                available: avail.join(", "),
-            });
+            missing.push((m.clone(), label.to_string(), by.clone()));
+            continue;
         };
         sub.names.push(m.clone());
         sub.positions.push(markers.positions[i].clone());
     }
-    Ok(sub)
+    if missing.is_empty() {
+        return Ok(sub);
+    }
+    // every missing marker named at once
+    let mut avail: Vec<&str> = markers.names.iter().map(String::as_str).take(30).collect();
+    if markers.names.len() > 30 {
+        avail.push("...");
+    }
+    let available = avail.join(", ");
+    if let [(marker, label, needed_by)] = &missing[..] {
+        return Err(KinError::MissingMarker {
+            marker: marker.clone(),
+            label: label.clone(),
+            needed_by: needed_by.clone(),
+            available,
+        });
+    }
+    Err(KinError::MissingMarkers {
+        missing: missing
+            .iter()
+            .map(|(m, l, by)| format!("marker `{m}` (file label `{l}`), needed by {by}"))
+            .collect(),
+        available,
+    })
 }
 
 /// Midpoints of the markers `idx`, frame by frame.
@@ -279,17 +313,14 @@ impl Prepared {
     /// Fill the gaps of every marker; an unfillable gap fails or flags the marker.
     fn fill_gaps(&mut self, p: KinCfg<'_>) -> Result<(), KinError> {
         let sub = &mut self.sub;
+        let mut failing = Vec::new();
         for m in 0..sub.names.len() {
             let r = gaps::fill_marker(sub, m, p.markers.max_gap_frames);
             self.filled.push((sub.names[m].clone(), r.filled));
             if let Some(first) = r.unfilled.first() {
                 match p.markers.on_long_gap {
-                    LongGap::Fail => {
-                        return Err(KinError::Gap {
-                            gap: first.clone(),
-                            max: p.markers.max_gap_frames,
-                        });
-                    }
+                    // every failing marker is named, not only the first
+                    LongGap::Fail => failing.push(first.clone()),
                     LongGap::Flag => {
                         for g in &r.unfilled {
                             self.flags.push(g.to_string());
@@ -298,6 +329,12 @@ impl Prepared {
                     }
                 }
             }
+        }
+        if !failing.is_empty() {
+            return Err(KinError::Gap {
+                gaps: failing,
+                max: p.markers.max_gap_frames,
+            });
         }
         Ok(())
     }
@@ -468,11 +505,18 @@ fn trial_cycles(
     markers: &Markers,
     cy: &config::CyclesCfg,
     angles: &[Curve],
-    rate_hz: f64,
-    start_s: f64,
+    (rate_hz, start_s): (f64, f64),
+    bad: &[&str],
 ) -> Result<(Vec<Cycle>, Option<String>), KinError> {
     let Some(c) = angles.iter().find(|c| c.name == cy.signal) else {
-        return Err(KinError::CycleAngleExcluded(cy.signal.clone()));
+        return Err(KinError::CycleAngleExcluded {
+            angle: cy.signal.clone(),
+            markers: if bad.is_empty() {
+                "none named".into()
+            } else {
+                bad.join(", ")
+            },
+        });
     };
     let found = match cy.source {
         config::CycleSource::Angle => {
@@ -585,12 +629,13 @@ pub fn process_with(
         });
     }
 
+    let bad_names: Vec<&str> = bad.iter().map(|b| b.as_str()).collect();
     let (cycles, no_cycle) = trial_cycles(
         markers,
         p.cycles,
         &out_angles,
-        planar.rate_hz,
-        planar.start_s,
+        (planar.rate_hz, planar.start_s),
+        &bad_names,
     )?;
     Ok(KinematicsOut {
         planar,

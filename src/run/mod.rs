@@ -6,7 +6,7 @@
 //! <out>/sessions/<subject>/mvc.csv    MVC reference per muscle with its source
 //! <out>/sessions/<subject>/qc.csv     gaps filled, flags, warnings
 //! <out>/sessions/<subject>/curves/<trial>.csv   101-point curves per cycle
-//! <out>/sessions/<subject>/signals/<trial>.csv  full-rate signals (--signals)
+//! <out>/sessions/<subject>/signals/<trial>.csv  signals at the marker rate (--signals)
 //! <out>/tables/*.csv, *.md, metrics.parquet
 //! <out>/figures/*.svg
 //! <out>/METHODS.md
@@ -128,7 +128,7 @@ impl Progress for Quiet {
 pub struct RunOptions {
     /// Output folder.
     pub out: PathBuf,
-    /// Also write full-rate signals.
+    /// Also write the signals at the marker rate (EMG envelopes sampled at the frames).
     pub signals: bool,
     /// Base folder that input paths in the provenance are made relative to.
     pub base: Option<PathBuf>,

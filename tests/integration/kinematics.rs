@@ -200,6 +200,35 @@ fn gaps_are_filled_within_half_a_millimetre_and_reported() {
         e.to_string(),
         "marker `T12`: gap of 21 frames, frames 401-421 (2.000-2.100 s) (longest fillable: 20 frames, markers.max_gap_frames)"
     );
+    // two markers with such gaps: both named (issue 38 case 13)
+    let mut two = long.clone();
+    for f in 500..530 {
+        two.positions[6][f] = [f64::NAN; 3];
+    }
+    let e = kinematics::process(&two, p.kinematics(), &lowpass)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("marker `T12`: gap of 21 frames")
+            && e.contains("marker `KNEE`: gap of 30 frames"),
+        "{e}"
+    );
+    // every marker missing from the file is named, not only the first
+    let mut gone = truth.clone();
+    for name in gone.names.iter_mut() {
+        if name == "T12" || name == "KNEE" {
+            name.push_str("_renamed");
+        }
+    }
+    let e = kinematics::process(&gone, p.kinematics(), &lowpass)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("marker `T12` (file label `T12`)")
+            && e.contains("marker `KNEE` (file label `KNEE`)")
+            && e.contains("are not in the file"),
+        "{e}"
+    );
     // a gap at the start of the trial
     let mut edge = truth.clone();
     for f in 0..3 {

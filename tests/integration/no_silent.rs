@@ -675,7 +675,10 @@ fn a_study_too_small_for_some_tests_runs_without_a_panic() {
 /// inside the recording (a window of its own length).
 #[test]
 fn an_mvc_recording_shorter_than_its_window_is_said() {
-    let real = root().join("../shared/data/real/delsys-namburi");
+    let Some(real) = crate::common::real_data() else {
+        return;
+    };
+    let real = real.join("delsys-namburi");
     let dir = temp("short-mvc");
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("pct.csv");
@@ -748,4 +751,40 @@ fn a_trial_without_a_cycle_is_flagged_with_its_cause() {
     for d in [&study, &out] {
         std::fs::remove_dir_all(d).unwrap();
     }
+}
+
+/// Issue 38 case 13: a folder given as a file says so; `stats -q` and
+/// `synth -q` are accepted.
+#[test]
+fn a_folder_is_not_a_file_and_quiet_is_everywhere() {
+    let dir = temp("folder-quiet");
+    std::fs::create_dir_all(dir.join("a.csv")).unwrap();
+    let o = spinelab(&["inspect"], &[&dir.join("a.csv")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is a folder, not a file"),
+        "{}",
+        stderr(&o)
+    );
+    let o = spinelab(
+        &["synth", "-q", "--subjects", "3", "--reps", "1"],
+        &[&dir.join("study")],
+    );
+    assert!(
+        o.status.success() && stderr(&o).is_empty(),
+        "{}",
+        stderr(&o)
+    );
+    let o = spinelab(
+        &["run", "-q", "--out"],
+        &[&dir.join("out"), &dir.join("study")],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = spinelab(&["stats", "-q"], &[&dir.join("out")]);
+    assert!(
+        o.status.success() && stderr(&o).is_empty(),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
