@@ -142,13 +142,76 @@ pub const SEED_MARKERS: [&str; 11] = [
     "T7", "T12", "S1", "PSIS", "ASIS", "HIP", "THIGH", "KNEE", "SHANK", "ANKLE", "TOE",
 ];
 
+/// The byte range of the line holding `at` (without its line end).
+fn line_range(text: &str, at: usize) -> std::ops::Range<usize> {
+    let at = at.min(text.len());
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+    let end = if text[..end].ends_with('\r') {
+        end - 1
+    } else {
+        end
+    };
+    start..end
+}
+
+/// One error, or all of them (a `Many` among them flattened).
+fn many(errors: Vec<ConfigError>) -> ConfigError {
+    let mut flat = Vec::new();
+    for e in errors {
+        match e {
+            ConfigError::Many(v) => flat.extend(v),
+            e => flat.push(e),
+        }
+    }
+    if flat.len() == 1 {
+        flat.pop().expect("one error")
+    } else {
+        ConfigError::Many(flat)
+    }
+}
+
 impl Pipeline {
     /// Parse strictly and validate pipeline text; `path` is used in messages.
+    ///
+    /// Every mistake of the file is reported at once: after an unknown key
+    /// or a value of the wrong type, that line is blanked (same length, so
+    /// later lines and columns stay) and the file is read again, up to 50
+    /// times; then the section checks run on what was read. A TOML syntax
+    /// error, or a mistake on a table header (whose keys would then read as
+    /// another section's), ends the search.
     pub fn from_toml(text: &str, path: &Path) -> Result<Pipeline, ConfigError> {
-        let p: Pipeline =
-            toml::from_str(text).map_err(|e| ConfigError::from_toml(path, text, &e))?;
-        p.validate(path)?;
-        Ok(p)
+        let mut errors = Vec::new();
+        let mut work = text.to_string();
+        let parsed = loop {
+            let e = match toml::from_str::<Pipeline>(&work) {
+                Ok(p) => break Some(p),
+                Err(e) => e,
+            };
+            errors.push(ConfigError::from_toml(path, text, &e));
+            let line = e.span().map(|sp| line_range(&work, sp.start));
+            let Some(range) = line.filter(|r| !work[r.clone()].trim_start().starts_with('['))
+            else {
+                break None;
+            };
+            if work[range.clone()].trim().is_empty() || errors.len() >= 50 {
+                break None;
+            }
+            work.replace_range(range.clone(), &" ".repeat(range.len()));
+            if work.parse::<toml::Table>().is_err() {
+                break None; // the line was part of a multi-line value
+            }
+        };
+        let Some(p) = parsed else {
+            return Err(many(errors));
+        };
+        if let Err(e) = p.validate(path) {
+            errors.push(e);
+        }
+        match errors.is_empty() {
+            true => Ok(p),
+            false => Err(many(errors)),
+        }
     }
 
     /// The resolved pipeline as TOML (every default written out).

@@ -415,6 +415,28 @@ fn a_pipeline_with_several_mistakes_reports_each_on_its_line() {
             .all(|l| l.starts_with("error: ") && l.contains("p.toml")),
         "{err}"
     );
+    // the issue's three runs in one (issue 38 case 13): an unknown key, a
+    // value of the wrong spelling, a negative order, each on its line
+    std::fs::write(
+        &p,
+        "[emg]\nbandpas_hz = [20.0, 450.0]\nenvelope = \"RMS\"\n[markers]\nmax_gap_frames = -4\n[stats]\nalpha = 2.0\n",
+    )
+    .unwrap();
+    let o = spinelab(&["stats", "/nonexistent", "--pipeline"], &[&p]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    for (line, what) in [
+        (2, "bandpas_hz"),
+        (3, "RMS"),
+        (5, "max_gap_frames"),
+        (7, "alpha"),
+    ] {
+        assert!(
+            err.lines().any(|l| l.contains(&format!("p.toml:{line}:"))
+                || (l.contains("p.toml") && l.contains(what))),
+            "line {line} ({what}) not reported: {err}"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
