@@ -216,7 +216,7 @@ struct EmgCli {
     /// Read the input block by block, in memory bounded whatever the
     /// recording's length: a tidy CSV, a Vicon Nexus CSV (its Devices
     /// section), a C3D file or an MCAP file (its EMG stream, whose blocks
-    /// must be in time order); Delsys exports are read whole. The CSVs and
+    /// must be in time order); Delsys exports are read whole, with a note. The CSVs and
     /// MCAP are read twice (the rate or the time origin first); the outputs
     /// equal the in-memory ones to ~1e-14 of the signal's RMS, not always to
     /// the last digit.
@@ -470,8 +470,15 @@ fn cmd_emg(a: EmgCli) -> anyhow::Result<()> {
         out: a.out,
         force: a.force,
     };
-    let rows = run::emg_tool::run(&args)?;
-    eprintln!("spinelab: {rows} rows written to {}", args.out.display());
+    let done = run::emg_tool::run(&args)?;
+    if let Some(note) = &done.read_whole {
+        eprintln!("note: {note}");
+    }
+    eprintln!(
+        "spinelab: {} rows written to {}",
+        done.rows,
+        args.out.display()
+    );
     Ok(())
 }
 

@@ -152,6 +152,18 @@ pub enum Warning {
         /// The window, ms (as written).
         window_ms: String,
     },
+    /// A muscle whose best MVC reference is not positive (a flat or dead
+    /// channel): its %MVC is left out for the session, the rest is kept.
+    FlatMvc {
+        /// Session (subject id).
+        session: String,
+        /// The muscle.
+        muscle: String,
+        /// The MVC trial with the best (still not positive) reference.
+        trial: String,
+        /// That reference, V (as written).
+        value: String,
+    },
     /// Muscles without an MVC trial: their %MVC metrics and curves are left
     /// out; every other metric of the session is kept.
     NoMvc {
@@ -238,6 +250,15 @@ impl fmt::Display for Warning {
                 f,
                 "{session}: MVC trial `{}` is {length_s} s long, shorter than the {window_ms} ms window of `emg.mvc`: its reference is its mean over the whole trial",
                 file.display()
+            ),
+            Warning::FlatMvc {
+                session,
+                muscle,
+                trial,
+                value,
+            } => write!(
+                f,
+                "{session}: the MVC reference of {muscle} is {value} V (trial `{trial}`: a flat or dead channel): %MVC metrics and curves of {muscle} left out for this session, every other metric kept"
             ),
             Warning::NoMvc { session, muscles } => write!(
                 f,

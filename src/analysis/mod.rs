@@ -182,8 +182,8 @@ struct References {
 
 /// One reference per muscle from the session's MVC trials. Muscles an MVC
 /// trial names that the pipeline does not analyse are left out, and a muscle
-/// without MVC loses only its %MVC values (both said in warnings); a
-/// reference that is not positive fails the session.
+/// without MVC, or with a reference that is not positive (a flat channel),
+/// loses only its %MVC values (each said in a warning).
 fn mvc_references(
     session: &Session,
     p: &Pipeline,
@@ -220,23 +220,24 @@ fn mvc_references(
             }
         }
     }
-    let audit = best.finish_partial().map_err(|b| {
-        Cause::stage(
-            &session.dir.join(&b.trial),
-            TrialError::EmgSetup(EmgError::ZeroReference {
-                session: sid.clone(),
-                muscle: b.muscle,
-                trial: b.trial.clone(),
-                value: b.value_v,
-            }),
-        )
-    })?;
+    // a flat MVC channel loses that muscle's %MVC for the session (said),
+    // not the session
+    let (audit, flat) = best.finish_dropping_flat();
+    let flat_muscles: Vec<String> = flat.iter().map(|b| b.muscle.clone()).collect();
+    for b in flat {
+        warnings.push(Warning::FlatMvc {
+            session: sid.clone(),
+            muscle: b.muscle,
+            trial: b.trial,
+            value: crate::format::num(b.value_v),
+        });
+    }
     let missing: Vec<String> = p
         .emg
         .muscles
         .iter()
         .zip(&audit)
-        .filter(|(_, a)| a.is_none())
+        .filter(|(m, a)| a.is_none() && !flat_muscles.contains(m))
         .map(|(m, _)| m.clone())
         .collect();
     if !missing.is_empty() {

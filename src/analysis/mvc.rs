@@ -3,7 +3,9 @@
 //! like a task trial, [`emg::mvc_reference`] reads its envelope (the peak, or
 //! the best window of `emg.mvc.window_ms`), and the largest value over the
 //! trials is the reference. A muscle no MVC trial serves, or whose best
-//! reference is not positive, is refused.
+//! reference is not positive, has none: `spinelab emg` refuses it, a study
+//! drops that muscle's %MVC for the session with a warning
+//! ([`MvcBest::finish_dropping_flat`]).
 
 use crate::emg::{self, EmgDesign, Envelopes};
 use crate::outcome::MvcAudit;
@@ -60,6 +62,26 @@ impl MvcBest {
             return Err(b.clone());
         }
         Ok(self.best)
+    }
+
+    /// The references in the order of the muscles, a muscle whose best
+    /// reference is not positive (a flat or dead MVC channel) set to `None`
+    /// and returned apart: a study drops that muscle's %MVC for the session
+    /// instead of the session.
+    pub fn finish_dropping_flat(self) -> (Vec<Option<MvcAudit>>, Vec<MvcAudit>) {
+        let mut flat = Vec::new();
+        let best = self
+            .best
+            .into_iter()
+            .map(|b| match b {
+                Some(a) if !(a.value_v > 0.0) => {
+                    flat.push(a);
+                    None
+                }
+                other => other,
+            })
+            .collect();
+        (best, flat)
     }
 
     /// The references in the order of the muscles, or the first problem (a

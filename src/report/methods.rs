@@ -475,7 +475,7 @@ fn statistics_section(t: &mut String, p: &Pipeline) {
         fixed(s.ci_level * 100.0, 0)
     ));
     t.push_str(&format!(
-        "{} QC flags (flat channel, clipping, mains interference, samples above 100 %MVC) were counted per condition (provenance.json); a table row carries a note where the two compared conditions differ in a flag's count and one of them reaches {} % of its trials. A muscle without an MVC trial in a session has no %MVC values for that session; its other metrics are kept.\n",
+        "{} QC flags (flat channel, clipping, mains interference, samples above 100 %MVC) were counted per condition (provenance.json); a table row carries a note where the two compared conditions differ in a flag's count and one of them reaches {} % of its trials. A muscle without an MVC trial in a session, or whose MVC reference is not positive (a flat or dead channel), has no %MVC values for that session; its other metrics are kept.\n",
         posture_text(&p.qc),
         g(100.0 * crate::outcome::QC_NOTE_SHARE)
     ));

@@ -410,13 +410,40 @@ pub(super) fn stage_of(a: &EmgArgs) -> Result<OutStage, RunError> {
     Ok(stage)
 }
 
-/// Run the command; returns the number of rows written.
-pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
+/// What `spinelab emg` did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EmgDone {
+    /// Rows written.
+    pub rows: usize,
+    /// `--stream` was asked of a format that is read whole (a Delsys
+    /// export): why it was read whole.
+    pub read_whole: Option<String>,
+}
+
+/// Run the command.
+pub fn run(a: &EmgArgs) -> Result<EmgDone, RunError> {
     let cfg = settings(a)?;
     let stage = stage_of(a)?;
     check_out(a)?;
+    let mut read_whole = None;
     if a.stream {
-        return super::emg_stream::run(a, &cfg, stage);
+        let format = ingest::detect(&a.input)?;
+        if matches!(
+            format,
+            ingest::Format::DelsysDiscover | ingest::Format::DelsysEmgWorks
+        ) {
+            read_whole = Some(format!(
+                "{}: a {} export is read whole (its sections are not streamed); --stream ignored",
+                a.input.display(),
+                format.name()
+            ));
+        } else {
+            let rows = super::emg_stream::run(a, &cfg, stage)?;
+            return Ok(EmgDone {
+                rows,
+                read_whole: None,
+            });
+        }
     }
     let Input { signal: s, time } = read(&a.input, a.fs, a.force_rate, a.channels.as_deref())?;
     let inner = match stage {
@@ -447,7 +474,10 @@ pub fn run(a: &EmgArgs) -> Result<usize, RunError> {
         columns: &columns,
     };
     write_atomic_made(&a.out, csv.parts(), |i, s| csv.push_part(i, s))?;
-    Ok(out.len())
+    Ok(EmgDone {
+        rows: out.len(),
+        read_whole,
+    })
 }
 
 /// The output is a `.csv` that is neither input and, unless `force`, new:

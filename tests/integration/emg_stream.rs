@@ -129,15 +129,22 @@ fn a_bad_row_past_the_first_block_names_its_line_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("TES") && err.contains("60"), "{err}");
-    // a format that is read whole (a Delsys export)
+    // a format that is read whole (a Delsys export): read whole, said so,
+    // the same table as without --stream (issue 38 case 15)
     if let Some(real) = crate::common::real_data() {
         let delsys = real.join("delsys-namburi/emgworks.csv");
-        let o = emg(&delsys, &out, &["--stream"]);
-        assert_eq!(o.status.code(), Some(2));
+        let (streamed, whole) = (d.join("delsys-stream.csv"), d.join("delsys-whole.csv"));
+        let o = emg(&delsys, &streamed, &["--stream"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(
-            err.contains("--stream") && err.contains("read whole"),
+            err.contains("note:") && err.contains("is read whole"),
             "{err}"
+        );
+        assert!(emg(&delsys, &whole, &[]).status.success());
+        assert_eq!(
+            std::fs::read(&streamed).unwrap(),
+            std::fs::read(&whole).unwrap()
         );
     }
     // an MCAP file without an EMG stream: as in memory

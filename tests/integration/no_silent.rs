@@ -810,3 +810,44 @@ fn a_folder_is_not_a_file_and_quiet_is_everywhere() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 38 case 15: a flat MVC channel of one muscle drops that muscle's
+/// %MVC for the session with a warning; the session and its other muscles
+/// stay.
+#[test]
+fn a_flat_mvc_of_one_muscle_drops_only_that_muscle() {
+    let study = temp("flat-mvc");
+    copy_study(&study);
+    let mvc = study.join("S01/mvc_all.csv");
+    let text = std::fs::read_to_string(&mvc).unwrap();
+    let mut out_text = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        if i >= 5 && cells.len() == 5 {
+            // RA (the last column) flat at zero
+            out_text.push_str(&format!(
+                "{},{},{},{},0\n",
+                cells[0], cells[1], cells[2], cells[3]
+            ));
+        } else {
+            out_text.push_str(line);
+            out_text.push('\n');
+        }
+    }
+    std::fs::write(&mvc, out_text).unwrap();
+    let out = temp("flat-mvc-out");
+    let o = spinelab(&["process", "--out"], &[&out, &study.join("S01")]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("S01: the MVC reference of RA is 0.0 V")
+            && err.contains("%MVC metrics and curves of RA left out"),
+        "{err}"
+    );
+    assert!(!err.contains("no MVC trial for"), "{err}");
+    let trials = std::fs::read_to_string(out.join("sessions/S01/trials.csv")).unwrap();
+    assert!(trials.contains("peak_pct_mvc_TES") && !trials.contains("peak_pct_mvc_RA"));
+    for d in [&study, &out] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
