@@ -241,25 +241,7 @@ impl fmt::Display for Warning {
                 muscles.join(", "),
                 if muscles.len() > 1 { " (all)" } else { "" }
             ),
-            Warning::ShortMvc {
-                session,
-                file,
-                length_s,
-                window_ms,
-            } => write!(
-                f,
-                "{session}: MVC trial `{}` is {length_s} s long, shorter than the {window_ms} ms window of `emg.mvc`: its reference is its mean over the whole trial",
-                file.display()
-            ),
-            Warning::FlatMvc {
-                session,
-                muscle,
-                trial,
-                value,
-            } => write!(
-                f,
-                "{session}: the MVC reference of {muscle} is {value} V (trial `{trial}`: a flat or dead channel): %MVC metrics and curves of {muscle} left out for this session, every other metric kept"
-            ),
+            Warning::ShortMvc { .. } | Warning::FlatMvc { .. } => f.write_str(&self.mvc_text()),
             Warning::NoMvc { session, muscles } => write!(
                 f,
                 "{session}: no MVC trial for {} {}: %MVC metrics and curves of {} left out (kinematics, torques, peak times and spectra kept)",
@@ -295,6 +277,32 @@ impl fmt::Display for Warning {
                 f,
                 "table `{table}`: metric pattern `{pattern}` matches no metric (rows and Holm family without it)"
             ),
+        }
+    }
+}
+
+impl Warning {
+    /// The words of the MVC warnings that are not about a missing trial.
+    fn mvc_text(&self) -> String {
+        match self {
+            Warning::ShortMvc {
+                session,
+                file,
+                length_s,
+                window_ms,
+            } => format!(
+                "{session}: MVC trial `{}` is {length_s} s long, shorter than the {window_ms} ms window of `emg.mvc`: its reference is its mean over the whole trial",
+                file.display()
+            ),
+            Warning::FlatMvc {
+                session,
+                muscle,
+                trial,
+                value,
+            } => format!(
+                "{session}: the MVC reference of {muscle} is {value} V (trial `{trial}`: a flat or dead channel): %MVC metrics and curves of {muscle} left out for this session, every other metric kept"
+            ),
+            _ => String::new(),
         }
     }
 }

@@ -93,40 +93,48 @@ pub fn analyse_session(
             }),
         }
     }
-    let excluded: Vec<Warning> = out
-        .qc()
-        .filter(|q| q.excludes_trial())
-        .map(|q| Warning::ExcludedTrial {
-            session: session.subject.id.clone(),
-            trial: q.trial.clone(),
-            reason: q.note.clone(),
-        })
-        .collect();
-    out.warnings.extend(excluded);
-    let partial = out.trials.iter().filter_map(|t| {
+    let flagged = qc_warnings(&out, &session.subject.id);
+    out.warnings.extend(flagged);
+    Ok(out)
+}
+
+/// The warnings a session's flagged QC rows call for: a trial a `[qc]`
+/// limit excludes, markers of an implausible span, and per trial the
+/// cycles its EMG covers only in part.
+fn qc_warnings(out: &SessionResult, sid: &str) -> Vec<Warning> {
+    use crate::outcome::QcItem;
+    let mut warnings = Vec::new();
+    for q in out.qc().filter(|q| q.flag) {
+        let (session, trial, note) = (sid.to_string(), q.trial.clone(), q.note.clone());
+        match q.item {
+            QcItem::Excluded => warnings.push(Warning::ExcludedTrial {
+                session,
+                trial,
+                reason: note,
+            }),
+            QcItem::MarkerSpan => warnings.push(Warning::ImplausibleMarkers {
+                session,
+                trial,
+                note,
+            }),
+            _ => {}
+        }
+    }
+    for t in &out.trials {
         let cycles: Vec<String> =
             t.qc.iter()
-                .filter(|q| q.flag && q.item == crate::outcome::QcItem::EmgCoverage)
+                .filter(|q| q.flag && q.item == QcItem::EmgCoverage)
                 .map(|q| q.note.clone())
                 .collect();
-        (!cycles.is_empty()).then(|| Warning::PartialEmg {
-            session: session.subject.id.clone(),
-            trial: t.meta.id.clone(),
-            cycles,
-        })
-    });
-    out.warnings.extend(partial.collect::<Vec<_>>());
-    let implausible: Vec<Warning> = out
-        .qc()
-        .filter(|q| q.flag && q.item == crate::outcome::QcItem::MarkerSpan)
-        .map(|q| Warning::ImplausibleMarkers {
-            session: session.subject.id.clone(),
-            trial: q.trial.clone(),
-            note: q.note.clone(),
-        })
-        .collect();
-    out.warnings.extend(implausible);
-    Ok(out)
+        if !cycles.is_empty() {
+            warnings.push(Warning::PartialEmg {
+                session: sid.to_string(),
+                trial: t.meta.id.clone(),
+                cycles,
+            });
+        }
+    }
+    warnings
 }
 
 fn one_trial(

@@ -120,6 +120,19 @@ pub fn split_csv(line: &str) -> Vec<String> {
     out
 }
 
+/// NaN is "not available"; an infinite value or load is no measurement
+/// (spinelab never writes one): the message names the cell.
+fn check_finite(c: &[String], load_kg: f64, value: f64) -> Result<(), String> {
+    let (name, cell) = match (load_kg.is_finite(), value.is_infinite()) {
+        (false, _) => ("load_kg", &c[3]),
+        (true, true) => ("value", &c[8]),
+        (true, false) => return Ok(()),
+    };
+    Err(format!(
+        "{name} `{cell}` is not finite (a value is a number, or NaN when not available)"
+    ))
+}
+
 /// Parse `trials.csv` text; `path` is used in messages.
 pub fn parse_csv(text: &str, path: &Path) -> Result<Vec<MetricRow>, MetricsError> {
     let err = |line: usize, message: String| MetricsError {
@@ -179,22 +192,7 @@ pub fn parse_csv(text: &str, path: &Path) -> Result<Vec<MetricRow>, MetricsError
             )
         };
         let value = number(8, "value")?;
-        if value.is_infinite() || !load_kg.is_finite() {
-            // NaN is "not available"; an infinite value or load is no
-            // measurement (spinelab never writes one)
-            return Err(err(
-                line_no,
-                format!(
-                    "{} `{}` is not finite (a value is a number, or NaN when not available)",
-                    if load_kg.is_finite() {
-                        "value"
-                    } else {
-                        "load_kg"
-                    },
-                    if load_kg.is_finite() { &c[8] } else { &c[3] }
-                ),
-            ));
-        }
+        check_finite(&c, load_kg, value).map_err(|m| err(line_no, m))?;
         rows.push(MetricRow {
             subject: c[0].clone(),
             trial: c[1].clone(),

@@ -12,6 +12,21 @@ use spinelab::stats::models::{Model, ModelRow, study_models};
 
 use crate::common::reference;
 
+/// One repetition's value of the variable `v`.
+fn metric(subject: &str, exo: bool, load: f64, rep: u32, value: f64) -> MetricRow {
+    MetricRow {
+        subject: subject.into(),
+        trial: format!("{}_{load}kg_{rep}", if exo { "exo" } else { "noexo" }),
+        exo,
+        load_kg: load,
+        repetition: rep,
+        cycle: None,
+        variable: "v".into(),
+        unit: "u".into(),
+        value,
+    }
+}
+
 fn rows_of(case: &serde_json::Value) -> Vec<MetricRow> {
     case["rows"]
         .as_array()
@@ -24,17 +39,7 @@ fn rows_of(case: &serde_json::Value) -> Vec<MetricRow> {
                 r[2].as_f64().unwrap(),
                 r[3].as_u64().unwrap() as u32,
             );
-            MetricRow {
-                subject: s.into(),
-                trial: format!("{}_{load}kg_{rep}", if exo { "exo" } else { "noexo" }),
-                exo,
-                load_kg: load,
-                repetition: rep,
-                cycle: None,
-                variable: "v".into(),
-                unit: "u".into(),
-                value: r[4].as_f64().unwrap(),
-            }
+            metric(s, exo, load, rep, r[4].as_f64().unwrap())
         })
         .collect()
 }
@@ -172,17 +177,8 @@ fn balanced_with_slopes(g: usize, reps: u32) -> Vec<MetricRow> {
             for rep in 1..=reps {
                 let i = 1000 + s * 100 + ci * 10 + rep as usize;
                 let cell = bc * (if ci % 3 == 0 { 1.0 } else { -1.0 });
-                rows.push(MetricRow {
-                    subject: format!("S{s:02}"),
-                    trial: format!("t{ci}_{rep}"),
-                    exo,
-                    load_kg: load,
-                    repetition: rep,
-                    cycle: None,
-                    variable: "v".into(),
-                    unit: "u".into(),
-                    value: 20.0 + b0 + (2.0 + be) * e + (4.0 + bl) * l + cell + 0.4 * noise(i),
-                });
+                let value = 20.0 + b0 + (2.0 + be) * e + (4.0 + bl) * l + cell + 0.4 * noise(i);
+                rows.push(metric(&format!("S{s:02}"), exo, load, rep, value));
             }
         }
     }
