@@ -295,7 +295,9 @@ fn check_files(
         } else {
             format!("file {}", t.file.display())
         };
-        if !files.insert(t.file.clone()) {
+        // a file may be one task trial and one MVC trial (a lab that records
+        // the MVC within a trial), not two of either
+        if !files.insert((t.kind == TrialKind::Task, t.file.clone())) {
             return Err(invalid(
                 key,
                 format!("`{}` is listed twice", t.file.display()),
@@ -350,16 +352,23 @@ fn static_trial(f: &SessionFile, dir: &Path, path: &Path) -> Result<Option<PathB
     }
 }
 
-/// Trial ids are the file stems, unless two of a session's trials (task or
-/// MVC) share one (`t1.csv`, `t1.c3d`, `sub/t1.csv`): then each of those is
+/// Trial ids are the file stems, unless two of a session's trials (of one
+/// kind, task or MVC) share one (`t1.csv`, `t1.c3d`, `sub/t1.csv`): then each of those is
 /// its relative path, `/` as `-` (`t1.csv`, `t1.c3d`, `sub-t1.csv`), so no
 /// trial's outputs (`curves/<id>.csv`) are written over by another's.
 fn unique_ids(trials: &mut [TrialMeta], mvc: &mut [TrialMeta]) {
+    unique_ids_of(trials);
+    unique_ids_of(mvc);
+}
+
+/// [`unique_ids`] within one kind (a file that is both a task and an MVC
+/// trial keeps its stem in both roles).
+fn unique_ids_of(trials: &mut [TrialMeta]) {
     let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
-    for t in trials.iter().chain(mvc.iter()) {
+    for t in trials.iter() {
         *seen.entry(t.id.clone()).or_default() += 1;
     }
-    for t in trials.iter_mut().chain(mvc.iter_mut()) {
+    for t in trials.iter_mut() {
         if seen[&t.id] > 1 {
             let parts: Vec<String> = t
                 .file

@@ -55,10 +55,13 @@ impl<'a> SessionFiles<'a> {
     }
 
     /// The inputs in the given order, those that were read.
+    /// A file named twice (a task trial that is also the MVC) is listed once.
     pub fn inputs<'f>(&self, order: impl IntoIterator<Item = &'f Path>) -> Vec<Input> {
         let hashes = self.hashes.lock().unwrap_or_else(PoisonError::into_inner);
+        let mut seen = std::collections::BTreeSet::new();
         order
             .into_iter()
+            .filter(|f| seen.insert(*f))
             .filter_map(|f| {
                 hashes.get(f).map(|h| Input {
                     file: f.to_path_buf(),

@@ -851,3 +851,48 @@ fn a_flat_mvc_of_one_muscle_drops_only_that_muscle() {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
+
+/// Issue 38 case 15: one file may be a task trial and the MVC trial (a lab
+/// that records the MVC within a trial); twice as a task trial it is still
+/// refused.
+#[test]
+fn one_file_serves_as_trial_and_mvc() {
+    let study = temp("trial-mvc");
+    copy_study(&study);
+    let s01 = study.join("S01");
+    let trials = "[[trial]]\nfile = \"noexo_8kg_1.csv\"\nexo = false\nload_kg = 8\nrepetition = 1\n\
+        [[trial]]\nfile = \"exo_8kg_1.csv\"\nexo = true\nload_kg = 8\nrepetition = 1\n";
+    let head = "subject = \"S01\"\nmass_kg = 69.5\nheight_m = 1.76\n";
+    std::fs::write(
+        s01.join("session.toml"),
+        format!("{head}{trials}[[mvc]]\nfile = \"exo_8kg_1.csv\"\n"),
+    )
+    .unwrap();
+    std::fs::remove_file(s01.join("mvc_all.csv")).unwrap();
+    let out = temp("trial-mvc-out");
+    let o = spinelab(&["process", "-q", "--out"], &[&out, &s01]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mvc = std::fs::read_to_string(out.join("sessions/S01/mvc.csv")).unwrap();
+    assert!(mvc.contains(",exo_8kg_1,"), "{mvc}");
+    let prov = std::fs::read_to_string(out.join("sessions/S01/provenance.json")).unwrap();
+    assert_eq!(
+        prov.matches("\"file\": \"S01/exo_8kg_1.csv\"").count(),
+        1,
+        "listed once: {prov}"
+    );
+    std::fs::write(
+        s01.join("session.toml"),
+        format!("{head}{trials}[[trial]]\nfile = \"exo_8kg_1.csv\"\nexo = true\nload_kg = 8\nrepetition = 2\n[[mvc]]\nfile = \"exo_8kg_1.csv\"\n"),
+    )
+    .unwrap();
+    let o = spinelab(&["process", "-q", "--out"], &[&out, &s01]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`exo_8kg_1.csv` is listed twice"),
+        "{}",
+        stderr(&o)
+    );
+    for d in [&study, &out] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
