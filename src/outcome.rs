@@ -69,6 +69,14 @@ pub enum TrialError {
         /// The last cycle's end, s.
         cycles_to_s: f64,
     },
+    /// `[[trial]] start_s` / `end_s` leave fewer than two marker frames.
+    #[error("start_s {from_s} to end_s {to_s} holds fewer than two marker frames of the recording")]
+    EmptyWindow {
+        /// From, s.
+        from_s: f64,
+        /// To, s.
+        to_s: f64,
+    },
     /// An MVC or static trial lacks the stream it is for.
     #[error("the {role} trial has no {what}")]
     MissingIn {

@@ -158,6 +158,20 @@ fn one_trial(
             s
         });
     }
+    let (emg, markers) = match meta.window_s {
+        Some((from, to)) => {
+            let emg = emg.map(|s| s.crop(from, to));
+            let markers = markers.map(|m| m.crop(from, to));
+            if markers.as_ref().is_some_and(|m| m.frames() < 2) {
+                return Err(stage(TrialError::EmptyWindow {
+                    from_s: from,
+                    to_s: to,
+                }));
+            }
+            (emg, markers)
+        }
+        None => (emg, markers),
+    };
     let trial = crate::model::Trial {
         meta: meta.clone(),
         emg,

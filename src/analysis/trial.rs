@@ -981,6 +981,7 @@ mod tests {
                 load_kg: 0.0,
                 repetition: 1,
                 emg: None,
+                window_s: None,
             },
             emg: None,
             markers: Some(Markers {

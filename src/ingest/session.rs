@@ -12,6 +12,10 @@
 //! exo = false
 //! load_kg = 0.0
 //! repetition = 1
+//! start_s = 1.5               # optional: analyse only [start_s, end_s] of the
+//! end_s = 9.0                 # recording (s on the markers' clock; either may
+//!                             # be left out); the standing zero of the angles
+//!                             # is then read at the window's start
 //! [[mvc]]
 //! file = "mvc_LES.csv"
 //! muscles = ["LES"]           # omitted = all muscles
@@ -73,6 +77,12 @@ struct TrialEntry {
     /// Where the EMG file's time 0 falls on the marker file's clock, s.
     #[serde(default)]
     emg_offset_s: Option<f64>,
+    /// The part of the recording analysed: from, s on the markers' clock.
+    #[serde(default)]
+    start_s: Option<f64>,
+    /// To, s.
+    #[serde(default)]
+    end_s: Option<f64>,
     exo: bool,
     load_kg: f64,
     repetition: u32,
@@ -198,6 +208,7 @@ fn listed_trials(f: &SessionFile, dir: &Path, path: &Path) -> Result<Vec<TrialMe
         }
         let mut trial = task_trial(&f.subject, file, t.exo, t.load_kg, t.repetition);
         trial.emg = emg;
+        trial.window_s = trial_window(t, path, &key)?;
         trials.push(trial);
     }
     Ok(trials)
@@ -432,7 +443,33 @@ fn task_trial(subject: &str, file: PathBuf, exo: bool, load_kg: f64, repetition:
         load_kg,
         repetition,
         emg: None,
+        window_s: None,
     }
+}
+
+/// A `[[trial]]`'s `start_s` / `end_s`: finite, `start_s < end_s` (either
+/// may be left out: the recording's start or end).
+fn trial_window(t: &TrialEntry, path: &Path, key: &str) -> Result<Option<(f64, f64)>, ConfigError> {
+    if t.start_s.is_none() && t.end_s.is_none() {
+        return Ok(None);
+    }
+    let (from, to) = (
+        t.start_s.unwrap_or(f64::NEG_INFINITY),
+        t.end_s.unwrap_or(f64::INFINITY),
+    );
+    if from.is_nan()
+        || to.is_nan()
+        || from == f64::INFINITY
+        || to == f64::NEG_INFINITY
+        || !(from < to)
+    {
+        return Err(ConfigError::invalid(
+            path,
+            format!("{key}.start_s"),
+            format!("must be a number of seconds below end_s, got {from} and {to}"),
+        ));
+    }
+    Ok(Some((from, to)))
 }
 
 /// An MVC trial of `muscles`, each of which must be one of `known` (the
@@ -457,6 +494,7 @@ fn mvc_trial(
         load_kg: 0.0,
         repetition: 1,
         emg: None,
+        window_s: None,
     })
 }
 

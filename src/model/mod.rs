@@ -57,6 +57,17 @@ impl Signal {
         self.channels.first().map_or(0, |c| c.data.len())
     }
 
+    /// The samples whose times lie in `[from_s, to_s]`, the start moved to
+    /// the first of them.
+    pub fn crop(mut self, from_s: f64, to_s: f64) -> Signal {
+        let r = window(self.len(), self.rate_hz, self.start_s, from_s, to_s);
+        for c in &mut self.channels {
+            c.data = c.data[r.clone()].to_vec();
+        }
+        self.start_s += r.start as f64 / self.rate_hz;
+        self
+    }
+
     /// True when the signal has no samples.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
@@ -147,6 +158,20 @@ impl Markers {
         self.positions.first().map_or(0, Vec::len)
     }
 
+    /// The frames whose times lie in `[from_s, to_s]` (the first frame's
+    /// number and time moved with them), and the events inside the window.
+    pub fn crop(mut self, from_s: f64, to_s: f64) -> Markers {
+        let r = window(self.frames(), self.rate_hz, self.start_s, from_s, to_s);
+        for p in &mut self.positions {
+            *p = p[r.clone()].to_vec();
+        }
+        self.first_frame += r.start as i64;
+        self.start_s += r.start as f64 / self.rate_hz;
+        self.events
+            .retain(|e| e.time_s >= from_s && e.time_s <= to_s);
+        self
+    }
+
     /// Index of a marker by exact name.
     pub fn index(&self, name: &str) -> Option<usize> {
         self.names.iter().position(|n| n == name)
@@ -210,6 +235,9 @@ pub struct TrialMeta {
     /// An EMG export recorded beside `file` (which then gives the markers),
     /// and the time of the EMG's own zero on the markers' clock, s.
     pub emg: Option<(PathBuf, f64)>,
+    /// The part of the recording analysed, `[from, to]` s on the markers'
+    /// clock (`[[trial]] start_s`, `end_s`); the whole recording when `None`.
+    pub window_s: Option<(f64, f64)>,
 }
 
 impl TrialMeta {
@@ -217,6 +245,23 @@ impl TrialMeta {
     pub fn files(&self) -> impl Iterator<Item = &std::path::Path> {
         std::iter::once(self.file.as_path()).chain(self.emg.as_ref().map(|(e, _)| e.as_path()))
     }
+}
+
+/// The indices `i` of `n` samples at `rate_hz` from `start_s` whose times
+/// `start_s + i / rate_hz` lie in `[from_s, to_s]` (empty when none does).
+pub fn window(
+    n: usize,
+    rate_hz: f64,
+    start_s: f64,
+    from_s: f64,
+    to_s: f64,
+) -> std::ops::Range<usize> {
+    let first = ((from_s - start_s) * rate_hz - 1e-9).ceil().max(0.0);
+    let last = ((to_s - start_s) * rate_hz + 1e-9).floor();
+    if !(last >= first) || first >= n as f64 {
+        return 0..0;
+    }
+    first as usize..(last as usize + 1).min(n)
 }
 
 /// The data of one trial: EMG and markers as the file holds them.

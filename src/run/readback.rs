@@ -208,6 +208,7 @@ fn trials_of(
                     load_kg: r.load_kg,
                     repetition: r.repetition,
                     emg: None,
+                    window_s: None,
                 },
                 metrics: Vec::new(),
                 qc: qc.iter().filter(|q| q.trial == r.trial).cloned().collect(),

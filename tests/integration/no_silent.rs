@@ -896,3 +896,62 @@ fn one_file_serves_as_trial_and_mvc() {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
+
+/// Issue 38 case 15: `[[trial]] start_s / end_s` crop a trial: the cycle is
+/// found inside the window at the same times, the EMG is cropped with the
+/// markers, and a window outside the recording fails the trial by name.
+#[test]
+fn a_trial_is_cropped_to_its_window() {
+    let study = temp("crop");
+    copy_study(&study);
+    let s01 = study.join("S01");
+    let listed = |window: &str| {
+        format!(
+            "subject = \"S01\"\nmass_kg = 69.5\nheight_m = 1.76\n\
+             [[trial]]\nfile = \"noexo_8kg_1.csv\"\nexo = false\nload_kg = 8\nrepetition = 1\n{window}\
+             [[trial]]\nfile = \"exo_8kg_1.csv\"\nexo = true\nload_kg = 8\nrepetition = 1\n\
+             [[mvc]]\nfile = \"mvc_all.csv\"\n"
+        )
+    };
+    let run = |window: &str, out: &Path| {
+        std::fs::write(s01.join("session.toml"), listed(window)).unwrap();
+        spinelab(&["process", "-q", "--force", "--out"], &[out, &s01])
+    };
+    let value = |out: &Path, var: &str| -> f64 {
+        let t = std::fs::read_to_string(out.join("sessions/S01/trials.csv")).unwrap();
+        t.lines()
+            .find(|l| l.contains("noexo_8kg_1,") && l.contains(&format!(",1,{var},")))
+            .unwrap_or_else(|| panic!("{var}: {t}"))
+            .rsplit(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (whole, cut) = (temp("crop-whole"), temp("crop-cut"));
+    assert!(run("", &whole).status.success());
+    let o = run("start_s = 0.25\nend_s = 5.25\n", &cut);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // the cycle inside the window: the same duration and EMG peak to the
+    // filters' edge effects
+    for (var, tol) in [("cycle_duration_s", 0.02), ("peak_pct_mvc_TES", 0.05)] {
+        let (a, b) = (value(&whole, var), value(&cut, var));
+        assert!(
+            (a - b).abs() <= tol * a.abs(),
+            "{var}: {a} whole, {b} cropped"
+        );
+    }
+    let o = run("start_s = 100.0\nend_s = 200.0\n", &cut);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("start_s 100 to end_s 200 holds fewer than two marker frames"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run("start_s = 3.0\nend_s = 1.0\n", &cut);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("trial[0].start_s"), "{}", stderr(&o));
+    for d in [&study, &whole, &cut] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
