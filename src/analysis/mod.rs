@@ -219,17 +219,13 @@ fn mvc_references(
         let TrialKind::Mvc { muscles } = &meta.kind else {
             continue;
         };
-        let (known, unknown): (Vec<String>, Vec<String>) = muscles
+        // the muscles the pipeline does not analyse are left out; the plan
+        // has said so (`ignored_mvc` in the runner), before anything is read
+        let known: Vec<String> = muscles
             .iter()
+            .filter(|m| p.emg.muscles.contains(m))
             .cloned()
-            .partition(|m| p.emg.muscles.contains(m));
-        if !unknown.is_empty() {
-            warnings.push(Warning::IgnoredMvcMuscles {
-                session: sid.clone(),
-                file: meta.file.clone(),
-                muscles: unknown,
-            });
-        }
+            .collect();
         if !known.is_empty() {
             let len_s = mvc_trial(session, meta, &known, p, planner, source, &mut best)?;
             if let Some(length_s) = len_s {

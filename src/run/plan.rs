@@ -146,6 +146,29 @@ fn near_miss(dir: &Path) -> Option<String> {
     names.into_iter().next()
 }
 
+/// The muscles an MVC trial names that the pipeline does not analyse: the
+/// analysis leaves them out, said here, before any file is read.
+pub fn ignored_mvc(s: &Session, p: &Pipeline) -> Vec<Warning> {
+    s.mvc
+        .iter()
+        .filter_map(|meta| {
+            let crate::model::TrialKind::Mvc { muscles } = &meta.kind else {
+                return None;
+            };
+            let unknown: Vec<String> = muscles
+                .iter()
+                .filter(|m| !p.emg.muscles.contains(m))
+                .cloned()
+                .collect();
+            (!unknown.is_empty()).then(|| Warning::IgnoredMvcMuscles {
+                session: s.subject.id.clone(),
+                file: meta.file.clone(),
+                muscles: unknown,
+            })
+        })
+        .collect()
+}
+
 /// The entries of a session folder that the session does not use (hidden
 /// files aside): an entry is used when a trial, MVC or static file, or
 /// `session.toml`, is it or lies under it.
@@ -192,7 +215,10 @@ pub struct Planned {
     pub session: Result<Session, Cause>,
     /// The bytes of `session.toml` that were parsed (for their hash).
     pub toml_sha256: Option<String>,
-    /// The folder's entries the session does not use ([`unused_files`]).
+    /// What the plan already knows the session leaves out: the folder's
+    /// entries it does not use ([`unused_files`]) and the MVC muscles the
+    /// pipeline does not analyse ([`ignored_mvc`]), so that `--strict`
+    /// refuses them before anything is processed.
     pub unused: Vec<Warning>,
 }
 
@@ -224,7 +250,10 @@ pub fn plan_session(dir: &Path, p: &Pipeline) -> Planned {
     match read {
         Ok((s, sha)) => Planned {
             dir: dir.to_path_buf(),
-            unused: unused_files(&s),
+            unused: unused_files(&s)
+                .into_iter()
+                .chain(ignored_mvc(&s, p))
+                .collect(),
             session: Ok(s),
             toml_sha256: Some(sha),
         },

@@ -955,3 +955,36 @@ fn a_trial_is_cropped_to_its_window() {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
+
+/// Issue 38 case 15: `--strict` refuses an MVC trial of a muscle the
+/// pipeline does not analyse before anything is processed (the plan says
+/// it), and without `--strict` it is one warning, not two.
+#[test]
+fn an_unknown_mvc_muscle_is_said_by_the_plan() {
+    let study = temp("unknown-mvc");
+    copy_study(&study);
+    let mvc = std::fs::read(study.join("S03/mvc_all.csv")).unwrap();
+    std::fs::write(study.join("S03/mvc_BIC.csv"), mvc).unwrap();
+    let out = temp("unknown-mvc-out");
+    let o = spinelab(&["run", "-q", "--strict", "--out"], &[&out, &study]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--strict: S03: `mvc_BIC.csv` is an MVC trial of BIC"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists(), "refused before any output");
+    let o = spinelab(&["run", "-q", "--out"], &[&out, &study]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o)
+            .matches("mvc_BIC.csv` is an MVC trial of BIC")
+            .count(),
+        1,
+        "{}",
+        stderr(&o)
+    );
+    for d in [&study, &out] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
