@@ -165,8 +165,9 @@ fn state(blocks: &[Block], theta: &[f64], n_total: usize) -> Option<State> {
     let mut c = vec![vec![DMatrix::<f64>::zeros(p, p); k]; k];
     let mut quad = 0.0;
     for (bl, wi) in blocks.iter().zip(&w) {
-        let u = wi * (&bl.y - &bl.x * &beta);
-        quad += (&bl.y - &bl.x * &beta).dot(&u);
+        let r = &bl.y - &bl.x * &beta;
+        let u = wi * &r;
+        quad += r.dot(&u);
         let wx = wi * &bl.x;
         let q: Vec<DMatrix<f64>> = bl.m.iter().map(|mk| wi * mk).collect();
         for i in 0..k {
