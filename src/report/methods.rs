@@ -475,8 +475,10 @@ fn statistics_section(t: &mut String, p: &Pipeline) {
         fixed(s.ci_level * 100.0, 0)
     ));
     t.push_str(&format!(
-        "{} QC flags (flat channel, clipping, mains interference, samples above 100 %MVC) were counted per condition (provenance.json); a table row carries a note where the two compared conditions differ in a flag's count and one of them reaches {} % of its trials. A muscle without an MVC trial in a session, or whose MVC reference is not positive (a flat or dead channel), has no %MVC values for that session; its other metrics are kept.\n",
+        "{} QC flags (flat channel, clipping, mains interference, samples above 100 %MVC, cycles the EMG covers only in part, markers spanning less than {} m or more than {} m, which means their unit was read wrongly) were counted per condition (provenance.json); a table row carries a note where the two compared conditions differ in a flag's count and one of them reaches {} % of its trials. A muscle without an MVC trial in a session, or whose MVC reference is not positive (a flat or dead channel), has no %MVC values for that session; its other metrics are kept.\n",
         posture_text(&p.qc),
+        g(crate::outcome::MARKER_SPAN_M.0),
+        g(crate::outcome::MARKER_SPAN_M.1),
         g(100.0 * crate::outcome::QC_NOTE_SHARE)
     ));
 }
